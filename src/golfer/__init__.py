@@ -1,0 +1,32 @@
+"""golfer: multi-agent trajectory prediction on the Waymo Open Motion Dataset, without TensorFlow.
+
+Import has no side effects; heavy and optional dependencies load only where they are used.
+"""
+
+from golfer.errors import (
+    CheckpointError,
+    ConfigError,
+    DataError,
+    GolferError,
+    MissingDependencyError,
+    RecordError,
+)
+from golfer.predictions import Predictions
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CheckpointError",
+    "ConfigError",
+    "DataError",
+    "GolferError",
+    "MapFeatures",
+    "MissingDependencyError",
+    "Predictions",
+    "RecordError",
+    "Scenario",
+    "Tracks",
+    "TrafficSignals",
+    "__version__",
+]

@@ -1,0 +1,158 @@
+"""The typed model input: a batch of agent-centric samples, and the layout of its feature vectors.
+
+Legend: B batch (one sample per target agent), A agents, P polylines, V points per polyline,
+T steps, D features. Every array travels with its valid mask. All positions and directions are
+in the target's agent frame (origin at the target's current position, +x along its heading).
+
+Agent 0 of every sample is the target itself. The feature layouts below are the contract between
+the feature pipeline (:mod:`golfer.data.features`) and the model (:mod:`golfer.model`): both
+import these constants, neither hard-codes a column.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import torch
+
+from golfer.constants import (
+    NUM_MAP_FEATURE_KINDS,
+    NUM_OBJECT_TYPES,
+    NUM_SIGNAL_STATES,
+    LaneType,
+    RoadEdgeType,
+    RoadLineType,
+)
+from golfer.errors import DataError
+
+# --- agent point tokens: one per history step --------------------------------------------------
+AGENT_X, AGENT_Y = 0, 1  # position, m
+AGENT_VX, AGENT_VY = 2, 3  # velocity, m/s
+AGENT_SIN_HEADING, AGENT_COS_HEADING = 4, 5
+AGENT_LENGTH, AGENT_WIDTH, AGENT_HEIGHT = 6, 7, 8  # m
+AGENT_TIME = 9  # seconds relative to the current step (-1.0 ... 0.0; > 0 for future tokens)
+AGENT_VALID = 10  # 1.0 for a valid state
+AGENT_POINT_DIM = 11
+
+# --- agent context vector ----------------------------------------------------------------------
+AGENT_CTX_TYPE = slice(0, NUM_OBJECT_TYPES)  # one-hot ObjectType
+AGENT_CTX_IS_TARGET = NUM_OBJECT_TYPES
+AGENT_CTX_IS_SDC = NUM_OBJECT_TYPES + 1
+AGENT_CONTEXT_DIM = NUM_OBJECT_TYPES + 2
+
+# --- road point tokens ---------------------------------------------------------------------------
+ROAD_X, ROAD_Y = 0, 1  # position, m
+ROAD_DIR_X, ROAD_DIR_Y = 2, 3  # unit direction to the next point (last point: from the previous)
+ROAD_POINT_DIM = 4
+
+# --- road context vector -------------------------------------------------------------------------
+_o = 0
+ROAD_CTX_KIND = slice(_o, _o + NUM_MAP_FEATURE_KINDS)  # one-hot MapFeatureKind
+_o += NUM_MAP_FEATURE_KINDS
+ROAD_CTX_LANE_TYPE = slice(_o, _o + len(LaneType))  # one-hot, lanes only
+_o += len(LaneType)
+ROAD_CTX_LINE_TYPE = slice(_o, _o + len(RoadLineType))  # one-hot, road lines only
+_o += len(RoadLineType)
+ROAD_CTX_EDGE_TYPE = slice(_o, _o + len(RoadEdgeType))  # one-hot, road edges only
+_o += len(RoadEdgeType)
+ROAD_CTX_SIGNAL = slice(_o, _o + NUM_SIGNAL_STATES)  # one-hot signal state at the current step
+_o += NUM_SIGNAL_STATES
+ROAD_CTX_HAS_SIGNAL = _o  # 1.0 where the lane is controlled by a signal at the current step
+_o += 1
+ROAD_CTX_SPEED_LIMIT = _o  # lane speed limit in m/s divided by 30 (0 where unknown)
+_o += 1
+ROAD_CTX_IS_GOAL = _o  # 1.0 for the masked-goal token the model adds (never set by features)
+_o += 1
+ROAD_CONTEXT_DIM = _o
+del _o
+
+
+@dataclass(frozen=True, eq=False)
+class Batch:
+    """B agent-centric samples, padded, as torch tensors.
+
+    Attributes:
+        agent_tokens: (B, A, T, AGENT_POINT_DIM) float history point tokens (T = 11).
+        agent_token_mask: (B, A, T) bool valid history states.
+        agent_context: (B, A, AGENT_CONTEXT_DIM) float.
+        agent_mask: (B, A) bool agent slot in use (agent 0, the target, always).
+        road_tokens: (B, P, V, ROAD_POINT_DIM) float.
+        road_token_mask: (B, P, V) bool.
+        road_context: (B, P, ROAD_CONTEXT_DIM) float.
+        road_mask: (B, P) bool polyline slot in use (may be all false: empty roadgraph).
+        target_future_xy: (B, 80, 2) float target future, agent frame (zeros where invalid).
+        target_future_mask: (B, 80) bool valid future states (all false on the testing split).
+        origin_xy: (B, 2) float64 world position of the agent frame's origin.
+        heading: (B,) float64 world heading of the agent frame's +x axis.
+        track_id: (B,) int64.
+        object_type: (B,) int64 :class:`~golfer.constants.ObjectType` of the target.
+        scenario_id: B scenario ids.
+    """
+
+    agent_tokens: torch.Tensor
+    agent_token_mask: torch.Tensor
+    agent_context: torch.Tensor
+    agent_mask: torch.Tensor
+    road_tokens: torch.Tensor
+    road_token_mask: torch.Tensor
+    road_context: torch.Tensor
+    road_mask: torch.Tensor
+    target_future_xy: torch.Tensor
+    target_future_mask: torch.Tensor
+    origin_xy: torch.Tensor
+    heading: torch.Tensor
+    track_id: torch.Tensor
+    object_type: torch.Tensor
+    scenario_id: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        b, a, t, d = self.agent_tokens.shape
+        p, v = self.road_tokens.shape[1:3]
+        expect: dict[str, tuple[int, ...]] = {
+            "agent_tokens": (b, a, t, AGENT_POINT_DIM),
+            "agent_token_mask": (b, a, t),
+            "agent_context": (b, a, AGENT_CONTEXT_DIM),
+            "agent_mask": (b, a),
+            "road_tokens": (b, p, v, ROAD_POINT_DIM),
+            "road_token_mask": (b, p, v),
+            "road_context": (b, p, ROAD_CONTEXT_DIM),
+            "road_mask": (b, p),
+            "target_future_mask": (b, self.target_future_mask.shape[1]),
+            "target_future_xy": (b, self.target_future_mask.shape[1], 2),
+            "origin_xy": (b, 2),
+            "heading": (b,),
+            "track_id": (b,),
+            "object_type": (b,),
+        }
+        for name, shape in expect.items():
+            actual = tuple(getattr(self, name).shape)
+            if actual != shape:
+                raise DataError(f"batch.{name}: expected shape {shape}, got {actual}")
+        for name in ("agent_token_mask", "agent_mask", "road_token_mask", "road_mask", "target_future_mask"):
+            if getattr(self, name).dtype != torch.bool:
+                raise DataError(f"batch.{name}: expected a bool tensor")
+        if len(self.scenario_id) != b:
+            raise DataError(f"batch.scenario_id: expected {b} ids, got {len(self.scenario_id)}")
+
+    @property
+    def batch_size(self) -> int:
+        return int(self.agent_tokens.shape[0])
+
+    def to(self, device: torch.device | str, non_blocking: bool = False) -> Batch:
+        """The same batch with every tensor on ``device`` (float64 frame data stays float64)."""
+        kwargs: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, torch.Tensor):
+                value = value.to(device, non_blocking=non_blocking)
+            kwargs[f.name] = value
+        return Batch(**kwargs)
+
+    def pin_memory(self) -> Batch:
+        """Pinned copy, so that DataLoader(pin_memory=True) works with this custom type."""
+        kwargs: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            kwargs[f.name] = value.pin_memory() if isinstance(value, torch.Tensor) else value
+        return Batch(**kwargs)

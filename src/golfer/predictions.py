@@ -1,0 +1,150 @@
+"""Predictions of many targets in the world frame, and their file format.
+
+A predictions file is an uncompressed ``.npz`` (numpy zip, no pickle) holding the arrays below
+plus ``format_version``. It is written atomically: a crash never leaves half a file.
+
+===================  ================  =====================================================
+key                  shape / dtype     meaning
+===================  ================  =====================================================
+``scenario_ids``     (N,) unicode      scenario of each target
+``track_ids``        (N,) int64        track id of each target
+``object_types``     (N,) int8         :class:`~golfer.constants.ObjectType`
+``trajectories_xy``  (N, K, 80, 2) f4  world-frame positions at track steps 11..90 (10 Hz)
+``scores``           (N, K) float32    mode probabilities (each row sums to 1)
+===================  ================  =====================================================
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from golfer.constants import NUM_FUTURE_STEPS
+from golfer.errors import DataError
+
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Predictions:
+    """K world-frame trajectories with scores for each of N targets.
+
+    Attributes:
+        scenario_ids: (N,) unicode.
+        track_ids: (N,) int64.
+        object_types: (N,) int8.
+        trajectories_xy: (N, K, 80, 2) float32, world frame, track steps 11..90.
+        scores: (N, K) float32, non-negative.
+    """
+
+    scenario_ids: np.ndarray
+    track_ids: np.ndarray
+    object_types: np.ndarray
+    trajectories_xy: np.ndarray
+    scores: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.scenario_ids)
+        if self.scenario_ids.ndim != 1 or self.scenario_ids.dtype.kind != "U":
+            raise DataError("predictions.scenario_ids: expected a 1-D unicode array")
+        for name, dtype in (("track_ids", np.int64), ("object_types", np.int8)):
+            arr = getattr(self, name)
+            if arr.shape != (n,) or arr.dtype != dtype:
+                raise DataError(f"predictions.{name}: expected ({n},) {np.dtype(dtype)}")
+        t = self.trajectories_xy
+        if t.ndim != 4 or t.shape[0] != n or t.shape[2:] != (NUM_FUTURE_STEPS, 2):
+            raise DataError(
+                f"predictions.trajectories_xy: expected ({n}, K, {NUM_FUTURE_STEPS}, 2), got {t.shape}"
+            )
+        if t.dtype != np.float32 or self.scores.dtype != np.float32:
+            raise DataError("predictions: trajectories_xy and scores must be float32")
+        if self.scores.shape != t.shape[:2]:
+            raise DataError(f"predictions.scores: expected {t.shape[:2]}, got {self.scores.shape}")
+        if not (np.isfinite(t).all() and np.isfinite(self.scores).all()):
+            raise DataError("predictions: trajectories and scores must be finite")
+        if (self.scores < 0).any():
+            raise DataError("predictions.scores: must be non-negative")
+        keys = set(zip(self.scenario_ids.tolist(), self.track_ids.tolist()))
+        if len(keys) != n:
+            raise DataError("predictions: a (scenario_id, track_id) pair occurs twice")
+
+    @property
+    def num_targets(self) -> int:
+        return int(self.track_ids.shape[0])
+
+    @property
+    def num_modes(self) -> int:
+        return int(self.trajectories_xy.shape[1])
+
+    @classmethod
+    def concatenate(cls, parts: list[Predictions]) -> Predictions:
+        """Predictions of all ``parts`` (same K) in order."""
+        if not parts:
+            raise DataError("predictions: nothing to concatenate")
+        return cls(
+            scenario_ids=np.concatenate([p.scenario_ids for p in parts]),
+            track_ids=np.concatenate([p.track_ids for p in parts]),
+            object_types=np.concatenate([p.object_types for p in parts]),
+            trajectories_xy=np.concatenate([p.trajectories_xy for p in parts]),
+            scores=np.concatenate([p.scores for p in parts]),
+        )
+
+    def select(self, index: np.ndarray) -> Predictions:
+        """The targets at ``index`` (an integer or boolean array)."""
+        return Predictions(
+            scenario_ids=self.scenario_ids[index],
+            track_ids=self.track_ids[index],
+            object_types=self.object_types[index],
+            trajectories_xy=self.trajectories_xy[index],
+            scores=self.scores[index],
+        )
+
+    def save(self, path: str | Path) -> None:
+        """Write atomically (temporary file in the same directory, then rename)."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(
+                    fh,
+                    format_version=np.int64(FORMAT_VERSION),
+                    scenario_ids=self.scenario_ids,
+                    track_ids=self.track_ids,
+                    object_types=self.object_types,
+                    trajectories_xy=self.trajectories_xy,
+                    scores=self.scores,
+                )
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, p)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: str | Path) -> Predictions:
+        """Read a file written by :meth:`save`; errors name the file."""
+        p = Path(path)
+        if not p.is_file():
+            raise DataError(f"{p}: predictions file not found")
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                version = int(z["format_version"])
+                if version != FORMAT_VERSION:
+                    raise DataError(f"{p}: predictions format {version}, expected {FORMAT_VERSION}")
+                arrays = {k: z[k] for k in ("scenario_ids", "track_ids", "object_types")}
+                arrays["trajectories_xy"] = z["trajectories_xy"]
+                arrays["scores"] = z["scores"]
+        except DataError:
+            raise
+        except Exception as exc:  # zipfile/KeyError/ValueError on a damaged file
+            raise DataError(f"{p}: not a golfer predictions file ({exc})") from None
+        try:
+            return cls(**arrays)
+        except DataError as exc:
+            raise DataError(f"{p}: {exc}") from None

@@ -1,0 +1,317 @@
+"""The typed in-memory WOMD scenario: dataclasses of numpy arrays with valid masks.
+
+Shapes use the project legend: A tracks, T steps, F map features, N map points, S signal slots
+per step, R required predictions. Values are in the world frame of the scenario, metres, seconds
+and radians. Conversion from and to the ``Scenario`` protobuf lives in :mod:`golfer.io.convert`.
+
+Map features are stored flat ("CSR"): the points of feature ``f`` are
+``points_xyz[point_offsets[f]:point_offsets[f + 1]]``; the same scheme holds for lane
+connectivity lists, so no Python object exists per feature or per point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from golfer.constants import MapFeatureKind
+from golfer.errors import DataError
+
+
+def _check_shape(name: str, array: np.ndarray, shape: tuple[int | None, ...], dtype: type) -> None:
+    if not isinstance(array, np.ndarray):
+        raise DataError(f"{name}: expected a numpy array, got {type(array).__name__}")
+    if array.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, array.shape)):
+        raise DataError(f"{name}: expected shape {shape}, got {array.shape}")
+    if array.dtype != np.dtype(dtype):
+        raise DataError(f"{name}: expected dtype {np.dtype(dtype)}, got {array.dtype}")
+
+
+def _check_offsets(name: str, offsets: np.ndarray, count: int, total: int) -> None:
+    _check_shape(name, offsets, (count + 1,), np.int64)
+    if offsets[0] != 0 or offsets[-1] != total or np.any(np.diff(offsets) < 0):
+        raise DataError(f"{name}: offsets must rise from 0 to {total}")
+
+
+def csr_slice(offsets: np.ndarray, values: np.ndarray, index: int) -> np.ndarray:
+    """The values of row ``index`` of a CSR pair ``(offsets, values)``."""
+    return values[offsets[index] : offsets[index + 1]]
+
+
+@dataclass(frozen=True, eq=False)
+class Tracks:
+    """Object tracks of a scenario.
+
+    Attributes:
+        ids: (A,) int64 object ids, unique.
+        object_types: (A,) int8 :class:`~golfer.constants.ObjectType` values.
+        x, y, z: (A, T) float64 box centre, metres, world frame.
+        length, width, height: (A, T) float32 box size, metres.
+        heading: (A, T) float32 yaw, radians, as stored (not necessarily in [-pi, pi)).
+        velocity_x, velocity_y: (A, T) float32 metres per second, world frame.
+        valid: (A, T) bool; values at invalid states are meaningless and must be ignored.
+    """
+
+    ids: np.ndarray
+    object_types: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    length: np.ndarray
+    width: np.ndarray
+    height: np.ndarray
+    heading: np.ndarray
+    velocity_x: np.ndarray
+    velocity_y: np.ndarray
+    valid: np.ndarray
+
+    def __post_init__(self) -> None:
+        _check_shape("tracks.ids", self.ids, (None,), np.int64)
+        a = self.ids.shape[0]
+        _check_shape("tracks.object_types", self.object_types, (a,), np.int8)
+        _check_shape("tracks.valid", self.valid, (a, None), np.bool_)
+        t = self.valid.shape[1]
+        for name in ("x", "y", "z"):
+            _check_shape(f"tracks.{name}", getattr(self, name), (a, t), np.float64)
+        for name in ("length", "width", "height", "heading", "velocity_x", "velocity_y"):
+            _check_shape(f"tracks.{name}", getattr(self, name), (a, t), np.float32)
+        if len(np.unique(self.ids)) != a:
+            raise DataError("tracks.ids: ids must be unique")
+
+    @property
+    def num_tracks(self) -> int:
+        return int(self.ids.shape[0])
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.valid.shape[1])
+
+    def xy(self) -> np.ndarray:
+        """(A, T, 2) float64 positions."""
+        return np.stack([self.x, self.y], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class MapFeatures:
+    """All static map features of a scenario, flat.
+
+    Attributes:
+        ids: (F,) int64 feature ids.
+        kinds: (F,) int8 :class:`~golfer.constants.MapFeatureKind`.
+        types: (F,) int8 lane type, road-line type or road-edge type by kind; 0 for other kinds.
+        point_offsets: (F + 1,) int64 CSR offsets into ``points_xyz``.
+        points_xyz: (N, 3) float64 polyline or polygon points (a stop sign has its position).
+        speed_limit_mph: (F,) float32 lane speed limit (0 where unset or not a lane).
+        interpolating: (F,) bool ``LaneCenter.interpolating`` (junction-internal lanes).
+        entry_offsets, entry_lane_ids: CSR of each lane's entry lane ids (int64).
+        exit_offsets, exit_lane_ids: CSR of each lane's exit lane ids (int64).
+        stop_sign_offsets, stop_sign_lane_ids: CSR of each stop sign's controlled lane ids (int64).
+        left_boundary_offsets, left_boundaries: CSR of each lane's left boundary segments,
+            rows ``(lane_start_index, lane_end_index, boundary_feature_id, boundary_type)`` int64.
+        right_boundary_offsets, right_boundaries: the same on the right.
+        left_neighbor_offsets, left_neighbors: CSR of each lane's left neighbours, rows
+            ``(feature_id, self_start_index, self_end_index, neighbor_start_index,
+            neighbor_end_index)`` int64.
+        right_neighbor_offsets, right_neighbors: the same on the right.
+        neighbor_boundary_offsets, neighbor_boundaries: CSR over the rows of ``left_neighbors``
+            followed by those of ``right_neighbors``: each neighbour's boundary segments, rows as in
+            ``left_boundaries``.
+    """
+
+    ids: np.ndarray
+    kinds: np.ndarray
+    types: np.ndarray
+    point_offsets: np.ndarray
+    points_xyz: np.ndarray
+    speed_limit_mph: np.ndarray
+    interpolating: np.ndarray
+    entry_offsets: np.ndarray
+    entry_lane_ids: np.ndarray
+    exit_offsets: np.ndarray
+    exit_lane_ids: np.ndarray
+    stop_sign_offsets: np.ndarray
+    stop_sign_lane_ids: np.ndarray
+    left_boundary_offsets: np.ndarray
+    left_boundaries: np.ndarray
+    right_boundary_offsets: np.ndarray
+    right_boundaries: np.ndarray
+    left_neighbor_offsets: np.ndarray
+    left_neighbors: np.ndarray
+    right_neighbor_offsets: np.ndarray
+    right_neighbors: np.ndarray
+    neighbor_boundary_offsets: np.ndarray
+    neighbor_boundaries: np.ndarray
+
+    def __post_init__(self) -> None:
+        _check_shape("map.ids", self.ids, (None,), np.int64)
+        f = self.ids.shape[0]
+        _check_shape("map.kinds", self.kinds, (f,), np.int8)
+        _check_shape("map.types", self.types, (f,), np.int8)
+        _check_shape("map.points_xyz", self.points_xyz, (None, 3), np.float64)
+        _check_offsets("map.point_offsets", self.point_offsets, f, self.points_xyz.shape[0])
+        _check_shape("map.speed_limit_mph", self.speed_limit_mph, (f,), np.float32)
+        _check_shape("map.interpolating", self.interpolating, (f,), np.bool_)
+        for name in ("entry", "exit", "stop_sign"):
+            values = getattr(self, f"{name}_lane_ids")
+            _check_shape(f"map.{name}_lane_ids", values, (None,), np.int64)
+            _check_offsets(f"map.{name}_offsets", getattr(self, f"{name}_offsets"), f, len(values))
+        for name, width in (("boundar", 4), ("neighbor", 5)):
+            for side in ("left", "right"):
+                rows_name = f"{side}_{name}ies" if name == "boundar" else f"{side}_{name}s"
+                off_name = f"{side}_{'boundary' if name == 'boundar' else name}_offsets"
+                rows = getattr(self, rows_name)
+                _check_shape(f"map.{rows_name}", rows, (None, width), np.int64)
+                _check_offsets(f"map.{off_name}", getattr(self, off_name), f, rows.shape[0])
+        n_neighbors = self.left_neighbors.shape[0] + self.right_neighbors.shape[0]
+        _check_shape("map.neighbor_boundaries", self.neighbor_boundaries, (None, 4), np.int64)
+        _check_offsets(
+            "map.neighbor_boundary_offsets",
+            self.neighbor_boundary_offsets,
+            n_neighbors,
+            self.neighbor_boundaries.shape[0],
+        )
+        if f and (self.kinds.min() < 0 or self.kinds.max() >= len(MapFeatureKind)):
+            raise DataError("map.kinds: values outside MapFeatureKind")
+
+    @property
+    def num_features(self) -> int:
+        return int(self.ids.shape[0])
+
+    def points(self, index: int) -> np.ndarray:
+        """(V, 3) points of feature ``index``."""
+        return csr_slice(self.point_offsets, self.points_xyz, index)
+
+    def num_points_per_feature(self) -> np.ndarray:
+        """(F,) int64 point counts."""
+        return np.diff(self.point_offsets)
+
+    def point_feature_index(self) -> np.ndarray:
+        """(N,) int64 index of the feature each point belongs to."""
+        return np.repeat(np.arange(self.num_features), self.num_points_per_feature())
+
+    @classmethod
+    def empty(cls) -> MapFeatures:
+        """A map with no features (legal: WOMD test scenarios have empty roadgraphs)."""
+        kwargs: dict[str, np.ndarray] = {}
+        for fl in fields(cls):
+            name = fl.name
+            if name.endswith("offsets"):
+                kwargs[name] = np.zeros(1, np.int64)
+            elif name == "points_xyz":
+                kwargs[name] = np.zeros((0, 3), np.float64)
+            elif name in ("left_boundaries", "right_boundaries", "neighbor_boundaries"):
+                kwargs[name] = np.zeros((0, 4), np.int64)
+            elif name in ("left_neighbors", "right_neighbors"):
+                kwargs[name] = np.zeros((0, 5), np.int64)
+            elif name in ("kinds", "types"):
+                kwargs[name] = np.zeros(0, np.int8)
+            elif name == "speed_limit_mph":
+                kwargs[name] = np.zeros(0, np.float32)
+            elif name == "interpolating":
+                kwargs[name] = np.zeros(0, np.bool_)
+            else:
+                kwargs[name] = np.zeros(0, np.int64)
+        return cls(**kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class TrafficSignals:
+    """Traffic-signal lane states per step, padded to S slots per step.
+
+    Attributes:
+        lane_ids: (T, S) int64 controlled lane id.
+        states: (T, S) int8 :class:`~golfer.constants.SignalState`.
+        stop_points_xyz: (T, S, 3) float64 stop point of the lane.
+        valid: (T, S) bool; false for padding slots.
+    """
+
+    lane_ids: np.ndarray
+    states: np.ndarray
+    stop_points_xyz: np.ndarray
+    valid: np.ndarray
+
+    def __post_init__(self) -> None:
+        _check_shape("signals.valid", self.valid, (None, None), np.bool_)
+        t, s = self.valid.shape
+        _check_shape("signals.lane_ids", self.lane_ids, (t, s), np.int64)
+        _check_shape("signals.states", self.states, (t, s), np.int8)
+        _check_shape("signals.stop_points_xyz", self.stop_points_xyz, (t, s, 3), np.float64)
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.valid.shape[0])
+
+    @classmethod
+    def empty(cls, num_steps: int) -> TrafficSignals:
+        return cls(
+            lane_ids=np.zeros((num_steps, 0), np.int64),
+            states=np.zeros((num_steps, 0), np.int8),
+            stop_points_xyz=np.zeros((num_steps, 0, 3), np.float64),
+            valid=np.zeros((num_steps, 0), np.bool_),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One WOMD scenario.
+
+    Attributes:
+        scenario_id: as stored.
+        timestamps_seconds: (T,) float64.
+        current_time_index: index of the current step (10 in WOMD).
+        sdc_track_index: index into ``tracks`` of the self-driving car.
+        tracks: the object tracks (A tracks of T steps).
+        tracks_to_predict: (R,) int64 indices into ``tracks``, in proto order.
+        tracks_to_predict_difficulty: (R,) int8 :class:`~golfer.constants.Difficulty`.
+        objects_of_interest: (O,) int64 object ids.
+        map: static map features.
+        signals: dynamic map states, one row per step of ``dynamic_map_states``.
+    """
+
+    scenario_id: str
+    timestamps_seconds: np.ndarray
+    current_time_index: int
+    sdc_track_index: int
+    tracks: Tracks
+    tracks_to_predict: np.ndarray
+    tracks_to_predict_difficulty: np.ndarray
+    objects_of_interest: np.ndarray
+    map: MapFeatures
+    signals: TrafficSignals
+    metadata: dict[str, str] = field(default_factory=dict)
+    """Free-form provenance (e.g. the simulator's seed); not part of the WOMD format."""
+
+    def __post_init__(self) -> None:
+        _check_shape("timestamps_seconds", self.timestamps_seconds, (None,), np.float64)
+        t = self.timestamps_seconds.shape[0]
+        if self.tracks.num_tracks and self.tracks.num_steps != t:
+            raise DataError(f"tracks have {self.tracks.num_steps} steps, timestamps {t}")
+        if not 0 <= self.current_time_index < max(t, 1):
+            raise DataError(f"current_time_index {self.current_time_index} outside [0, {t})")
+        a = self.tracks.num_tracks
+        if a and not 0 <= self.sdc_track_index < a:
+            raise DataError(f"sdc_track_index {self.sdc_track_index} outside [0, {a})")
+        _check_shape("tracks_to_predict", self.tracks_to_predict, (None,), np.int64)
+        r = self.tracks_to_predict.shape[0]
+        _check_shape(
+            "tracks_to_predict_difficulty", self.tracks_to_predict_difficulty, (r,), np.int8
+        )
+        if r and (self.tracks_to_predict.min() < 0 or self.tracks_to_predict.max() >= a):
+            raise DataError(f"tracks_to_predict: indices outside [0, {a})")
+        _check_shape("objects_of_interest", self.objects_of_interest, (None,), np.int64)
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.timestamps_seconds.shape[0])
+
+    @property
+    def sdc_track_id(self) -> int:
+        return int(self.tracks.ids[self.sdc_track_index])
+
+    def track_index(self, track_id: int) -> int:
+        """Index of the track with ``track_id``; :class:`DataError` if there is none."""
+        hits = np.flatnonzero(self.tracks.ids == track_id)
+        if hits.size == 0:
+            raise DataError(f"scenario {self.scenario_id}: no track with id {track_id}")
+        return int(hits[0])

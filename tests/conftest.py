@@ -1,0 +1,49 @@
+"""Shared fixtures: where the real WOMD files live, and small helpers.
+
+Tests that need ``../shared/womd`` skip with a reason where it is absent (a user's machine);
+with ``GOLFER_REQUIRE_SHARED=1`` (CI) they fail instead.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DIR = Path(os.environ.get("GOLFER_SHARED_DIR", REPO_ROOT.parent / "shared"))
+WOMD_DIR = SHARED_DIR / "womd"
+
+
+def require_shared(path: Path) -> Path:
+    """``path`` if it exists; otherwise skip (or fail under GOLFER_REQUIRE_SHARED=1)."""
+    if path.exists():
+        return path
+    message = f"shared test data not found: {path}"
+    if os.environ.get("GOLFER_REQUIRE_SHARED") == "1":
+        pytest.fail(message + " (GOLFER_REQUIRE_SHARED=1)")
+    pytest.skip(message)
+
+
+@pytest.fixture(scope="session")
+def womd_dir() -> Path:
+    """Directory of the real WOMD test files."""
+    return require_shared(WOMD_DIR)
+
+
+@pytest.fixture(scope="session")
+def one_scenario_path(womd_dir: Path) -> Path:
+    """``motion_data_one_scenario.tfrecord``: scenario 637f20cafde22ff8."""
+    return require_shared(womd_dir / "motion_data_one_scenario.tfrecord")
+
+
+@pytest.fixture(scope="session")
+def scenario_input_path(womd_dir: Path) -> Path:
+    """``womd_scenario_input.tfrecord``: scenario ee519cf571686d19."""
+    return require_shared(womd_dir / "womd_scenario_input.tfrecord")
+
+
+@pytest.fixture(scope="session")
+def metrics_golden_dir(womd_dir: Path) -> Path:
+    return require_shared(womd_dir / "metrics_golden")
