@@ -28,7 +28,7 @@ def world_to_agent(xy_world: np.ndarray, origin_xy: np.ndarray, heading: np.ndar
     shape = origin.shape[:-1] + (1,) * extra
     c = np.cos(h).reshape(shape)
     s = np.sin(h).reshape(shape)
-    d = xy_world - origin.reshape(shape + (2,))
+    d = xy_world - origin.reshape((*shape, 2))
     x, y = d[..., 0], d[..., 1]
     return np.stack([c * x + s * y, -s * x + c * y], axis=-1)
 
@@ -43,9 +43,9 @@ def agent_to_world(xy_agent: np.ndarray, origin_xy: np.ndarray, heading: np.ndar
     s = np.sin(h).reshape(shape)
     x, y = xy_agent[..., 0], xy_agent[..., 1]
     out = np.stack([c * x - s * y, s * x + c * y], axis=-1)
-    return out + origin.reshape(shape + (2,))
+    return out + origin.reshape((*shape, 2))
 
 
 def rotate_vectors(v_world: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Direction or velocity vectors (B, ..., 2) from the world frame into agent frames (B,)."""
-    return world_to_agent(v_world, np.zeros(np.shape(heading) + (2,)), heading)
+    return world_to_agent(v_world, np.zeros((*np.shape(heading), 2)), heading)

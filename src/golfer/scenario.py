@@ -22,7 +22,9 @@ from golfer.errors import DataError
 def _check_shape(name: str, array: np.ndarray, shape: tuple[int | None, ...], dtype: type) -> None:
     if not isinstance(array, np.ndarray):
         raise DataError(f"{name}: expected a numpy array, got {type(array).__name__}")
-    if array.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, array.shape)):
+    if array.ndim != len(shape) or any(
+        s is not None and s != a for s, a in zip(shape, array.shape)
+    ):
         raise DataError(f"{name}: expected shape {shape}, got {array.shape}")
     if array.dtype != np.dtype(dtype):
         raise DataError(f"{name}: expected dtype {np.dtype(dtype)}, got {array.dtype}")

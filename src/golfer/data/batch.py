@@ -129,7 +129,13 @@ class Batch:
             actual = tuple(getattr(self, name).shape)
             if actual != shape:
                 raise DataError(f"batch.{name}: expected shape {shape}, got {actual}")
-        for name in ("agent_token_mask", "agent_mask", "road_token_mask", "road_mask", "target_future_mask"):
+        for name in (
+            "agent_token_mask",
+            "agent_mask",
+            "road_token_mask",
+            "road_mask",
+            "target_future_mask",
+        ):
             if getattr(self, name).dtype != torch.bool:
                 raise DataError(f"batch.{name}: expected a bool tensor")
         if len(self.scenario_id) != b:

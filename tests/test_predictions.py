@@ -1,0 +1,68 @@
+"""Predictions container: validation and the atomic file format."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from golfer.errors import DataError
+from golfer.predictions import Predictions
+
+
+def make(n: int = 3, k: int = 2) -> Predictions:
+    rng = np.random.default_rng(1)
+    return Predictions(
+        scenario_ids=np.array([f"s{i // 2}" for i in range(n)]),
+        track_ids=np.arange(n, dtype=np.int64),
+        object_types=np.ones(n, np.int8),
+        trajectories_xy=rng.normal(size=(n, k, 80, 2)).astype(np.float32),
+        scores=np.full((n, k), 1.0 / k, np.float32),
+    )
+
+
+def test_save_load_round_trip(tmp_path: Path) -> None:
+    p = make()
+    path = tmp_path / "sub" / "pred.npz"
+    p.save(path)
+    q = Predictions.load(path)
+    for name in ("scenario_ids", "track_ids", "object_types", "trajectories_xy", "scores"):
+        assert np.array_equal(getattr(p, name), getattr(q, name))
+    assert not list(path.parent.glob("*.tmp"))
+
+
+def test_validation_errors() -> None:
+    p = make()
+    with pytest.raises(DataError, match="finite"):
+        Predictions(
+            p.scenario_ids, p.track_ids, p.object_types, p.trajectories_xy * np.nan, p.scores
+        )
+    with pytest.raises(DataError, match="occurs twice"):
+        Predictions(
+            np.array(["a", "a", "b"]),
+            np.zeros(3, np.int64),
+            p.object_types,
+            p.trajectories_xy,
+            p.scores,
+        )
+    with pytest.raises(DataError, match="trajectories_xy"):
+        Predictions(
+            p.scenario_ids, p.track_ids, p.object_types, p.trajectories_xy[:, :, :16], p.scores
+        )
+
+
+def test_load_names_bad_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(DataError, match=r"bad\.npz"):
+        Predictions.load(bad)
+    with pytest.raises(DataError, match="not found"):
+        Predictions.load(tmp_path / "none.npz")
+
+
+def test_concatenate_and_select() -> None:
+    p = make(4)
+    both = Predictions.concatenate([p.select(np.arange(2)), p.select(np.arange(2, 4))])
+    assert np.array_equal(both.trajectories_xy, p.trajectories_xy)
+    assert both.num_targets == 4 and both.num_modes == 2
