@@ -103,6 +103,20 @@ class Predictions:
             scores=self.scores[index],
         )
 
+    def sorted_by_score(self, max_modes: int | None = None) -> Predictions:
+        """The same targets with modes sorted by score, highest first (stable), keeping at most
+        ``max_modes`` (the metrics and the submission use the first 6 by index)."""
+        k = self.num_modes if max_modes is None else min(max_modes, self.num_modes)
+        order = np.argsort(-self.scores, axis=1, kind="stable")[:, :k]
+        rows = np.arange(self.num_targets)[:, None]
+        return Predictions(
+            scenario_ids=self.scenario_ids,
+            track_ids=self.track_ids,
+            object_types=self.object_types,
+            trajectories_xy=np.ascontiguousarray(self.trajectories_xy[rows, order]),
+            scores=np.ascontiguousarray(self.scores[rows, order]),
+        )
+
     def save(self, path: str | Path) -> None:
         """Write atomically (temporary file in the same directory, then rename)."""
         p = Path(path)

@@ -1,16 +1,83 @@
-"""``golfer preprocess``: placeholder until its issue lands (replaced by the owner of that issue)."""
+"""``golfer preprocess``: scenario files to a sharded, memory-mapped sample cache."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 
-HELP = "(not yet available)"
+HELP = "turn scenario files into a compact sample cache for training"
+DESCRIPTION = """\
+Build agent-centric samples (one per target agent) from WOMD-format scenario files and write
+them to a sharded cache: one shard per input file, fp16 point tokens, memory-mapped at
+training time. Rerunning the same command skips finished shards.
+
+The feature sizes come from --config (a YAML FeatureConfig mapping, or a training config's
+`features:` section) and --set overrides; training, prediction and this cache must agree.
+
+Examples:
+  golfer preprocess --data 'womd/training/*.tfrecord*' --out cache/train --workers 8 --all-agents
+  golfer preprocess --data 'womd/validation/*' --out cache/val --split validation
+  # Slurm array: each task takes every 16th file, all write into the same cache
+  golfer preprocess --data 'womd/training/*' --out cache/train \\
+      --num-shards 16 --shard-index $SLURM_ARRAY_TASK_ID
+"""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    del parser
+    parser.add_argument("--data", required=True, help="scenario TFRecord file, directory or glob")
+    parser.add_argument("--out", required=True, help="cache directory (created or resumed)")
+    parser.add_argument(
+        "--workers", type=int, default=min(8, os.cpu_count() or 1), help="processes (default: CPUs, at most 8)"
+    )
+    parser.add_argument("--num-shards", type=int, default=1, help="split the files between N machines")
+    parser.add_argument("--shard-index", type=int, default=0, help="this machine's share, 0..N-1")
+    parser.add_argument(
+        "--split",
+        choices=("training", "validation", "testing"),
+        default="training",
+        help="dataset split (recorded in the cache; testing has no futures)",
+    )
+    parser.add_argument(
+        "--all-agents",
+        action="store_true",
+        help="training: also every agent valid now with enough future, not only tracks_to_predict",
+    )
+    parser.add_argument("--config", help="YAML with the feature config (or a `features:` section)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="feature config override"
+    )
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    del args
-    raise NotImplementedError
+    from golfer.config import from_dict, load_yaml, merge_overrides
+    from golfer.data import FeatureConfig, preprocess
+
+    data: dict[str, object] = {}
+    if args.config:
+        loaded = load_yaml(args.config)
+        section = loaded.get("features", loaded)
+        if not isinstance(section, dict):
+            from golfer.errors import ConfigError
+
+            raise ConfigError(f"{args.config}: features must be a mapping")
+        data = section
+    config = from_dict(FeatureConfig, merge_overrides(data, args.set))
+    summary = preprocess(
+        args.data,
+        args.out,
+        config,
+        split=args.split,
+        all_agents=args.all_agents,
+        workers=args.workers,
+        num_shards=args.num_shards,
+        shard_index=args.shard_index,
+        progress=not args.no_progress,
+    )
+    if args.json:
+        print(json.dumps(summary.to_dict()))
+    else:
+        print(summary.format())
+    return 0

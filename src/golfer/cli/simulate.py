@@ -1,16 +1,76 @@
-"""``golfer simulate``: placeholder until its issue lands (replaced by the owner of that issue)."""
+"""``golfer simulate``: WOMD-format scenarios simulated with Eclipse SUMO."""
 
 from __future__ import annotations
 
 import argparse
 
-HELP = "(not yet available)"
+HELP = "simulate WOMD-format scenario TFRecords with Eclipse SUMO"
+DESCRIPTION = """\
+Simulate traffic with Eclipse SUMO and write it as WOMD Scenario TFRecords, readable by every
+golfer command (and by WOMD's own tools) exactly like the real dataset.
+
+Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes per direction;
+several speed limits; traffic lights, priority rules, stop signs and all-way stops; sidewalks,
+crossings, sometimes bike lanes) and simulated once with cars, trucks, buses, cyclists and
+pedestrians on random trips; many 9.1 s windows (91 steps at 10 Hz, current step 10) are cut
+from that run, each with its own self-driving car and up to 8 targets to predict.
+
+Output: DIR/<split>.tfrecord-00000-of-000NN, one shard per network, each written atomically.
+The same --seed, --split and --scenarios give identical files for any --workers.
+
+Requires the sim extra: pip install 'golfer[sim]'
+
+example:
+  golfer simulate --out data/sim --scenarios 1000 --workers 2
+  golfer simulate --out data/sim --scenarios 200 --split validation --seed 1
+"""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    del parser
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--scenarios", required=True, type=_positive_int, metavar="N", help="scenarios to write"
+    )
+    parser.add_argument(
+        "--split",
+        default="training",
+        choices=("training", "validation", "testing"),
+        help="training/validation keep 91 steps, testing only the 11 history steps "
+        "(default: %(default)s)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        metavar="W",
+        help="parallel SUMO processes (default: %(default)s)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    del args
-    raise NotImplementedError
+    from golfer.sim import simulate
+
+    summary = simulate(
+        args.out,
+        args.scenarios,
+        split=args.split,
+        seed=args.seed,
+        workers=args.workers,
+        progress=not args.no_progress,
+    )
+    print(summary.format())
+    for path in summary.paths:
+        print(path)
+    return 0

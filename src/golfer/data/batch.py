@@ -107,7 +107,7 @@ class Batch:
     scenario_id: tuple[str, ...]
 
     def __post_init__(self) -> None:
-        b, a, t, d = self.agent_tokens.shape
+        b, a, t, _d = self.agent_tokens.shape
         p, v = self.road_tokens.shape[1:3]
         expect: dict[str, tuple[int, ...]] = {
             "agent_tokens": (b, a, t, AGENT_POINT_DIM),

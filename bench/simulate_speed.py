@@ -1,0 +1,69 @@
+"""Speed of ``golfer simulate``: scenarios per second against a naive baseline, same run.
+
+Baseline: one fresh network and SUMO run per scenario (warm-up plus one 9.1 s window), which is
+what a straightforward generator does. golfer: one network and one long run per 50 windows.
+Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores.
+
+    python bench/simulate_speed.py            # 1,000 scenarios, 20 baseline scenarios
+    python bench/simulate_speed.py --quick    # 100 scenarios, 6 baseline scenarios
+
+The last line printed is one JSON object with the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from golfer.sim import runner, simulate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer scenarios (< 1 minute)")
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    n = 100 if args.quick else 1000
+    n_base = 6 if args.quick else 20
+    with tempfile.TemporaryDirectory(prefix="golfer-bench-sim-") as tmp:
+        out = Path(tmp)
+        start = time.perf_counter()
+        jobs = runner._plan(out / "base", n_base, "training", args.seed, windows_per_network=1)
+        (out / "base").mkdir()
+        done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
+        base_s = time.perf_counter() - start
+        summary = simulate(out / "golfer", n, seed=args.seed, workers=args.workers, progress=False)
+        size = sum(p.stat().st_size for p in summary.paths)
+    rate = summary.num_scenarios / summary.seconds
+    base_rate = done / base_s
+    print(summary.format())
+    figures = {
+        "bench": "simulate_speed",
+        "workers": args.workers,
+        "cpu_count": os.cpu_count(),
+        "scenarios": summary.num_scenarios,
+        "seconds": round(summary.seconds, 2),
+        "scenarios_per_s": round(rate, 2),
+        "projected_s_per_1000": round(1000.0 / rate, 1),
+        "target_s_per_1000": 120.0,
+        "baseline": "fresh network + SUMO run per scenario",
+        "baseline_scenarios": done,
+        "baseline_seconds": round(base_s, 2),
+        "baseline_scenarios_per_s": round(base_rate, 2),
+        "speedup": round(rate / base_rate, 1),
+        "mb_per_scenario": round(size / summary.num_scenarios / 1e6, 3),
+        "share_targets_turning": round(summary.targets_turning / max(summary.targets, 1), 3),
+        "share_targets_changing_lane": round(
+            summary.targets_changing_lane / max(summary.targets, 1), 3
+        ),
+    }
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()

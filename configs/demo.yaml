@@ -1,0 +1,59 @@
+# The demo experiment: the `small` model on 2 CPU cores, a few minutes of training.
+# Used by `golfer demo` (issue 8). Point it at data with overrides:
+#   golfer train --config configs/demo.yaml train.train_cache=CACHE train.val_data='VAL/*.tfrecord*' --out RUN
+# Same as the preset `demo` (golfer.train.experiment_preset("demo")).
+features:
+  max_agents: 16
+  agent_radius_m: 60.0
+  num_history_steps: 11
+  max_polylines: 64
+  points_per_polyline: 20
+  road_point_stride: 2
+  road_radius_m: 60.0
+  close_polygons: true
+  min_future_steps: 10
+model:
+  hidden_dim: 32
+  num_heads: 2
+  mlp_ratio: 2
+  agent_layers: 2
+  road_layers: 2
+  interaction_layers: 1
+  mix: max
+  extractor_match: concat
+  interaction_match: product
+  norm: layer
+  activation: relu
+  num_modes: 6
+  num_future_steps: 80
+  decoder_hidden_dim: 64
+  min_scale_m: 0.05
+  max_scale_m: 200.0
+  max_correlation: 0.99
+  goal_enabled: true
+  goal_mask_ratio: 0.85
+  goal_max_visible: 1
+  goal_join_agents_prob: 0.5
+train:
+  train_cache: ''
+  val_data: null
+  val_max_scenarios: 200
+  batch_size: 32
+  val_batch_size: 64
+  lr: 0.002
+  weight_decay: 0.01
+  betas:
+  - 0.9
+  - 0.999
+  warmup_steps: 50
+  schedule: cosine
+  min_lr_ratio: 0.01
+  max_steps: 600
+  epochs: null
+  grad_clip_norm: 1.0
+  amp: 'off'
+  seed: 0
+  num_workers: 1
+  checkpoint_every: 200
+  validate_every: 0
+  log_every: 20

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Regenerate golfer's protobuf modules (src/golfer/io/protos/*_pb2.py and .pyi) from the .proto
+# files next to them. Needs grpcio-tools (in the dev extra). The generated files are committed,
+# so users never need protoc.
+#
+# The runtime-version guard that protoc writes into each module is removed: it would demand a
+# protobuf runtime at least as new as this protoc, although the generated code only uses the
+# descriptor-pool/builder API that older runtimes have. tests/io/test_protos.py checks that the
+# modules import and round-trip on the installed runtime.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+py=${PYTHON:-.venv/bin/python}
+out=src/golfer/io/protos
+$py -m grpc_tools.protoc -I src --python_out=src --pyi_out=src \
+  "$out/map.proto" "$out/scenario.proto" "$out/motion_submission.proto" "$out/scenario_view.proto"
+$py - "$out" <<'PY'
+import re
+import sys
+from pathlib import Path
+
+for path in sorted(Path(sys.argv[1]).glob("*_pb2.py")):
+    text = path.read_text()
+    text = text.replace("from google.protobuf import runtime_version as _runtime_version\n", "")
+    text = re.sub(r"_runtime_version\.ValidateProtobufRuntimeVersion\([^)]*\)\n", "", text)
+    if "_runtime_version" in text:
+        raise SystemExit(f"{path}: runtime-version guard not removed; update gen_protos.sh")
+    path.write_text(text)
+PY
+echo "gen_protos: wrote $(ls $out/*_pb2.py | tr '\n' ' ')"

@@ -1,0 +1,43 @@
+"""Agent-centric features, the preprocessed cache, and data loading for the Golfer model."""
+
+from golfer.data.batch import Batch
+from golfer.data.cache import CacheMeta
+from golfer.data.collate import agent_context, collate, road_context
+from golfer.data.config import FeatureConfig, config_difference
+from golfer.data.features import RoadSegments, build_samples, road_segments, select_targets
+from golfer.data.loader import (
+    CacheDataset,
+    EpochSampler,
+    ScenarioSampleDataset,
+    make_loader,
+    set_epoch,
+)
+from golfer.data.online import iter_scenario_batches, iter_scenario_samples
+from golfer.data.preprocess import PreprocessSummary, preprocess
+from golfer.data.sample import NO_SIGNAL, Sample, SampleSet
+
+__all__ = [
+    "NO_SIGNAL",
+    "Batch",
+    "CacheDataset",
+    "CacheMeta",
+    "EpochSampler",
+    "FeatureConfig",
+    "PreprocessSummary",
+    "RoadSegments",
+    "Sample",
+    "SampleSet",
+    "ScenarioSampleDataset",
+    "agent_context",
+    "build_samples",
+    "collate",
+    "config_difference",
+    "iter_scenario_batches",
+    "iter_scenario_samples",
+    "make_loader",
+    "preprocess",
+    "road_context",
+    "road_segments",
+    "select_targets",
+    "set_epoch",
+]

@@ -1,0 +1,336 @@
+"""The preprocessed sample cache: sharded, compact, memory-mapped, atomically written.
+
+Layout of a cache directory::
+
+    CACHE/cache.json              format version, FeatureConfig, all_agents, split
+    CACHE/shards/NAME/shard.json  counts, skips, source file, and dtype/shape of each array
+    CACHE/shards/NAME/*.bin       raw little-endian arrays (np.memmap-able)
+
+A shard holds the samples of one input file, concatenated: per-sample arrays have N rows;
+agent arrays have one row per agent of all samples (``agent_offsets`` (N + 1,) says whose), road
+arrays one row per polyline segment (``road_offsets``). A shard is written into a temporary
+directory and renamed into place, so a shard directory with its ``shard.json`` is complete;
+a rerun skips it.
+
+Precision: point tokens are stored as fp16. Coordinates in the agent frame are bounded by the
+selection radii (``FeatureConfig`` checks <= 200 m; the defaults give |x| <= ~130 m), where fp16
+rounds to at most 6.3 cm (3.1 cm below 64 m, 1.6 cm below 32 m), below WOMD's 0.5 m map
+sampling; directions, sines and times round to < 1e-3. The regression target (the future) stays
+fp32 and the frame (origin, heading) float64.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from golfer.config import from_dict, to_dict
+from golfer.constants import NUM_FUTURE_STEPS
+from golfer.data.config import FeatureConfig, config_difference
+from golfer.data.sample import Sample
+from golfer.errors import DataError
+
+FORMAT_VERSION = 1
+CACHE_META = "cache.json"
+SHARD_META = "shard.json"
+SHARDS_DIR = "shards"
+
+# Arrays of a shard: name -> (dtype, row kind). Row kinds: per "sample", per "agent", per "road".
+_ARRAYS: dict[str, tuple[str, str]] = {
+    "agent_tokens": ("float16", "agent"),
+    "agent_token_mask": ("bool", "agent"),
+    "agent_types": ("int8", "agent"),
+    "agent_is_sdc": ("bool", "agent"),
+    "road_tokens": ("float16", "road"),
+    "road_point_count": ("int16", "road"),
+    "road_kinds": ("int8", "road"),
+    "road_types": ("int8", "road"),
+    "road_signal_states": ("int8", "road"),
+    "road_speed_limit_mps": ("float16", "road"),
+    "future_xy": ("float32", "sample"),
+    "future_mask": ("bool", "sample"),
+    "origin_xy": ("float64", "sample"),
+    "heading": ("float64", "sample"),
+    "track_id": ("int64", "sample"),
+    "object_type": ("int8", "sample"),
+    "scenario_index": ("int32", "sample"),
+    "agent_offsets": ("int64", "offsets"),
+    "road_offsets": ("int64", "offsets"),
+}
+
+
+@dataclass(frozen=True)
+class CacheMeta:
+    """What a cache was built with."""
+
+    feature_config: FeatureConfig
+    all_agents: bool
+    split: str
+    format_version: int = FORMAT_VERSION
+
+    def to_json(self) -> str:
+        return json.dumps(
+            {
+                "format_version": self.format_version,
+                "feature_config": to_dict(self.feature_config),
+                "all_agents": self.all_agents,
+                "split": self.split,
+            },
+            indent=2,
+        )
+
+    @classmethod
+    def read(cls, cache_dir: Path) -> CacheMeta:
+        path = cache_dir / CACHE_META
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise DataError(f"{cache_dir}: not a golfer cache (no {CACHE_META})") from None
+        except (OSError, ValueError) as exc:
+            raise DataError(f"{path}: cannot read cache metadata: {exc}") from None
+        version = data.get("format_version")
+        if version != FORMAT_VERSION:
+            raise DataError(
+                f"{path}: cache format version {version}, this golfer reads {FORMAT_VERSION}; "
+                "preprocess again"
+            )
+        return cls(
+            feature_config=from_dict(FeatureConfig, data["feature_config"]),
+            all_agents=bool(data["all_agents"]),
+            split=str(data["split"]),
+        )
+
+    def check_compatible(self, other: CacheMeta, where: Path) -> None:
+        """:class:`DataError` naming every difference between two caches' settings."""
+        diffs = config_difference(self.feature_config, other.feature_config)
+        if self.all_agents != other.all_agents:
+            diffs.append(f"all_agents: {self.all_agents} != {other.all_agents}")
+        if self.split != other.split:
+            diffs.append(f"split: {self.split} != {other.split}")
+        if diffs:
+            raise DataError(
+                f"{where}: cache was built with other feature settings (requested != cached): "
+                + "; ".join(diffs)
+            )
+
+
+def write_json_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def open_cache_for_writing(cache_dir: Path, meta: CacheMeta) -> None:
+    """Create ``cache_dir`` with ``meta``, or check that an existing cache matches it."""
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    (cache_dir / SHARDS_DIR).mkdir(exist_ok=True)
+    if (cache_dir / CACHE_META).exists():
+        meta.check_compatible(CacheMeta.read(cache_dir), cache_dir)
+        return
+    write_json_atomic(cache_dir / CACHE_META, meta.to_json())
+
+
+@dataclass
+class ShardStats:
+    """Counts of one written shard (also its ``shard.json``)."""
+
+    name: str
+    source: str
+    source_bytes: int
+    scenarios: int = 0
+    samples: int = 0
+    skipped: Counter[str] = field(default_factory=Counter)
+    seconds: float = 0.0
+    bytes_on_disk: int = 0
+
+
+class ShardWriter:
+    """Streams samples into a temporary shard directory; :meth:`commit` renames it into place.
+
+    Memory stays bounded: arrays are appended to their files as samples arrive.
+    """
+
+    def __init__(self, cache_dir: Path, name: str) -> None:
+        self.final = cache_dir / SHARDS_DIR / name
+        self.tmp = cache_dir / SHARDS_DIR / f".tmp-{name}-{os.getpid()}"
+        if self.tmp.exists():
+            shutil.rmtree(self.tmp)
+        self.tmp.mkdir(parents=True)
+        self._files = {k: open(self.tmp / f"{k}.bin", "wb") for k in _ARRAYS}
+        self._rows = dict.fromkeys(_ARRAYS, 0)
+        self._shapes: dict[str, tuple[int, ...]] = {}
+        self._agents = 0
+        self._roads = 0
+        self.scenario_ids: list[str] = []
+        self._write("agent_offsets", np.zeros(1, np.int64))
+        self._write("road_offsets", np.zeros(1, np.int64))
+
+    def _write(self, name: str, array: np.ndarray) -> None:
+        dtype = _ARRAYS[name][0]
+        a = np.ascontiguousarray(array, dtype=dtype)
+        tail = a.shape[1:]
+        if self._shapes.setdefault(name, tail) != tail:
+            raise DataError(
+                f"shard {self.final.name}: {name} rows of shape {tail} after {self._shapes[name]}"
+            )
+        self._files[name].write(a.tobytes())
+        self._rows[name] += a.shape[0]
+
+    def add(self, samples: list[Sample]) -> None:
+        """Append the samples of one scenario."""
+        if not samples:
+            return
+        self.scenario_ids.append(samples[0].scenario_id)
+        scenario_index = len(self.scenario_ids) - 1
+        for s in samples:
+            self._write("agent_tokens", s.agent_tokens)
+            self._write("agent_token_mask", s.agent_token_mask)
+            self._write("agent_types", s.agent_types)
+            self._write("agent_is_sdc", s.agent_is_sdc)
+            self._write("road_tokens", s.road_tokens)
+            self._write("road_point_count", s.road_token_mask.sum(axis=1))
+            self._write("road_kinds", s.road_kinds)
+            self._write("road_types", s.road_types)
+            self._write("road_signal_states", s.road_signal_states)
+            self._write("road_speed_limit_mps", s.road_speed_limit_mps)
+            self._write("future_xy", s.future_xy[None])
+            self._write("future_mask", s.future_mask[None])
+            self._write("origin_xy", s.origin_xy[None])
+            self._write("heading", np.array([s.heading]))
+            self._write("track_id", np.array([s.track_id]))
+            self._write("object_type", np.array([s.object_type]))
+            self._write("scenario_index", np.array([scenario_index]))
+            self._agents += s.num_agents
+            self._roads += s.num_polylines
+            self._write("agent_offsets", np.array([self._agents]))
+            self._write("road_offsets", np.array([self._roads]))
+
+    def abort(self) -> None:
+        for f in self._files.values():
+            f.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def commit(self, stats: ShardStats) -> ShardStats:
+        """Close the files, write ``shard.json`` and move the shard into place atomically."""
+        for f in self._files.values():
+            f.close()
+        arrays = {}
+        for name, (dtype, _) in _ARRAYS.items():
+            tail = self._shapes.get(name)
+            if tail is None:  # no sample: shapes from the config are not needed to read it back
+                tail = _empty_tail(name)
+            arrays[name] = {"dtype": dtype, "shape": [self._rows[name], *tail]}
+        stats.samples = self._rows["track_id"]
+        stats.bytes_on_disk = sum(p.stat().st_size for p in self.tmp.iterdir())
+        meta = {
+            "name": stats.name,
+            "source": stats.source,
+            "source_bytes": stats.source_bytes,
+            "scenarios": stats.scenarios,
+            "samples": stats.samples,
+            "skipped": dict(stats.skipped),
+            "seconds": stats.seconds,
+            "scenario_ids": self.scenario_ids,
+            "arrays": arrays,
+        }
+        text = json.dumps(meta)
+        stats.bytes_on_disk += len(text)
+        (self.tmp / SHARD_META).write_text(text)
+        if self.final.exists():  # a concurrent run finished the same shard first
+            shutil.rmtree(self.tmp)
+        else:
+            os.replace(self.tmp, self.final)
+        return stats
+
+
+def _empty_tail(name: str) -> tuple[int, ...]:
+    return {
+        "future_xy": (NUM_FUTURE_STEPS, 2),
+        "future_mask": (NUM_FUTURE_STEPS,),
+        "origin_xy": (2,),
+    }.get(name, ())
+
+
+def read_shard_meta(shard_dir: Path) -> dict[str, Any] | None:
+    """The shard's metadata, or ``None`` where the shard is not complete."""
+    try:
+        data: dict[str, Any] = json.loads((shard_dir / SHARD_META).read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{shard_dir / SHARD_META}: unreadable shard metadata: {exc}") from None
+    return data
+
+
+def finished_shards(cache_dir: Path) -> list[Path]:
+    """Complete shard directories of a cache, sorted by name."""
+    root = cache_dir / SHARDS_DIR
+    if not root.is_dir():
+        return []
+    return sorted(
+        p
+        for p in root.iterdir()
+        if p.is_dir() and not p.name.startswith(".") and (p / SHARD_META).exists()
+    )
+
+
+class ShardReader:
+    """Random access to one shard's samples through memory maps."""
+
+    def __init__(self, shard_dir: Path, points_per_polyline: int) -> None:
+        meta = read_shard_meta(shard_dir)
+        if meta is None:
+            raise DataError(f"{shard_dir}: incomplete shard (no {SHARD_META})")
+        self.path = shard_dir
+        self.num_samples = int(meta["samples"])
+        self.scenario_ids: list[str] = list(meta["scenario_ids"])
+        self._v = points_per_polyline
+        self._arrays: dict[str, np.ndarray] = {}
+        for name, spec in meta["arrays"].items():
+            shape = tuple(int(x) for x in spec["shape"])
+            path = shard_dir / f"{name}.bin"
+            expected = int(np.prod(shape)) * np.dtype(spec["dtype"]).itemsize
+            try:
+                size = path.stat().st_size
+            except FileNotFoundError:
+                raise DataError(f"{path}: missing shard array") from None
+            if size != expected:
+                raise DataError(f"{path}: {size} bytes, expected {expected} (truncated shard?)")
+            if expected == 0:
+                self._arrays[name] = np.zeros(shape, spec["dtype"])
+            else:
+                self._arrays[name] = np.memmap(path, dtype=spec["dtype"], mode="r", shape=shape)
+        self._agent_off = np.asarray(self._arrays["agent_offsets"])
+        self._road_off = np.asarray(self._arrays["road_offsets"])
+
+    def sample(self, i: int) -> Sample:
+        arr = self._arrays
+        a0, a1 = int(self._agent_off[i]), int(self._agent_off[i + 1])
+        r0, r1 = int(self._road_off[i]), int(self._road_off[i + 1])
+        counts = np.asarray(arr["road_point_count"][r0:r1])
+        return Sample(
+            agent_tokens=np.asarray(arr["agent_tokens"][a0:a1], np.float32),
+            agent_token_mask=np.array(arr["agent_token_mask"][a0:a1]),
+            agent_types=np.array(arr["agent_types"][a0:a1]),
+            agent_is_sdc=np.array(arr["agent_is_sdc"][a0:a1]),
+            road_tokens=np.asarray(arr["road_tokens"][r0:r1], np.float32),
+            road_token_mask=np.arange(self._v)[None] < counts[:, None],
+            road_kinds=np.array(arr["road_kinds"][r0:r1]),
+            road_types=np.array(arr["road_types"][r0:r1]),
+            road_signal_states=np.array(arr["road_signal_states"][r0:r1]),
+            road_speed_limit_mps=np.asarray(arr["road_speed_limit_mps"][r0:r1], np.float32),
+            future_xy=np.array(arr["future_xy"][i]),
+            future_mask=np.array(arr["future_mask"][i]),
+            origin_xy=np.array(arr["origin_xy"][i]),
+            heading=float(arr["heading"][i]),
+            scenario_id=self.scenario_ids[int(arr["scenario_index"][i])],
+            track_id=int(arr["track_id"][i]),
+            object_type=int(arr["object_type"][i]),
+        )

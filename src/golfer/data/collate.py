@@ -1,0 +1,164 @@
+"""Samples to a padded :class:`~golfer.data.batch.Batch`, expanding context codes to one-hots.
+
+Legend: B batch, A agent slots, P polyline slots, V points, T steps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from golfer.constants import NUM_FUTURE_STEPS, MapFeatureKind
+from golfer.data.batch import (
+    AGENT_CONTEXT_DIM,
+    AGENT_CTX_IS_SDC,
+    AGENT_CTX_IS_TARGET,
+    AGENT_CTX_TYPE,
+    AGENT_POINT_DIM,
+    ROAD_CONTEXT_DIM,
+    ROAD_CTX_EDGE_TYPE,
+    ROAD_CTX_HAS_SIGNAL,
+    ROAD_CTX_KIND,
+    ROAD_CTX_LANE_TYPE,
+    ROAD_CTX_LINE_TYPE,
+    ROAD_CTX_SIGNAL,
+    ROAD_CTX_SPEED_LIMIT,
+    ROAD_POINT_DIM,
+    Batch,
+)
+from golfer.data.sample import NO_SIGNAL, Sample
+from golfer.errors import DataError
+
+SPEED_LIMIT_SCALE_MPS = 30.0
+"""Speed limits enter the road context divided by this."""
+
+
+def agent_context(types: np.ndarray, is_sdc: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(..., A, AGENT_CONTEXT_DIM) float32 context from (..., A) type codes and flags.
+
+    Slot 0 is the target; unused slots (``mask`` false) are zeros.
+    """
+    out = np.zeros((*types.shape, AGENT_CONTEXT_DIM), np.float32)
+    type_dim = AGENT_CTX_TYPE.stop - AGENT_CTX_TYPE.start
+    out[..., AGENT_CTX_TYPE] = np.eye(type_dim, dtype=np.float32)[np.clip(types, 0, type_dim - 1)]
+    out[..., 0, AGENT_CTX_IS_TARGET] = 1.0
+    out[..., AGENT_CTX_IS_SDC] = is_sdc
+    out[~mask] = 0.0
+    return out
+
+
+def _one_hot_where(out: np.ndarray, block: slice, codes: np.ndarray, where: np.ndarray) -> None:
+    dim = block.stop - block.start
+    hot = np.eye(dim, dtype=np.float32)[np.clip(codes, 0, dim - 1)]
+    out[..., block] = np.where(where[..., None], hot, 0.0)
+
+
+def road_context(
+    kinds: np.ndarray,
+    types: np.ndarray,
+    signal_states: np.ndarray,
+    speed_limit_mps: np.ndarray,
+    mask: np.ndarray,
+) -> np.ndarray:
+    """(..., P, ROAD_CONTEXT_DIM) float32 context from (..., P) codes; zeros where ``mask`` is false."""
+    out = np.zeros((*kinds.shape, ROAD_CONTEXT_DIM), np.float32)
+    kinds = kinds.astype(np.int64)
+    types = types.astype(np.int64)
+    _one_hot_where(out, ROAD_CTX_KIND, kinds, np.ones_like(mask))
+    _one_hot_where(out, ROAD_CTX_LANE_TYPE, types, kinds == MapFeatureKind.LANE)
+    _one_hot_where(out, ROAD_CTX_LINE_TYPE, types, kinds == MapFeatureKind.ROAD_LINE)
+    _one_hot_where(out, ROAD_CTX_EDGE_TYPE, types, kinds == MapFeatureKind.ROAD_EDGE)
+    has_signal = signal_states != NO_SIGNAL
+    _one_hot_where(out, ROAD_CTX_SIGNAL, signal_states.astype(np.int64), has_signal)
+    out[..., ROAD_CTX_HAS_SIGNAL] = has_signal
+    out[..., ROAD_CTX_SPEED_LIMIT] = speed_limit_mps / SPEED_LIMIT_SCALE_MPS
+    out[~mask] = 0.0
+    return out
+
+
+def collate(
+    samples: Sequence[Sample],
+    *,
+    num_agents: int | None = None,
+    num_polylines: int | None = None,
+) -> Batch:
+    """Pad ``samples`` into a :class:`Batch`.
+
+    Agents and polylines are padded to the batch maximum (at least one polyline slot, so an
+    all-empty roadgraph still gives a well-formed batch), or to ``num_agents`` /
+    ``num_polylines`` when given (fixed shapes, e.g. for compiled models); samples with more
+    are an error.
+    """
+    if not samples:
+        raise DataError("collate: no samples")
+    b = len(samples)
+    t = samples[0].agent_token_mask.shape[1]
+    v = samples[0].road_token_mask.shape[1]
+    a_max = max(s.num_agents for s in samples)
+    p_max = max(1, max(s.num_polylines for s in samples))
+    a_n = a_max if num_agents is None else num_agents
+    p_n = p_max if num_polylines is None else num_polylines
+    if a_n < a_max or p_n < p_max:
+        raise DataError(
+            f"collate: samples need {a_max} agents and {p_max} polylines, "
+            f"fixed sizes are {a_n} and {p_n}"
+        )
+    agent_tokens = np.zeros((b, a_n, t, AGENT_POINT_DIM), np.float32)
+    agent_token_mask = np.zeros((b, a_n, t), bool)
+    agent_types = np.zeros((b, a_n), np.int8)
+    agent_is_sdc = np.zeros((b, a_n), bool)
+    agent_mask = np.zeros((b, a_n), bool)
+    road_tokens = np.zeros((b, p_n, v, ROAD_POINT_DIM), np.float32)
+    road_token_mask = np.zeros((b, p_n, v), bool)
+    road_kinds = np.zeros((b, p_n), np.int8)
+    road_types = np.zeros((b, p_n), np.int8)
+    road_signals = np.full((b, p_n), NO_SIGNAL, np.int8)
+    road_speed = np.zeros((b, p_n), np.float32)
+    road_mask = np.zeros((b, p_n), bool)
+    future_xy = np.zeros((b, NUM_FUTURE_STEPS, 2), np.float32)
+    future_mask = np.zeros((b, NUM_FUTURE_STEPS), bool)
+    origin = np.zeros((b, 2), np.float64)
+    heading = np.zeros(b, np.float64)
+    track_id = np.zeros(b, np.int64)
+    object_type = np.zeros(b, np.int64)
+    for i, s in enumerate(samples):  # per sample: slice copies only
+        a, p = s.num_agents, s.num_polylines
+        agent_tokens[i, :a] = s.agent_tokens
+        agent_token_mask[i, :a] = s.agent_token_mask
+        agent_types[i, :a] = s.agent_types
+        agent_is_sdc[i, :a] = s.agent_is_sdc
+        agent_mask[i, :a] = True
+        road_tokens[i, :p] = s.road_tokens
+        road_token_mask[i, :p] = s.road_token_mask
+        road_kinds[i, :p] = s.road_kinds
+        road_types[i, :p] = s.road_types
+        road_signals[i, :p] = s.road_signal_states
+        road_speed[i, :p] = s.road_speed_limit_mps
+        road_mask[i, :p] = True
+        future_xy[i] = s.future_xy
+        future_mask[i] = s.future_mask
+        origin[i] = s.origin_xy
+        heading[i] = s.heading
+        track_id[i] = s.track_id
+        object_type[i] = s.object_type
+    return Batch(
+        agent_tokens=torch.from_numpy(agent_tokens),
+        agent_token_mask=torch.from_numpy(agent_token_mask),
+        agent_context=torch.from_numpy(agent_context(agent_types, agent_is_sdc, agent_mask)),
+        agent_mask=torch.from_numpy(agent_mask),
+        road_tokens=torch.from_numpy(road_tokens),
+        road_token_mask=torch.from_numpy(road_token_mask),
+        road_context=torch.from_numpy(
+            road_context(road_kinds, road_types, road_signals, road_speed, road_mask)
+        ),
+        road_mask=torch.from_numpy(road_mask),
+        target_future_xy=torch.from_numpy(future_xy),
+        target_future_mask=torch.from_numpy(future_mask),
+        origin_xy=torch.from_numpy(origin),
+        heading=torch.from_numpy(heading),
+        track_id=torch.from_numpy(track_id),
+        object_type=torch.from_numpy(object_type),
+        scenario_id=tuple(s.scenario_id for s in samples),
+    )

@@ -1,0 +1,72 @@
+"""The feature configuration: every size and radius of the agent-centric samples, in one place.
+
+A cache stores the :class:`FeatureConfig` it was built with; a model trained on a cache is only
+valid for inputs built with the same configuration, so loading a cache with another one is an
+error (:func:`config_difference` names the fields that differ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+from golfer.config import check
+from golfer.constants import NUM_HISTORY_STEPS
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Sizes of the agent-centric representation.
+
+    Attributes:
+        max_agents: agent slots per sample (the target at index 0 and the SDC always included).
+        agent_radius_m: agents farther than this from the target (at their last valid history
+            state) are left out; the target and the SDC are always kept.
+        num_history_steps: history steps per agent, the current one included (11 in WOMD).
+        max_polylines: road polyline segments per sample, the nearest ones.
+        points_per_polyline: points per segment; longer map polylines are cut into segments.
+        road_point_stride: keep every n-th point of lanes, road lines and edges (WOMD points are ~0.5 m apart, so 2 gives
+            ~1 m spacing); the last point of each feature is always kept.
+        road_radius_m: segments whose nearest point is farther than this from the target are left
+            out. Together with ``agent_radius_m`` this bounds the coordinates stored in fp16.
+        close_polygons: repeat the first point of crosswalks, speed bumps and driveways at
+            their end, so their closing edge is a token too.
+        min_future_steps: with ``all_agents`` (training), an agent valid at the current step is a
+            target only if at least this many of its future states are valid.
+    """
+
+    max_agents: int = 64
+    agent_radius_m: float = 100.0
+    num_history_steps: int = NUM_HISTORY_STEPS
+    max_polylines: int = 256
+    points_per_polyline: int = 20
+    road_point_stride: int = 2
+    road_radius_m: float = 100.0
+    close_polygons: bool = True
+    min_future_steps: int = 10
+
+    def __post_init__(self) -> None:
+        check(self.max_agents >= 2, "max_agents must be >= 2 (the target and the SDC)")
+        check(self.agent_radius_m > 0, "agent_radius_m must be > 0")
+        check(self.num_history_steps >= 1, "num_history_steps must be >= 1")
+        check(self.max_polylines >= 1, "max_polylines must be >= 1")
+        check(self.points_per_polyline >= 2, "points_per_polyline must be >= 2")
+        check(self.road_point_stride >= 1, "road_point_stride must be >= 1")
+        check(self.road_radius_m > 0, "road_radius_m must be > 0")
+        check(self.min_future_steps >= 1, "min_future_steps must be >= 1")
+        # Bounds of coordinates in the agent frame must stay where fp16 keeps ~6 cm.
+        check(
+            max(self.agent_radius_m, self.road_radius_m) <= 200.0,
+            "agent_radius_m and road_radius_m must be <= 200 (the cache stores fp16 positions)",
+        )
+
+
+def config_difference(expected: FeatureConfig, actual: FeatureConfig) -> list[str]:
+    """``"name: expected != actual"`` for each field that differs (empty when equal)."""
+    out = []
+    for f in fields(FeatureConfig):
+        a: Any = getattr(expected, f.name)
+        b: Any = getattr(actual, f.name)
+        if a != b:
+            out.append(f"{f.name}: {a!r} != {b!r}")
+    return out

@@ -1,0 +1,669 @@
+"""Conversion between the ``Scenario`` protobuf and golfer's typed :class:`~golfer.scenario.Scenario`.
+
+Both directions run per track and per map feature in Python (protobuf messages give no bulk
+access), but never per point or per state: repeated sub-messages are gathered with one list
+comprehension each and turned into arrays at once; writing encodes whole point and state blocks
+with numpy and hands them to protobuf as bytes.
+
+Invalid states keep the values stored in the file (WOMD has zeros or stale values there), and
+headings are kept as stored, so a read -> write -> read round trip gives equal arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from itertools import chain
+from operator import attrgetter
+from typing import Any
+
+import numpy as np
+from google.protobuf.message import DecodeError
+
+from golfer.constants import MapFeatureKind
+from golfer.errors import DataError
+from golfer.io.protos import map_pb2, scenario_pb2
+from golfer.io.protos import scenario_view_pb2 as view_pb2
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+
+# Oneof member name of each MapFeatureKind, in kind order.
+_KIND_FIELDS = (
+    "lane",
+    "road_line",
+    "road_edge",
+    "stop_sign",
+    "crosswalk",
+    "speed_bump",
+    "driveway",
+)
+_KIND_OF_FIELD = {name: MapFeatureKind(i) for i, name in enumerate(_KIND_FIELDS)}
+
+_STATE_FIELDS = (
+    "center_x",
+    "center_y",
+    "center_z",
+    "length",
+    "width",
+    "height",
+    "heading",
+    "velocity_x",
+    "velocity_y",
+    "valid",
+)
+_get_state = attrgetter(*_STATE_FIELDS)
+_get_xyz = attrgetter("x", "y", "z")
+_get_boundary = attrgetter(
+    "lane_start_index", "lane_end_index", "boundary_feature_id", "boundary_type"
+)
+_get_neighbor = attrgetter(
+    "feature_id", "self_start_index", "self_end_index", "neighbor_start_index", "neighbor_end_index"
+)
+_get_lane_state = attrgetter("lane", "state")
+
+
+# --- wire layouts decoded (and encoded) in bulk with numpy ------------------------------------
+#
+# A tag byte is (field number << 3 | wire type); wire type 0 varint, 1 fixed64, 5 fixed32.
+# A message whose length and tag bytes match a layout is exactly that layout, so it can be read
+# as a numpy record; anything else (other field order, missing fields) goes through protobuf.
+
+
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """A message whose fields are all present once, in a fixed order, each with a one-byte tag.
+
+    Attributes:
+        dtype: numpy record of the encoded message (``tag_<name>`` byte, then the value).
+        tags: tag byte of each field by ``tag_<name>``.
+        tag_offsets, tag_values: (F,) byte offset and value of every tag.
+        varint_offsets: byte offsets of the one-byte varint values (bools).
+    """
+
+    dtype: np.dtype
+    tags: dict[str, int]
+    tag_offsets: np.ndarray
+    tag_values: np.ndarray
+    varint_offsets: np.ndarray
+
+
+def _layout(fields: tuple[tuple[int, str, str], ...]) -> _Layout:
+    """The layout of a message holding ``(number, name, numpy type)`` fields in that order."""
+    wire = {"<f8": 1, "<f4": 5, "u1": 0}
+    parts: list[tuple[str, str]] = []
+    tags: dict[str, int] = {}
+    for number, name, kind in fields:
+        parts.append((f"tag_{name}", "u1"))
+        parts.append((name, kind))
+        tags[f"tag_{name}"] = (number << 3) | wire[kind]
+    dtype = np.dtype(parts)
+    offsets: dict[str, tuple[Any, ...]] = dict(dtype.fields or {})
+    return _Layout(
+        dtype=dtype,
+        tags=tags,
+        tag_offsets=np.array([offsets[t][1] for t in tags], np.int64),
+        tag_values=np.array(list(tags.values()), np.uint8),
+        varint_offsets=np.array(
+            [offsets[name][1] for _, name, kind in fields if kind == "u1"], np.int64
+        ),
+    )
+
+
+_STATE_TYPES = {
+    "center_x": "<f8",
+    "center_y": "<f8",
+    "center_z": "<f8",
+    "length": "<f4",
+    "width": "<f4",
+    "height": "<f4",
+    "heading": "<f4",
+    "velocity_x": "<f4",
+    "velocity_y": "<f4",
+    "valid": "u1",
+}
+_STATE_NUMBERS = {name: number for number, name in enumerate(_STATE_FIELDS, start=2)}
+_STATE_FULL_FIELDS = tuple((_STATE_NUMBERS[n], n, _STATE_TYPES[n]) for n in _STATE_FIELDS)
+# WOMD stores most invalid states with only center_z and valid set.
+_STATE_SHORT_FIELDS = ((4, "center_z", "<f8"), (11, "valid", "u1"))
+_POINT_FIELDS = ((1, "x", "<f8"), (2, "y", "<f8"), (3, "z", "<f8"))
+# What golfer writes: fields in number order, as protobuf serializes them.
+_STATE_FULL = _layout(_STATE_FULL_FIELDS)
+_STATE_SHORT = _layout(_STATE_SHORT_FIELDS)
+_POINT_FULL = _layout(_POINT_FIELDS)
+# What is read fast: number order and its reverse (some WOMD releases write fields backwards).
+_STATE_READ = (_STATE_FULL, _layout(_STATE_FULL_FIELDS[::-1]))
+_STATE_SHORT_READ = (_STATE_SHORT, _layout(_STATE_SHORT_FIELDS[::-1]))
+_POINT_READ = (_POINT_FULL, _layout(_POINT_FIELDS[::-1]))
+
+
+def _match(
+    buf: np.ndarray, lengths: np.ndarray, layouts: Sequence[_Layout]
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Messages of ``buf`` (concatenated, ``lengths`` bytes each) stored exactly in a layout.
+
+    ``layouts`` share one size. Yields, per layout, ``(mask, records)``: (M,) bool which
+    messages match it, and their (mask.sum(),) structured records in order.
+    """
+    size = layouts[0].dtype.itemsize
+    candidate = lengths == size
+    if candidate.all():
+        rows = buf.reshape(-1, size)
+    else:
+        rows = buf[np.repeat(candidate, lengths)].reshape(-1, size)
+    free = np.ones(rows.shape[0], np.bool_)
+    for layout in layouts:
+        ok = free & (rows[:, layout.tag_offsets] == layout.tag_values).all(axis=1)
+        if layout.varint_offsets.size:
+            ok &= (rows[:, layout.varint_offsets] < 0x80).all(axis=1)
+        free &= ~ok
+        mask = candidate.copy()
+        mask[candidate] = ok
+        matched = rows if ok.all() else rows[ok]
+        yield mask, np.ascontiguousarray(matched).view(layout.dtype).reshape(-1)
+
+
+def _concat(messages: list[bytes]) -> tuple[np.ndarray, np.ndarray]:
+    """(bytes as uint8, (M,) int64 lengths) of a list of encoded messages."""
+    lengths = np.fromiter(map(len, messages), np.int64, len(messages))
+    return np.frombuffer(b"".join(messages), np.uint8), lengths
+
+
+def _decode_error(what: str) -> DataError:
+    return DataError(f"not a Scenario record (a {what} is corrupt)")
+
+
+def _decode_states(messages: list[bytes]) -> dict[str, np.ndarray]:
+    """Encoded ObjectStates -> one (M,) array per field (zeros where a field is unset)."""
+    m = len(messages)
+    out = {
+        name: np.zeros(m, np.float64 if kind == "<f8" else np.float32)
+        for name, kind in _STATE_TYPES.items()
+        if name != "valid"
+    }
+    valid = np.zeros(m, np.bool_)
+    buf, lengths = _concat(messages)
+    done = np.zeros(m, np.bool_)
+    for hit, rec in _match(buf, lengths, _STATE_READ):
+        for name in out:
+            out[name][hit] = rec[name]
+        valid[hit] = rec["valid"] != 0
+        done |= hit
+    for hit, rec in _match(buf, lengths, _STATE_SHORT_READ):
+        out["center_z"][hit] = rec["center_z"]
+        valid[hit] = rec["valid"] != 0
+        done |= hit
+    for i in np.flatnonzero(~done).tolist():
+        try:
+            state = scenario_pb2.ObjectState.FromString(messages[i])
+        except DecodeError:
+            raise _decode_error("track state") from None
+        for name, value in zip(_STATE_FIELDS, _get_state(state)):
+            if name == "valid":
+                valid[i] = value
+            else:
+                out[name][i] = value
+    return {**out, "valid": valid}
+
+
+def _decode_points(messages: list[bytes]) -> np.ndarray:
+    """Encoded MapPoints -> (M, 3) float64."""
+    xyz = np.zeros((len(messages), 3), np.float64)
+    buf, lengths = _concat(messages)
+    done = np.zeros(len(messages), np.bool_)
+    for hit, rec in _match(buf, lengths, _POINT_READ):
+        xyz[hit, 0] = rec["x"]
+        xyz[hit, 1] = rec["y"]
+        xyz[hit, 2] = rec["z"]
+        done |= hit
+    for i in np.flatnonzero(~done).tolist():
+        try:
+            xyz[i] = _get_xyz(map_pb2.MapPoint.FromString(messages[i]))
+        except DecodeError:
+            raise _decode_error("map point") from None
+    return xyz
+
+
+# --- proto -> Scenario ----------------------------------------------------------------------
+
+
+def _tracks_from_view(tracks: Sequence[view_pb2.TrackView], num_steps: int) -> Tracks:
+    a = len(tracks)
+    for i, tr in enumerate(tracks):
+        if len(tr.states) != num_steps:
+            raise DataError(
+                f"track {i} (id {tr.id}) has {len(tr.states)} states, "
+                f"but the scenario has {num_steps} timestamps"
+            )
+    cols = _decode_states([s for tr in tracks for s in tr.states])
+
+    def col(name: str) -> np.ndarray:
+        return cols[name].reshape(a, num_steps)
+
+    return Tracks(
+        ids=np.array([tr.id for tr in tracks], dtype=np.int64),
+        object_types=np.array([tr.object_type for tr in tracks], dtype=np.int8),
+        x=col("center_x"),
+        y=col("center_y"),
+        z=col("center_z"),
+        length=col("length"),
+        width=col("width"),
+        height=col("height"),
+        heading=col("heading"),
+        velocity_x=col("velocity_x"),
+        velocity_y=col("velocity_y"),
+        valid=col("valid"),
+    )
+
+
+def _offsets(counts: list[int]) -> np.ndarray:
+    out = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=out[1:])
+    return out
+
+
+def _rows(rows: list[tuple[int, ...]], width: int) -> np.ndarray:
+    if not rows:
+        return np.zeros((0, width), np.int64)
+    return np.array(rows, dtype=np.int64).reshape(-1, width)
+
+
+def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
+    ids: list[int] = []
+    kinds: list[int] = []
+    types: list[int] = []
+    point_counts: list[int] = []
+    point_blocks: list[Sequence[bytes]] = []
+    speed: list[float] = []
+    interp: list[bool] = []
+    entry_counts: list[int] = []
+    entry: list[int] = []
+    exit_counts: list[int] = []
+    exit_: list[int] = []
+    stop_counts: list[int] = []
+    stop: list[int] = []
+    lb_counts: list[int] = []
+    lb: list[tuple[int, ...]] = []
+    rb_counts: list[int] = []
+    rb: list[tuple[int, ...]] = []
+    ln_counts: list[int] = []
+    ln: list[tuple[int, ...]] = []
+    rn_counts: list[int] = []
+    rn: list[tuple[int, ...]] = []
+    # Boundaries of neighbours: those of all left neighbours first, then right (MapFeatures).
+    lnb_counts: list[int] = []
+    lnb: list[tuple[int, ...]] = []
+    rnb_counts: list[int] = []
+    rnb: list[tuple[int, ...]] = []
+    no_points: tuple[bytes, ...] = ()
+
+    for feat in features:
+        which = feat.WhichOneof("feature_data")
+        if which is None:
+            # A feature without data carries nothing golfer can use; WOMD has none.
+            continue
+        kind = _KIND_OF_FIELD[which]
+        ids.append(feat.id)
+        kinds.append(kind)
+        n_entry = n_exit = n_stop = n_lb = n_rb = n_ln = n_rn = 0
+        pts: Sequence[bytes] = no_points
+        if kind == MapFeatureKind.LANE:
+            lane = feat.lane
+            pts = lane.polyline
+            types.append(lane.type)
+            speed.append(lane.speed_limit_mph)
+            interp.append(lane.interpolating)
+            # Each container is fetched once: every access builds a new wrapper object.
+            values = lane.entry_lanes
+            if n_entry := len(values):
+                entry.extend(values)
+            values = lane.exit_lanes
+            if n_exit := len(values):
+                exit_.extend(values)
+            segments = lane.left_boundaries
+            if n_lb := len(segments):
+                lb.extend(map(_get_boundary, segments))
+            segments = lane.right_boundaries
+            if n_rb := len(segments):
+                rb.extend(map(_get_boundary, segments))
+            neighbors = lane.left_neighbors
+            if n_ln := len(neighbors):
+                for nb in neighbors:
+                    ln.append(_get_neighbor(nb))
+                    segments = nb.boundaries
+                    lnb.extend(map(_get_boundary, segments))
+                    lnb_counts.append(len(segments))
+            neighbors = lane.right_neighbors
+            if n_rn := len(neighbors):
+                for nb in neighbors:
+                    rn.append(_get_neighbor(nb))
+                    segments = nb.boundaries
+                    rnb.extend(map(_get_boundary, segments))
+                    rnb_counts.append(len(segments))
+        else:
+            speed.append(0.0)
+            interp.append(False)
+            if kind == MapFeatureKind.ROAD_LINE:
+                pts = feat.road_line.polyline
+                types.append(feat.road_line.type)
+            elif kind == MapFeatureKind.ROAD_EDGE:
+                pts = feat.road_edge.polyline
+                types.append(feat.road_edge.type)
+            elif kind == MapFeatureKind.STOP_SIGN:
+                sign = feat.stop_sign
+                types.append(0)
+                pts = (sign.position,)
+                if sign.lane:
+                    stop.extend(sign.lane)
+                    n_stop = len(sign.lane)
+            else:
+                pts = getattr(feat, which).polygon
+                types.append(0)
+        point_counts.append(len(pts))
+        point_blocks.append(pts)
+        entry_counts.append(n_entry)
+        exit_counts.append(n_exit)
+        stop_counts.append(n_stop)
+        lb_counts.append(n_lb)
+        rb_counts.append(n_rb)
+        ln_counts.append(n_ln)
+        rn_counts.append(n_rn)
+
+    return MapFeatures(
+        ids=np.array(ids, dtype=np.int64),
+        kinds=np.array(kinds, dtype=np.int8),
+        types=np.array(types, dtype=np.int8),
+        point_offsets=_offsets(point_counts),
+        points_xyz=_decode_points(list(chain.from_iterable(point_blocks))),
+        speed_limit_mph=np.array(speed, dtype=np.float32),
+        interpolating=np.array(interp, dtype=np.bool_),
+        entry_offsets=_offsets(entry_counts),
+        entry_lane_ids=np.array(entry, dtype=np.int64),
+        exit_offsets=_offsets(exit_counts),
+        exit_lane_ids=np.array(exit_, dtype=np.int64),
+        stop_sign_offsets=_offsets(stop_counts),
+        stop_sign_lane_ids=np.array(stop, dtype=np.int64),
+        left_boundary_offsets=_offsets(lb_counts),
+        left_boundaries=_rows(lb, 4),
+        right_boundary_offsets=_offsets(rb_counts),
+        right_boundaries=_rows(rb, 4),
+        left_neighbor_offsets=_offsets(ln_counts),
+        left_neighbors=_rows(ln, 5),
+        right_neighbor_offsets=_offsets(rn_counts),
+        right_neighbors=_rows(rn, 5),
+        neighbor_boundary_offsets=_offsets(lnb_counts + rnb_counts),
+        neighbor_boundaries=_rows(lnb + rnb, 4),
+    )
+
+
+def _signals_from_proto(steps: Sequence[scenario_pb2.DynamicMapState]) -> TrafficSignals:
+    t = len(steps)
+    counts = [len(step.lane_states) for step in steps]
+    s = max(counts, default=0)
+    lane_ids = np.zeros((t, s), np.int64)
+    kinds = np.zeros((t, s), np.int8)
+    stop_xyz = np.zeros((t, s, 3), np.float64)
+    valid = np.arange(s)[None, :] < np.asarray(counts, np.int64).reshape(t, 1)
+    if sum(counts):
+        flat = [ls for step in steps for ls in step.lane_states]
+        ids_states = np.array([_get_lane_state(ls) for ls in flat], dtype=np.int64)
+        lane_ids[valid] = ids_states[:, 0]
+        kinds[valid] = ids_states[:, 1]
+        stop_xyz[valid] = np.array([_get_xyz(ls.stop_point) for ls in flat], dtype=np.float64)
+    return TrafficSignals(lane_ids=lane_ids, states=kinds, stop_points_xyz=stop_xyz, valid=valid)
+
+
+def _scenario_from_view(msg: view_pb2.ScenarioView) -> Scenario:
+    timestamps = np.array(msg.timestamps_seconds, dtype=np.float64)
+    required = msg.tracks_to_predict
+    return Scenario(
+        scenario_id=msg.scenario_id,
+        timestamps_seconds=timestamps,
+        current_time_index=msg.current_time_index,
+        sdc_track_index=msg.sdc_track_index,
+        tracks=_tracks_from_view(msg.tracks, len(timestamps)),
+        tracks_to_predict=np.array([r.track_index for r in required], dtype=np.int64),
+        tracks_to_predict_difficulty=np.array([r.difficulty for r in required], dtype=np.int8),
+        objects_of_interest=np.array(msg.objects_of_interest, dtype=np.int64),
+        map=_map_from_view(msg.map_features),
+        signals=_signals_from_proto(msg.dynamic_map_states),
+    )
+
+
+def _parse_view(data: bytes) -> view_pb2.ScenarioView:
+    msg = view_pb2.ScenarioView()
+    try:
+        msg.ParseFromString(data)
+    except DecodeError:
+        raise DataError("not a Scenario record (its wire format is corrupt)") from None
+    return msg
+
+
+def scenario_from_proto(msg: scenario_pb2.Scenario) -> Scenario:
+    """The typed scenario of a ``Scenario`` message.
+
+    Raises:
+        DataError: the message is inconsistent (e.g. a track whose state count differs from the
+            number of timestamps, a ``tracks_to_predict`` index outside the tracks).
+    """
+    # Re-reading the bytes through the view is cheaper than touching every state from Python.
+    return _scenario_from_view(_parse_view(msg.SerializeToString()))
+
+
+def parse_scenario(data: bytes) -> Scenario:
+    """The typed scenario of one serialized ``Scenario`` record.
+
+    Raises:
+        DataError: the bytes are not a (consistent) ``Scenario``; the caller adds the file and
+            record (see :func:`golfer.io.read_scenarios`).
+    """
+    msg = _parse_view(data)
+    if not msg.HasField("scenario_id") and not msg.timestamps_seconds:
+        raise DataError("not a Scenario record: no scenario_id and no timestamps")
+    return _scenario_from_view(msg)
+
+
+# --- Scenario -> proto ----------------------------------------------------------------------
+
+
+def _framed(number: int, layout: _Layout) -> np.dtype:
+    """dtype of one entry of a repeated message field ``number`` stored in ``layout``."""
+    dtype = layout.dtype
+    assert dtype.itemsize < 0x80  # the length fits in one varint byte
+    return np.dtype([("tag", "u1"), ("len", "u1"), ("m", dtype)])
+
+
+def _fill(records: np.ndarray, number: int, layout: _Layout) -> None:
+    records["tag"] = (number << 3) | 2
+    records["len"] = layout.dtype.itemsize
+    for name, tag in layout.tags.items():
+        records["m"][name] = tag
+
+
+def _encode_points(number: int, xyz: np.ndarray) -> bytes:
+    """``xyz`` (V, 3) as the wire bytes of V entries of the repeated MapPoint field ``number``."""
+    block = np.empty(xyz.shape[0], dtype=_framed(number, _POINT_FULL))
+    _fill(block, number, _POINT_FULL)
+    block["m"]["x"] = xyz[:, 0]
+    block["m"]["y"] = xyz[:, 1]
+    block["m"]["z"] = xyz[:, 2]
+    return block.tobytes()
+
+
+def _short_state_bytes() -> np.ndarray:
+    """(bytes of a framed full state,) bool: which of them a short (center_z, valid) state keeps."""
+    dtype = _framed(3, _STATE_FULL)
+    keep = np.zeros(dtype.itemsize, np.bool_)
+    keep[:2] = True
+    base = dtype.fields["m"][1] if dtype.fields else 2
+    full = _STATE_FULL.dtype
+    for name in ("tag_center_z", "center_z", "tag_valid", "valid"):
+        offset = base + full.fields[name][1] if full.fields else 0
+        keep[offset : offset + full[name].itemsize] = True
+    assert int(keep.sum()) == 2 + _STATE_SHORT.dtype.itemsize
+    return keep
+
+
+_SHORT_KEEP = _short_state_bytes()
+_ZERO_WHEN_SHORT = tuple(n for n in _STATE_FIELDS if n not in ("center_z", "valid"))
+
+
+def _encode_tracks(tracks: Tracks) -> list[bytes]:
+    """The wire bytes of each track's repeated ``states`` field.
+
+    An invalid state whose fields other than center_z are all +0.0 is written with only
+    center_z and valid, as WOMD writes it; other states carry every field.
+    """
+    a, t = tracks.valid.shape
+    block = np.empty((a, t), dtype=_framed(3, _STATE_FULL))
+    _fill(block, 3, _STATE_FULL)
+    m = block["m"]
+    m["center_x"] = tracks.x
+    m["center_y"] = tracks.y
+    m["center_z"] = tracks.z
+    for name in ("length", "width", "height", "heading", "velocity_x", "velocity_y"):
+        m[name] = getattr(tracks, name)
+    m["valid"] = tracks.valid
+    short = ~tracks.valid
+    for name in _ZERO_WHEN_SHORT:
+        short &= m[name].view(np.uint64 if m[name].dtype.itemsize == 8 else np.uint32) == 0
+    block["len"][short] = _STATE_SHORT.dtype.itemsize
+    raw = block.view(np.uint8).reshape(a, t, block.dtype.itemsize)
+    keep = np.ones(raw.shape, np.bool_)
+    keep[short] = _SHORT_KEEP
+    flat = raw[keep]
+    ends = np.cumsum(keep.reshape(a, t * raw.shape[2]).sum(axis=1)).tolist()
+    starts = [0, *ends[:-1]]
+    return [flat[s:e].tobytes() for s, e in zip(starts, ends)]
+
+
+def scenario_to_proto(scenario: Scenario) -> scenario_pb2.Scenario:
+    """The ``Scenario`` message of a typed scenario (every field golfer models)."""
+    msg = scenario_pb2.Scenario()
+    msg.scenario_id = scenario.scenario_id
+    msg.timestamps_seconds.extend(scenario.timestamps_seconds.tolist())
+    msg.current_time_index = scenario.current_time_index
+    msg.sdc_track_index = scenario.sdc_track_index
+
+    tr = scenario.tracks
+    for track_id, object_type, states in zip(
+        tr.ids.tolist(), tr.object_types.tolist(), _encode_tracks(tr)
+    ):
+        msg.tracks.add(id=track_id, object_type=object_type).MergeFromString(states)
+
+    sig = scenario.signals
+    for step in range(sig.num_steps):
+        dyn = msg.dynamic_map_states.add()
+        slots = np.flatnonzero(sig.valid[step])
+        for lane, state, (x, y, z) in zip(
+            sig.lane_ids[step, slots].tolist(),
+            sig.states[step, slots].tolist(),
+            sig.stop_points_xyz[step, slots].tolist(),
+        ):
+            ls = dyn.lane_states.add(lane=lane, state=state)
+            ls.stop_point.x, ls.stop_point.y, ls.stop_point.z = x, y, z
+
+    _map_to_proto(scenario.map, msg)
+
+    for index, difficulty in zip(
+        scenario.tracks_to_predict.tolist(), scenario.tracks_to_predict_difficulty.tolist()
+    ):
+        msg.tracks_to_predict.add(track_index=index, difficulty=difficulty)
+    msg.objects_of_interest.extend(scenario.objects_of_interest.tolist())
+    return msg
+
+
+def _boundary_kwargs(row: list[int]) -> dict[str, int]:
+    return {
+        "lane_start_index": row[0],
+        "lane_end_index": row[1],
+        "boundary_feature_id": row[2],
+        "boundary_type": row[3],
+    }
+
+
+def _map_to_proto(m: MapFeatures, msg: scenario_pb2.Scenario) -> None:
+    po = m.point_offsets.tolist()
+    eo, xo, so = m.entry_offsets.tolist(), m.exit_offsets.tolist(), m.stop_sign_offsets.tolist()
+    lbo, rbo = m.left_boundary_offsets.tolist(), m.right_boundary_offsets.tolist()
+    lno, rno = m.left_neighbor_offsets.tolist(), m.right_neighbor_offsets.tolist()
+    nbo = m.neighbor_boundary_offsets.tolist()
+    n_left = m.left_neighbors.shape[0]
+    entry, exit_, stop = (
+        m.entry_lane_ids.tolist(),
+        m.exit_lane_ids.tolist(),
+        m.stop_sign_lane_ids.tolist(),
+    )
+    lb, rb = m.left_boundaries.tolist(), m.right_boundaries.tolist()
+    ln, rn = m.left_neighbors.tolist(), m.right_neighbors.tolist()
+    nb = m.neighbor_boundaries.tolist()
+    speed = m.speed_limit_mph.astype(np.float64).tolist()
+    interp = m.interpolating.tolist()
+    types = m.types.tolist()
+
+    def add_neighbors(
+        target: object, rows: list[list[int]], first: int, last: int, base: int
+    ) -> None:
+        for j in range(first, last):
+            r = rows[j]
+            n = target.add(  # type: ignore[attr-defined]
+                feature_id=r[0],
+                self_start_index=r[1],
+                self_end_index=r[2],
+                neighbor_start_index=r[3],
+                neighbor_end_index=r[4],
+            )
+            k = base + j
+            for row in nb[nbo[k] : nbo[k + 1]]:
+                n.boundaries.add(**_boundary_kwargs(row))
+
+    for f, (feature_id, kind) in enumerate(zip(m.ids.tolist(), m.kinds.tolist())):
+        feat = msg.map_features.add(id=feature_id)
+        name = _KIND_FIELDS[kind]
+        data = getattr(feat, name)
+        xyz = m.points_xyz[po[f] : po[f + 1]]
+        if kind == MapFeatureKind.STOP_SIGN:
+            data.SetInParent()
+            if xyz.shape[0] > 1:
+                raise DataError(f"map feature {feature_id}: a stop sign has one position")
+            if xyz.shape[0] == 1:
+                data.position.x, data.position.y, data.position.z = xyz[0].tolist()
+            data.lane.extend(stop[so[f] : so[f + 1]])
+            continue
+        field_number = (
+            1
+            if kind
+            in (MapFeatureKind.CROSSWALK, MapFeatureKind.SPEED_BUMP, MapFeatureKind.DRIVEWAY)
+            else 2
+        )
+        if kind == MapFeatureKind.LANE:
+            field_number = 8
+            data.speed_limit_mph = speed[f]
+            data.type = types[f]
+            if interp[f]:  # WOMD leaves the field unset when false
+                data.interpolating = True
+            data.entry_lanes.extend(entry[eo[f] : eo[f + 1]])
+            data.exit_lanes.extend(exit_[xo[f] : xo[f + 1]])
+            for row in lb[lbo[f] : lbo[f + 1]]:
+                data.left_boundaries.add(**_boundary_kwargs(row))
+            for row in rb[rbo[f] : rbo[f + 1]]:
+                data.right_boundaries.add(**_boundary_kwargs(row))
+            add_neighbors(data.left_neighbors, ln, lno[f], lno[f + 1], 0)
+            add_neighbors(data.right_neighbors, rn, rno[f], rno[f + 1], n_left)
+        elif kind in (MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE):
+            data.type = types[f]
+        else:
+            data.SetInParent()
+        if xyz.shape[0]:
+            data.MergeFromString(_encode_points(field_number, xyz))
+
+
+def scenario_to_bytes(scenario: Scenario) -> bytes:
+    """The serialized ``Scenario`` record of a typed scenario."""
+    return scenario_to_proto(scenario).SerializeToString()
+
+
+__all__ = [
+    "parse_scenario",
+    "scenario_from_proto",
+    "scenario_to_bytes",
+    "scenario_to_proto",
+]

@@ -1,0 +1,95 @@
+"""Reading and writing files of WOMD ``Scenario`` records as typed scenarios."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+
+from golfer.errors import DataError, RecordError
+from golfer.io.convert import parse_scenario, scenario_to_bytes
+from golfer.io.tfrecord import (
+    Compression,
+    ReadStats,
+    TFRecordWriter,
+    expand_paths,
+    iter_records_many,
+)
+from golfer.scenario import Scenario
+
+
+def iter_scenario_records(
+    paths_or_glob: str | Path | Sequence[str | Path],
+    *,
+    skip_corrupt: bool = False,
+    stats: ReadStats | None = None,
+    shard_index: int = 0,
+    num_shards: int = 1,
+) -> Iterator[tuple[Path, int, Scenario]]:
+    """Like :func:`read_scenarios`, with each scenario's file and record index."""
+    paths = expand_paths(paths_or_glob)
+    stats = stats if stats is not None else ReadStats()
+    for path, index, data in iter_records_many(
+        paths,
+        skip_corrupt=skip_corrupt,
+        stats=stats,
+        shard_index=shard_index,
+        num_shards=num_shards,
+    ):
+        try:
+            scenario = parse_scenario(data)
+        except DataError as exc:
+            error = RecordError(path, index, str(exc))
+            if not skip_corrupt:
+                raise error from None
+            stats.records -= 1
+            stats.skip(error)
+            continue
+        yield path, index, scenario
+
+
+def read_scenarios(
+    paths_or_glob: str | Path | Sequence[str | Path],
+    *,
+    skip_corrupt: bool = False,
+    stats: ReadStats | None = None,
+    shard_index: int = 0,
+    num_shards: int = 1,
+) -> Iterator[Scenario]:
+    """Stream the scenarios of one or more TFRecord files (plain or GZIP), in file order.
+
+    Args:
+        paths_or_glob: a file, a directory, a glob pattern, or a list of these
+            (see :func:`~golfer.io.expand_paths`).
+        skip_corrupt: skip corrupt records and records that are not Scenarios, with a logged
+            warning, counting them in ``stats``.
+        stats: filled with counts as records are read.
+        shard_index, num_shards: read only every ``num_shards``-th record, counted across all
+            files; shards are disjoint and together cover every record (DataLoader workers,
+            machines; see :func:`~golfer.io.current_shard`).
+
+    Raises:
+        DataError: nothing matches ``paths_or_glob``.
+        RecordError: a bad file or record, naming both (unless ``skip_corrupt``).
+    """
+    for _, _, scenario in iter_scenario_records(
+        paths_or_glob,
+        skip_corrupt=skip_corrupt,
+        stats=stats,
+        shard_index=shard_index,
+        num_shards=num_shards,
+    ):
+        yield scenario
+
+
+def write_scenarios(
+    path: str | Path, scenarios: Iterable[Scenario], *, compression: Compression = None
+) -> int:
+    """Write ``scenarios`` as a TFRecord file of ``Scenario`` records, atomically.
+
+    Returns:
+        the number of scenarios written.
+    """
+    with TFRecordWriter(path, compression=compression) as writer:
+        for scenario in scenarios:
+            writer.write(scenario_to_bytes(scenario))
+    return writer.count

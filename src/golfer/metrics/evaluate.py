@@ -1,0 +1,268 @@
+"""Evaluation of golfer :class:`~golfer.predictions.Predictions` against WOMD scenarios.
+
+Each scenario becomes one batch row of official-op inputs: every track's ground truth (x, y,
+length, width, heading, velocity) at 91 steps, and one prediction group per required track
+(``tracks_to_predict``, the motion challenge's marginal groups, N = 1). Predicted 10 Hz futures
+(track steps 11..90) are subsampled at track steps 15, 20, ..., 90. Scenarios are processed in
+chunks and only the accumulator state is kept, so thousands of scenarios stream through.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from golfer.errors import DataError
+from golfer.metrics.accumulator import MotionMetricsAccumulator
+from golfer.metrics.config import CHALLENGE_CONFIG, MetricsConfig
+from golfer.metrics.result import LeaderboardSummary, MotionMetricsResult
+from golfer.predictions import Predictions
+from golfer.scenario import Scenario
+
+_MAX_LISTED_MISSING = 20
+
+
+@dataclass(frozen=True, eq=False)
+class EvaluationResult:
+    """Metrics of predictions over scenarios.
+
+    Attributes:
+        metrics: per-breakdown arrays (see :class:`MotionMetricsResult`).
+        num_scenarios: scenarios evaluated.
+        num_targets: prediction groups evaluated (required tracks).
+        num_missing: required tracks without predictions that were skipped (``allow_missing``).
+        accumulator: the state behind ``metrics``; merge it across processes with
+            ``accumulator.all_reduce()`` and call ``result()`` for the global metrics.
+    """
+
+    metrics: MotionMetricsResult
+    num_scenarios: int
+    num_targets: int
+    num_missing: int
+    accumulator: MotionMetricsAccumulator
+
+    @property
+    def breakdown_names(self) -> tuple[str, ...]:
+        return self.metrics.breakdown_names
+
+    @property
+    def min_ade(self) -> np.ndarray:
+        return self.metrics.min_ade
+
+    @property
+    def min_fde(self) -> np.ndarray:
+        return self.metrics.min_fde
+
+    @property
+    def miss_rate(self) -> np.ndarray:
+        return self.metrics.miss_rate
+
+    @property
+    def overlap_rate(self) -> np.ndarray:
+        return self.metrics.overlap_rate
+
+    @property
+    def mean_average_precision(self) -> np.ndarray:
+        return self.metrics.mean_average_precision
+
+    @property
+    def soft_mean_average_precision(self) -> np.ndarray:
+        return self.metrics.soft_mean_average_precision
+
+    @property
+    def summary(self) -> LeaderboardSummary:
+        return self.metrics.summary
+
+    def format_table(self) -> str:
+        """Per-breakdown table, the leaderboard averages, and the counts."""
+        counts = f"{self.num_scenarios} scenarios, {self.num_targets} targets"
+        if self.num_missing:
+            counts += f", {self.num_missing} required tracks without predictions skipped"
+        return f"{self.metrics.format_table()}\n\n{self.summary.format_table()}\n{counts}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the per-breakdown arrays, ``summary`` and the counts."""
+        out = self.metrics.to_dict()
+        out.update(
+            num_scenarios=self.num_scenarios,
+            num_targets=self.num_targets,
+            num_missing=self.num_missing,
+        )
+        return out
+
+
+def evaluate_predictions(
+    predictions: Predictions,
+    scenarios: Iterable[Scenario],
+    config: MetricsConfig = CHALLENGE_CONFIG,
+    *,
+    allow_missing: bool = False,
+    chunk_size: int = 32,
+    progress: bool = False,
+) -> EvaluationResult:
+    """WOMD metrics of ``predictions`` over ``scenarios`` (which must hold the ground-truth future).
+
+    Only the first ``config.max_predictions`` modes of each target count (by index, as the
+    official metrics: sort modes by score first if that is what you mean). Predictions of
+    tracks that are not required, or of other scenarios, are ignored.
+
+    Args:
+        predictions: world-frame 10 Hz predictions (track steps 11..90).
+        scenarios: scenarios with all 91 steps (training or validation split).
+        config: metric configuration.
+        allow_missing: skip required tracks without predictions instead of failing.
+        chunk_size: scenarios per vectorised batch.
+        progress: show a tqdm bar on stderr.
+
+    Raises:
+        DataError: a scenario has no future (testing split) or is malformed, required
+            (scenario_id, track_id) pairs have no predictions (all listed, up to 20), or there is
+            no scenario at all.
+    """
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size: expected >= 1, got {chunk_size}")
+    fut = _future_indices(config, predictions)
+    lookup = {
+        key: row
+        for row, key in enumerate(
+            zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist())
+        )
+    }
+    acc = MotionMetricsAccumulator(config)
+    missing: list[tuple[str, int]] = []
+    num_scenarios = num_targets = num_missing = 0
+    chunk: list[tuple[Scenario, np.ndarray]] = []
+    for scenario in _progress(scenarios, progress):
+        _check_scenario(scenario, config)
+        rows, absent = _target_rows(scenario, lookup)
+        num_scenarios += 1
+        if absent:
+            if not allow_missing:
+                missing.extend((scenario.scenario_id, t) for t in absent)
+                continue
+            num_missing += len(absent)
+        if missing:
+            continue  # already failing: only collect the other missing pairs
+        num_targets += int((rows >= 0).sum())
+        chunk.append((scenario, rows))
+        if len(chunk) >= chunk_size:
+            _add_chunk(acc, chunk, predictions, fut)
+            chunk = []
+    if missing:
+        listed = ", ".join(f"({s}, {t})" for s, t in missing[:_MAX_LISTED_MISSING])
+        more = len(missing) - _MAX_LISTED_MISSING
+        raise DataError(
+            f"predictions do not cover {len(missing)} required (scenario_id, track_id) pairs: "
+            f"{listed}{f' and {more} more' if more > 0 else ''}"
+        )
+    if num_scenarios == 0:
+        raise DataError("no scenarios to evaluate")
+    if chunk:
+        _add_chunk(acc, chunk, predictions, fut)
+    return EvaluationResult(
+        metrics=acc.result(),
+        num_scenarios=num_scenarios,
+        num_targets=num_targets,
+        num_missing=num_missing,
+        accumulator=acc,
+    )
+
+
+def _progress(scenarios: Iterable[Scenario], enabled: bool) -> Iterator[Scenario]:
+    if not enabled:
+        yield from scenarios
+        return
+    from tqdm import tqdm
+
+    yield from tqdm(scenarios, desc="evaluate", unit="scenario")
+
+
+def _future_indices(config: MetricsConfig, predictions: Predictions) -> np.ndarray:
+    """(P,) indices into the predictions' future axis (track steps 11..) of the 2 Hz points."""
+    idx = config.prediction_track_steps() - (config.current_step + 1)
+    steps = predictions.trajectories_xy.shape[2]
+    if idx.min() < 0 or idx.max() >= steps:
+        raise DataError(
+            f"predictions cover {steps} future steps; the metrics config needs track steps "
+            f"{config.current_step + 1 + idx.min()}..{config.current_step + 1 + idx.max()}"
+        )
+    return idx
+
+
+def _check_scenario(scenario: Scenario, config: MetricsConfig) -> None:
+    sid = scenario.scenario_id
+    if scenario.num_steps < config.num_track_steps:
+        raise DataError(
+            f"scenario {sid}: {scenario.num_steps} steps, the metrics need "
+            f"{config.num_track_steps} with the ground-truth future (a testing-split scenario "
+            "has no future to evaluate against)"
+        )
+    if scenario.num_steps != config.num_track_steps:
+        raise DataError(
+            f"scenario {sid}: {scenario.num_steps} steps, expected {config.num_track_steps}"
+        )
+    if scenario.current_time_index != config.current_step:
+        raise DataError(
+            f"scenario {sid}: current_time_index {scenario.current_time_index}, "
+            f"the metrics config expects {config.current_step}"
+        )
+    ttp = scenario.tracks_to_predict
+    if ttp.size:
+        if len(np.unique(ttp)) != ttp.size:
+            raise DataError(f"scenario {sid}: tracks_to_predict lists a track twice")
+        never = ~scenario.tracks.valid[ttp].any(axis=-1)
+        if never.any():
+            raise DataError(
+                f"scenario {sid}: required track {int(scenario.tracks.ids[ttp[never][0]])} "
+                "is invalid at every step"
+            )
+
+
+def _target_rows(
+    scenario: Scenario, lookup: dict[tuple[str, int], int]
+) -> tuple[np.ndarray, list[int]]:
+    """Prediction row of each required track (-1 where missing) and the missing track ids."""
+    ids = scenario.tracks.ids[scenario.tracks_to_predict].tolist()
+    sid = scenario.scenario_id
+    rows = np.array([lookup.get((sid, t), -1) for t in ids], dtype=np.int64)
+    return rows, [t for t, r in zip(ids, rows.tolist()) if r < 0]
+
+
+def _add_chunk(
+    acc: MotionMetricsAccumulator,
+    chunk: list[tuple[Scenario, np.ndarray]],
+    predictions: Predictions,
+    fut: np.ndarray,
+) -> None:
+    """Pad the chunk's scenarios into one op-style batch and add it."""
+    b = len(chunk)
+    a = max(s.tracks.num_tracks for s, _ in chunk)
+    m = max(int((rows >= 0).sum()) for _, rows in chunk)
+    if m == 0 or a == 0:
+        return
+    t = chunk[0][0].num_steps
+    gt = np.zeros((b, a, t, 7), np.float64)
+    valid = np.zeros((b, a, t), bool)
+    otype = np.zeros((b, a), np.int64)
+    idx = np.zeros((b, m, 1), np.int64)
+    mask = np.zeros((b, m, 1), bool)
+    pred_rows = np.zeros((b, m), np.int64)
+    for i, (scenario, rows) in enumerate(chunk):
+        tr = scenario.tracks
+        n = tr.num_tracks
+        gt[i, :n] = np.stack(
+            [tr.x, tr.y, tr.length, tr.width, tr.heading, tr.velocity_x, tr.velocity_y], axis=-1
+        )
+        valid[i, :n] = tr.valid
+        otype[i, :n] = tr.object_types
+        keep = rows >= 0
+        r = int(keep.sum())
+        idx[i, :r, 0] = scenario.tracks_to_predict[keep]
+        mask[i, :r, 0] = True
+        pred_rows[i, :r] = rows[keep]
+    traj = predictions.trajectories_xy[pred_rows][:, :, :, fut]  # (B, M, K, P, 2)
+    score = predictions.scores[pred_rows]  # (B, M, K)
+    acc.update(traj[:, :, :, None], score, gt, valid, idx, mask, otype)

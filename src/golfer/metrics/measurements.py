@@ -1,0 +1,384 @@
+"""Per-group measurements of one batch of official-op inputs (validation and the vectorised core).
+
+Legend: B batch rows (scenarios), M prediction groups per row, K joint predictions (modes), N
+agents per joint prediction, P prediction steps (16), A ground-truth agents, T track steps (91),
+S measurement steps (3), G groups in use (flattened over B and M), Q (group, candidate) pairs.
+
+Every rule follows ``docs/womd-motion-metrics.md`` (sections in brackets). All arithmetic is in
+float64 from the given inputs, as in the official code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from golfer.constants import NUM_OBJECT_TYPES
+from golfer.metrics.boxes import bounding_radius, boxes_overlap, trajectory_box_headings
+from golfer.metrics.config import MetricsConfig
+from golfer.metrics.trajectory_type import (
+    UNCLASSIFIABLE,
+    classify_trajectories,
+    joint_trajectory_bucket,
+)
+
+# Joint-prediction object type [§4]: priority of each ObjectType value (UNSET 0 < OTHER 1 <
+# VEHICLE 2 < PEDESTRIAN 3 < CYCLIST 4), and its inverse.
+_TYPE_PRIORITY = np.array([0, 2, 3, 4, 1], dtype=np.int64)
+_TYPE_BY_PRIORITY = np.argsort(_TYPE_PRIORITY)
+
+# GT feature columns of the op's ground_truth_trajectory.
+_X, _Y, _LENGTH, _WIDTH, _HEADING, _VX, _VY = range(7)
+
+
+@dataclass(frozen=True)
+class OpInputs:
+    """Validated official-op inputs (shapes in the module legend).
+
+    Attributes:
+        prediction_trajectory: (B, M, K, N, P, 2) float64.
+        prediction_score: (B, M, K) float64.
+        ground_truth_trajectory: (B, A, T, 7) float64 (x, y, length, width, heading, vx, vy).
+        ground_truth_is_valid: (B, A, T) bool.
+        prediction_ground_truth_indices: (B, M, N) int64.
+        prediction_ground_truth_indices_mask: (B, M, N) bool.
+        object_type: (B, A) int64.
+    """
+
+    prediction_trajectory: np.ndarray
+    prediction_score: np.ndarray
+    ground_truth_trajectory: np.ndarray
+    ground_truth_is_valid: np.ndarray
+    prediction_ground_truth_indices: np.ndarray
+    prediction_ground_truth_indices_mask: np.ndarray
+    object_type: np.ndarray
+
+
+def _as_array(name: str, value: Any, kind: str, ndim: int, expected: str) -> np.ndarray:
+    try:
+        array = np.asarray(value)
+    except Exception as exc:
+        raise ValueError(
+            f"{name}: expected {expected}, got {type(value).__name__} ({exc})"
+        ) from None
+    kinds = {"f": "f", "i": "iu", "b": "b"}[kind]
+    if array.dtype.kind not in kinds:
+        what = {"f": "a floating dtype", "i": "an integer dtype", "b": "dtype bool"}[kind]
+        raise ValueError(f"{name}: expected {what}, got dtype {array.dtype}")
+    if array.ndim != ndim:
+        raise ValueError(f"{name}: expected {expected}, got shape {array.shape}")
+    return array
+
+
+def validate_op_inputs(
+    prediction_trajectory: Any,
+    prediction_score: Any,
+    ground_truth_trajectory: Any,
+    ground_truth_is_valid: Any,
+    prediction_ground_truth_indices: Any,
+    prediction_ground_truth_indices_mask: Any,
+    object_type: Any,
+    config: MetricsConfig,
+) -> OpInputs:
+    """Check shapes, dtypes and values of the op inputs; ValueError naming the argument."""
+    p_steps, t_steps = config.num_prediction_steps, config.num_track_steps
+    pred = _as_array(
+        "prediction_trajectory",
+        prediction_trajectory,
+        "f",
+        6,
+        f"shape [B, M, K, N, {p_steps}, 2]",
+    )
+    b, m, k, n = pred.shape[:4]
+    if pred.shape[4:] != (p_steps, 2):
+        raise ValueError(
+            f"prediction_trajectory: expected shape [B, M, K, N, {p_steps}, 2], got {pred.shape}"
+        )
+    dims = {"B": b, "M": m, "K": k, "N": n}
+    empty = [name for name, size in dims.items() if size == 0]
+    if empty:
+        raise ValueError(
+            f"prediction_trajectory: empty batch (dimension {', '.join(empty)} is 0 in {pred.shape})"
+        )
+    score = _as_array("prediction_score", prediction_score, "f", 3, f"shape [{b}, {m}, {k}]")
+    if score.shape != (b, m, k):
+        raise ValueError(f"prediction_score: expected shape [{b}, {m}, {k}], got {score.shape}")
+    gt = _as_array(
+        "ground_truth_trajectory", ground_truth_trajectory, "f", 4, f"shape [{b}, A, {t_steps}, 7]"
+    )
+    if gt.shape[0] != b or gt.shape[2:] != (t_steps, 7):
+        raise ValueError(
+            f"ground_truth_trajectory: expected shape [{b}, A, {t_steps}, 7], got {gt.shape}"
+        )
+    a = gt.shape[1]
+    if a == 0:
+        raise ValueError("ground_truth_trajectory: empty batch (no ground-truth agents, A = 0)")
+    valid = _as_array(
+        "ground_truth_is_valid", ground_truth_is_valid, "b", 3, f"shape [{b}, {a}, {t_steps}]"
+    )
+    if valid.shape != (b, a, t_steps):
+        raise ValueError(
+            f"ground_truth_is_valid: expected shape [{b}, {a}, {t_steps}], got {valid.shape}"
+        )
+    idx = _as_array(
+        "prediction_ground_truth_indices",
+        prediction_ground_truth_indices,
+        "i",
+        3,
+        f"shape [{b}, {m}, {n}]",
+    )
+    if idx.shape != (b, m, n):
+        raise ValueError(
+            f"prediction_ground_truth_indices: expected shape [{b}, {m}, {n}], got {idx.shape}"
+        )
+    mask = _as_array(
+        "prediction_ground_truth_indices_mask",
+        prediction_ground_truth_indices_mask,
+        "b",
+        3,
+        f"shape [{b}, {m}, {n}]",
+    )
+    if mask.shape != (b, m, n):
+        raise ValueError(
+            f"prediction_ground_truth_indices_mask: expected shape [{b}, {m}, {n}], got {mask.shape}"
+        )
+    otype = _as_array("object_type", object_type, "i", 2, f"shape [{b}, {a}]")
+    if otype.shape != (b, a):
+        raise ValueError(f"object_type: expected shape [{b}, {a}], got {otype.shape}")
+
+    if not np.isfinite(pred).all():
+        raise ValueError("prediction_trajectory: expected finite values, found NaN or inf")
+    if not np.isfinite(score).all():
+        raise ValueError("prediction_score: expected finite values, found NaN or inf")
+    if not np.isfinite(gt).all():
+        # Invalid states are read too (speed scale, box size), so they must be finite as well.
+        raise ValueError("ground_truth_trajectory: expected finite values, found NaN or inf")
+    if otype.size and (otype.min() < 0 or otype.max() >= NUM_OBJECT_TYPES):
+        raise ValueError(
+            f"object_type: expected Track.ObjectType values in [0, {NUM_OBJECT_TYPES}), "
+            f"got values in [{otype.min()}, {otype.max()}]"
+        )
+    used = idx[mask]
+    if used.size and (used.min() < 0 or used.max() >= a):
+        raise ValueError(
+            f"prediction_ground_truth_indices: masked-in indices must lie in [0, {a}), "
+            f"got values in [{used.min()}, {used.max()}]"
+        )
+    rows = np.broadcast_to(np.arange(b)[:, None, None], mask.shape)[mask]
+    has_valid = valid.any(axis=-1)
+    if used.size and not has_valid[rows, used].all():
+        bad = np.flatnonzero(~has_valid[rows, used])[0]
+        raise ValueError(
+            "prediction_ground_truth_indices: points at a ground-truth agent that is invalid at "
+            f"every step (batch row {rows[bad]}, agent {used[bad]})"
+        )
+    if n > 1:
+        keyed = np.where(mask, idx, -1 - np.arange(n))  # unique fillers for unused slots
+        srt = np.sort(keyed, axis=-1)
+        if (srt[..., 1:] == srt[..., :-1]).any():
+            raise ValueError(
+                "prediction_ground_truth_indices: an agent occurs twice in one prediction group"
+            )
+    return OpInputs(
+        prediction_trajectory=pred.astype(np.float64, copy=False),
+        prediction_score=score.astype(np.float64, copy=False),
+        ground_truth_trajectory=gt.astype(np.float64, copy=False),
+        ground_truth_is_valid=valid,
+        prediction_ground_truth_indices=idx.astype(np.int64, copy=False),
+        prediction_ground_truth_indices_mask=mask,
+        object_type=otype.astype(np.int64, copy=False),
+    )
+
+
+@dataclass(frozen=True)
+class GroupMeasurements:
+    """What each group of a batch contributes (G groups, S steps, Kc = min(K, max_predictions)).
+
+    Attributes:
+        object_type: (G,) int64 group type after the joint priority.
+        min_ade, min_fde: (G, S) float64; meaningful where ``*_measured``.
+        ade_measured, fde_measured: (G, S) bool.
+        miss: (G, S) bool; meaningful where ``measured`` (GT valid at the step for all agents).
+        measured: (G, S) bool.
+        overlap: (G, S) bool, always measured.
+        bucket: (G,) int64 mAP bucket, -1 when unclassifiable.
+        scores: (G, Kc) float64 confidences of the counted joint predictions.
+        is_match: (G, Kc, S) bool.
+        is_first_match: (G, Kc, S) bool, the top-scored match (at most one per group and step).
+    """
+
+    object_type: np.ndarray
+    min_ade: np.ndarray
+    ade_measured: np.ndarray
+    min_fde: np.ndarray
+    fde_measured: np.ndarray
+    miss: np.ndarray
+    measured: np.ndarray
+    overlap: np.ndarray
+    bucket: np.ndarray
+    scores: np.ndarray
+    is_match: np.ndarray
+    is_first_match: np.ndarray
+
+
+def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements:
+    """Vectorised per-group minADE/minFDE/miss/overlap/mAP inputs of one validated batch."""
+    mask_bm = inputs.prediction_ground_truth_indices_mask
+    gb, gm = np.nonzero(mask_bm.any(axis=-1))  # groups in use, scenario order
+    slot = mask_bm[gb, gm]  # (G, N)
+    agent = np.where(slot, inputs.prediction_ground_truth_indices[gb, gm], 0)  # (G, N)
+    n_agents = slot.sum(axis=-1)  # (G,) >= 1
+    cur = config.current_step
+    track_steps = config.prediction_track_steps()  # (P,)
+    meas = config.measurement_steps()  # (S,)
+    kc = min(inputs.prediction_score.shape[-1], config.max_predictions)
+
+    gt = inputs.ground_truth_trajectory[gb[:, None], agent]  # (G, N, T, 7)
+    gt_valid = inputs.ground_truth_is_valid[gb[:, None], agent]  # (G, N, T)
+    gt_p = gt[:, :, track_steps]  # (G, N, P, 7)
+    valid_p = gt_valid[:, :, track_steps] & slot[:, :, None]  # (G, N, P)
+    pred = inputs.prediction_trajectory[gb, gm, :kc]  # (G, Kc, N, P, 2)
+    score_all = inputs.prediction_score[gb, gm]  # (G, K)
+
+    # Group object type [§4].
+    types = inputs.object_type[gb[:, None], agent]
+    prio = np.where(slot, _TYPE_PRIORITY[types], 0).max(axis=-1)
+    group_type = _TYPE_BY_PRIORITY[prio]
+
+    # Displacements [§5].
+    diff = pred - gt_p[:, None, :, :, _X : _Y + 1]  # (G, Kc, N, P, 2)
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    valid_k = valid_p[:, None]  # (G, 1, N, P)
+    cum_dist = np.cumsum(np.where(valid_k, dist, 0.0), axis=-1)[..., meas]  # (G, Kc, N, S)
+    cum_cnt = np.cumsum(valid_p, axis=-1)[..., meas]  # (G, N, S)
+    slot_s = slot[:, :, None]
+    ade_agent = cum_dist / np.maximum(cum_cnt, 1)[:, None]
+    ade_joint = np.where(slot_s[:, None], ade_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
+    ade_measured = ((cum_cnt > 0) | ~slot_s).all(axis=1)  # (G, S)
+    valid_s = valid_p[..., meas]  # (G, N, S)
+    measured = (valid_s | ~slot_s).all(axis=1)  # (G, S)
+    fde_agent = dist[..., meas]  # (G, Kc, N, S)
+    fde_joint = np.where(slot_s[:, None], fde_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
+    min_ade = ade_joint.min(axis=1)
+    min_fde = fde_joint.min(axis=1)
+
+    # Match in the GT frame at the measurement step, thresholds scaled by current speed [§6].
+    speed = np.hypot(gt[:, :, cur, _VX], gt[:, :, cur, _VY])  # (G, N), validity not checked
+    lo, hi = config.as_float32("speed_lower_bound"), config.as_float32("speed_upper_bound")
+    s_lo, s_hi = config.as_float32("speed_scale_lower"), config.as_float32("speed_scale_upper")
+    ramp = s_lo + (s_hi - s_lo) * (speed - lo) / max(hi - lo, np.finfo(np.float64).tiny)
+    scale = np.where(speed < lo, s_lo, np.where(speed > hi, s_hi, ramp))
+    heading_s = gt_p[:, :, meas, _HEADING]  # (G, N, S)
+    c, s = np.cos(heading_s)[:, None], np.sin(heading_s)[:, None]
+    d = diff[:, :, :, meas]  # (G, Kc, N, S, 2)
+    lon = d[..., 0] * c + d[..., 1] * s
+    lat = -d[..., 0] * s + d[..., 1] * c
+    lat_thr, lon_thr = config.thresholds_float32()
+    scale_k = scale[:, None, :, None]
+    agent_miss = (np.abs(lat) / scale_k > lat_thr) | (np.abs(lon) / scale_k > lon_thr)
+    is_match = ~(agent_miss & slot_s[:, None]).any(axis=2)  # (G, Kc, S)
+    is_match &= measured[:, None]
+    miss = ~is_match.any(axis=1)
+
+    scores = score_all[:, :kc]
+    masked = np.where(is_match, scores[:, :, None], -np.inf)
+    first = np.argmax(masked, axis=1)  # (G, S)
+    is_first_match = (np.arange(kc)[None, :, None] == first[:, None]) & is_match
+
+    # mAP bucket from the GT of the group's agents [§8].
+    classes = classify_trajectories(
+        gt[..., _X : _Y + 1],
+        gt[..., _HEADING],
+        gt[..., _VX : _VY + 1],
+        gt_valid,
+        cur,
+        config.trajectory_classifier,
+    )
+    bucket = joint_trajectory_bucket(np.where(slot, classes, UNCLASSIFIABLE), slot)
+
+    overlap = _overlap(inputs, config, gb, gm, slot, agent, gt_p, score_all)
+    return GroupMeasurements(
+        object_type=group_type,
+        min_ade=min_ade,
+        ade_measured=ade_measured,
+        min_fde=min_fde,
+        fde_measured=measured,
+        miss=miss,
+        measured=measured,
+        overlap=overlap,
+        bucket=bucket,
+        scores=scores,
+        is_match=is_match,
+        is_first_match=is_first_match,
+    )
+
+
+def _overlap(
+    inputs: OpInputs,
+    config: MetricsConfig,
+    gb: np.ndarray,
+    gm: np.ndarray,
+    slot: np.ndarray,
+    agent: np.ndarray,
+    gt_p: np.ndarray,
+    score_all: np.ndarray,
+) -> np.ndarray:
+    """(G, S) bool: the top-confidence joint prediction overlaps a GT box up to the step [§7]."""
+    g_count, n = slot.shape
+    cur = config.current_step
+    track_steps = config.prediction_track_steps()
+    p_steps = track_steps.size
+    k_all = score_all.shape[-1]
+
+    total = score_all.sum(axis=-1, keepdims=True)
+    safe_total = np.where(total == 0, 1.0, total)
+    normalized = np.where(total == 0, 1.0 / k_all, score_all / safe_total)
+    chosen = np.argmax(normalized[:, : min(k_all, config.max_predictions)], axis=-1)  # (G,)
+    box_xy = inputs.prediction_trajectory[gb, gm, chosen]  # (G, N, P, 2)
+    box_heading = trajectory_box_headings(box_xy)  # (G, N, P)
+    box_length, box_width = gt_p[..., _LENGTH], gt_p[..., _WIDTH]  # own GT size, valid or not
+
+    # Candidates: agents valid at the current step, of the group's batch row.
+    cand_b, cand_a = np.nonzero(inputs.ground_truth_is_valid[:, :, cur])
+    b_count = inputs.ground_truth_is_valid.shape[0]
+    per_row = np.bincount(cand_b, minlength=b_count)
+    row_start = np.concatenate([[0], np.cumsum(per_row)[:-1]])
+    pairs_per_group = per_row[gb]
+    q = int(pairs_per_group.sum())
+    hit = np.zeros((g_count, n, p_steps), dtype=bool)
+    if q:
+        pair_g = np.repeat(np.arange(g_count), pairs_per_group)
+        within = np.arange(q) - np.repeat(
+            np.cumsum(pairs_per_group) - pairs_per_group, pairs_per_group
+        )
+        pair_a = cand_a[row_start[gb[pair_g]] + within]  # (Q,)
+        cand = inputs.ground_truth_trajectory[gb[pair_g], pair_a][:, track_steps]  # (Q, P, 7)
+        cand_ok = inputs.ground_truth_is_valid[gb[pair_g], pair_a][:, track_steps]  # (Q, P)
+        # (Q, N, P): skip unused slots, the agent itself, and candidates invalid at the step.
+        live = slot[pair_g] & (agent[pair_g] != pair_a[:, None])
+        live = live[:, :, None] & cand_ok[:, None, :]
+        c_xy = np.broadcast_to(cand[:, None, :, _X : _Y + 1], (q, n, p_steps, 2))
+        b_xy = box_xy[pair_g]
+        reach = bounding_radius(box_length[pair_g], box_width[pair_g]) + bounding_radius(
+            cand[:, None, :, _LENGTH], cand[:, None, :, _WIDTH]
+        )
+        delta = c_xy - b_xy
+        live &= delta[..., 0] ** 2 + delta[..., 1] ** 2 < reach**2
+        qi, ni, pi = np.nonzero(live)
+        if qi.size:
+            gi = pair_g[qi]
+            over = boxes_overlap(
+                box_xy[gi, ni, pi],
+                box_heading[gi, ni, pi],
+                box_length[gi, ni, pi],
+                box_width[gi, ni, pi],
+                cand[qi, pi, _X : _Y + 1],
+                cand[qi, pi, _HEADING],
+                cand[qi, pi, _LENGTH],
+                cand[qi, pi, _WIDTH],
+            )
+            hit[gi[over], ni[over], pi[over]] = True
+    cumulative = np.logical_or.accumulate(hit.any(axis=1), axis=-1)  # (G, P)
+    return cumulative[:, config.measurement_steps()]

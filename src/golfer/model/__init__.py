@@ -1,0 +1,27 @@
+"""The Golfer network: MnM blocks, hierarchical encoder, masked goal conditioning, GMM decoder, loss."""
+
+from golfer.model.config import PRESETS, ModelConfig, model_preset
+from golfer.model.decoder import ModelOutput
+from golfer.model.goal import GoalConditioning, no_goal, sample_goal_conditioning
+from golfer.model.golfer import GolferModel, count_parameters, parameter_breakdown
+from golfer.model.loss import LossTerms, closest_mode, gaussian_nll, golfer_loss
+from golfer.model.mnm import MnMBlock, MnMContextBlock
+
+__all__ = [
+    "PRESETS",
+    "GoalConditioning",
+    "GolferModel",
+    "LossTerms",
+    "MnMBlock",
+    "MnMContextBlock",
+    "ModelConfig",
+    "ModelOutput",
+    "closest_mode",
+    "count_parameters",
+    "gaussian_nll",
+    "golfer_loss",
+    "model_preset",
+    "no_goal",
+    "parameter_breakdown",
+    "sample_goal_conditioning",
+]

@@ -1,0 +1,173 @@
+"""ModelConfig: every hyperparameter of the Golfer network, with named presets.
+
+One frozen dataclass is the single source of truth for the architecture, the output heads and the
+masked goal conditioning; checkpoints store it (via :func:`golfer.config.to_dict`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from golfer.config import check
+from golfer.constants import NUM_FUTURE_STEPS
+from golfer.errors import ConfigError
+
+MixKind = Literal["max", "mean", "attention"]
+MatchKind = Literal["concat", "product", "matmul"]
+NormKind = Literal["layer", "batch"]
+ActivationKind = Literal["relu", "gelu", "silu"]
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Architecture of :class:`~golfer.model.golfer.GolferModel`.
+
+    Attributes:
+        hidden_dim: width D of every token and latent.
+        num_heads: heads of every MnM block (D must divide into them).
+        mlp_ratio: hidden width of the MLPs inside the blocks, as a multiple of D.
+        agent_layers: stacked feature-extractor blocks over an agent's history tokens.
+        road_layers: stacked feature-extractor blocks over a polyline's point tokens.
+        interaction_layers: stacked ego-interaction blocks (pl2a and a2a each).
+        mix: Mix of every block; ``"attention"`` turns the network into the attention baseline.
+        extractor_match: Match of the feature extractors (the paper: concat with the context).
+        interaction_match: Match of the ego interaction (the paper: element-wise product with f_E).
+        norm: Norm of every block (BatchNorm counts valid tokens only).
+        activation: activation of every MLP.
+        num_modes: K decoder branches (trajectories per target).
+        num_future_steps: T predicted steps (80 at 10 Hz).
+        decoder_hidden_dim: hidden width of each decoder branch.
+        output_unit_m: the decoder regresses means and scales in units of this many metres, so
+            that unit-size outputs of a fresh network already span a typical 8 s motion.
+        min_scale_m, max_scale_m: bounds of the Gaussian standard deviations.
+        max_correlation: |rho| bound of the Gaussian correlation.
+        goal_enabled: masked goal conditioning in training (off: always fully masked).
+        goal_mask_ratio: probability that a valid future step is masked before the cap applies.
+        goal_max_visible: cap on unmasked future states per sample.
+        goal_join_agents_prob: probability that the goal joins the agent set (else the road set).
+    """
+
+    hidden_dim: int = 128
+    num_heads: int = 4
+    mlp_ratio: int = 2
+    agent_layers: int = 3
+    road_layers: int = 3
+    interaction_layers: int = 2
+    mix: MixKind = "max"
+    extractor_match: MatchKind = "concat"
+    interaction_match: MatchKind = "product"
+    norm: NormKind = "layer"
+    activation: ActivationKind = "relu"
+    num_modes: int = 6
+    num_future_steps: int = NUM_FUTURE_STEPS
+    decoder_hidden_dim: int = 256
+    output_unit_m: float = 10.0
+    min_scale_m: float = 0.05
+    max_scale_m: float = 200.0
+    max_correlation: float = 0.99
+    goal_enabled: bool = True
+    goal_mask_ratio: float = 0.85
+    goal_max_visible: int = 1
+    goal_join_agents_prob: float = 0.5
+
+    def __post_init__(self) -> None:
+        check(self.hidden_dim > 0, f"model.hidden_dim must be positive, got {self.hidden_dim}")
+        check(self.num_heads > 0, f"model.num_heads must be positive, got {self.num_heads}")
+        check(
+            self.hidden_dim % self.num_heads == 0,
+            f"model.hidden_dim ({self.hidden_dim}) must be divisible by model.num_heads ({self.num_heads})",
+        )
+        check(self.mlp_ratio > 0, f"model.mlp_ratio must be positive, got {self.mlp_ratio}")
+        for name in ("agent_layers", "road_layers", "interaction_layers"):
+            value = getattr(self, name)
+            check(value >= 1, f"model.{name} must be at least 1, got {value}")
+        check(self.mix in ("max", "mean", "attention"), f"model.mix: unknown {self.mix!r}")
+        check(self.norm in ("layer", "batch"), f"model.norm: unknown {self.norm!r}")
+        check(
+            self.activation in ("relu", "gelu", "silu"),
+            f"model.activation: unknown {self.activation!r}",
+        )
+        for name in ("extractor_match", "interaction_match"):
+            match = getattr(self, name)
+            check(match in ("concat", "product", "matmul"), f"model.{name}: unknown {match!r}")
+            # Attention is one operator: its Mix (softmax(QK^T)) only makes sense with its Match
+            # (the matmul with the values), and the matmul has no pooled context to work on.
+            check(
+                (self.mix == "attention") == (match == "matmul"),
+                f"model.{name}={match!r} does not fit model.mix={self.mix!r} "
+                "(mix 'attention' goes with match 'matmul', and only with it)",
+            )
+        check(self.num_modes >= 1, f"model.num_modes must be at least 1, got {self.num_modes}")
+        check(
+            self.num_future_steps >= 1,
+            f"model.num_future_steps must be at least 1, got {self.num_future_steps}",
+        )
+        check(
+            self.decoder_hidden_dim > 0,
+            f"model.decoder_hidden_dim must be positive, got {self.decoder_hidden_dim}",
+        )
+        check(self.output_unit_m > 0, f"model.output_unit_m must be positive, got {self.output_unit_m}")
+        check(
+            0.0 < self.min_scale_m < self.max_scale_m,
+            f"model: need 0 < min_scale_m < max_scale_m, got {self.min_scale_m}, {self.max_scale_m}",
+        )
+        check(
+            0.0 < self.max_correlation < 1.0,
+            f"model.max_correlation must lie in (0, 1), got {self.max_correlation}",
+        )
+        check(
+            0.0 <= self.goal_mask_ratio <= 1.0,
+            f"model.goal_mask_ratio must lie in [0, 1], got {self.goal_mask_ratio}",
+        )
+        check(
+            0 <= self.goal_max_visible <= self.num_future_steps,
+            f"model.goal_max_visible must lie in [0, num_future_steps], got {self.goal_max_visible}",
+        )
+        check(
+            0.0 <= self.goal_join_agents_prob <= 1.0,
+            f"model.goal_join_agents_prob must lie in [0, 1], got {self.goal_join_agents_prob}",
+        )
+
+    @property
+    def is_attention(self) -> bool:
+        """True for the attention baseline (Mix = attention everywhere)."""
+        return self.mix == "attention"
+
+
+_SMALL: dict[str, Any] = {
+    "hidden_dim": 32,
+    "num_heads": 2,
+    "agent_layers": 2,
+    "road_layers": 2,
+    "interaction_layers": 1,
+    "decoder_hidden_dim": 64,
+}
+_ATTENTION: dict[str, Any] = {
+    "mix": "attention",
+    "extractor_match": "matmul",
+    "interaction_match": "matmul",
+}
+
+PRESETS: dict[str, ModelConfig] = {
+    "small": ModelConfig(**_SMALL),
+    "base": ModelConfig(),
+    "small_attention": ModelConfig(**_SMALL, **_ATTENTION),
+    "base_attention": ModelConfig(**_ATTENTION),
+}
+"""Named configurations: ``small`` trains in minutes on 2 CPU cores (tests, demo), ``base`` is the
+real model; ``*_attention`` is the attention baseline at the same width and depth."""
+
+
+def model_preset(name: str, **overrides: Any) -> ModelConfig:
+    """The preset ``name`` (see :data:`PRESETS`), with optional field overrides."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown model preset {name!r} (known: {', '.join(PRESETS)})")
+    config = PRESETS[name]
+    if overrides:
+        unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(ModelConfig)})
+        if unknown:
+            raise ConfigError(f"unknown model config key {unknown[0]!r}")
+        config = dataclasses.replace(config, **overrides)
+    return config

@@ -1,0 +1,103 @@
+"""Export of a trained GolferModel for deployment with :func:`torch.export.export`.
+
+The exported program takes the eight model-input tensors of a :class:`~golfer.data.batch.Batch`
+(inference: fully masked future, no goal tokens) and returns the four output tensors; the batch
+size is dynamic. ``torch.export.load`` reads it back without golfer's Python code.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from golfer.data.batch import Batch
+from golfer.model.decoder import ModelOutput
+from golfer.model.golfer import GolferModel
+
+INPUT_NAMES = (
+    "agent_tokens",
+    "agent_token_mask",
+    "agent_context",
+    "agent_mask",
+    "road_tokens",
+    "road_token_mask",
+    "road_context",
+    "road_mask",
+)
+"""Positional inputs of the exported program (Batch field names)."""
+OUTPUT_NAMES = ("means", "scales", "correlation", "logits")
+
+
+class TensorGolfer(nn.Module):
+    """Tensor-only wrapper of :class:`GolferModel` for export: inputs and outputs are plain tensors."""
+
+    def __init__(self, model: GolferModel) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self,
+        agent_tokens: torch.Tensor,
+        agent_token_mask: torch.Tensor,
+        agent_context: torch.Tensor,
+        agent_mask: torch.Tensor,
+        road_tokens: torch.Tensor,
+        road_token_mask: torch.Tensor,
+        road_context: torch.Tensor,
+        road_mask: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        out = self.model.forward_tensors(
+            agent_tokens,
+            agent_token_mask,
+            agent_context,
+            agent_mask,
+            road_tokens,
+            road_token_mask,
+            road_context,
+            road_mask,
+        )
+        return out.means, out.scales, out.correlation, out.logits
+
+
+def batch_inputs(batch: Batch) -> tuple[torch.Tensor, ...]:
+    """The exported program's positional inputs taken from ``batch``."""
+    return tuple(getattr(batch, name) for name in INPUT_NAMES)
+
+
+def export_model(
+    model: GolferModel, example: Batch, path: str | Path | None = None
+) -> torch.export.ExportedProgram:
+    """Export ``model`` (in eval mode) with a dynamic batch size; optionally save it atomically.
+
+    Args:
+        model: the trained model; it is put in eval mode (BatchNorm uses running statistics).
+        example: a batch of the deployment's shapes (A, P, V fixed; B dynamic). Use B >= 2:
+            torch.export specialises a size-1 dimension.
+        path: where to write the ``.pt2`` archive (tmp file + rename), or None.
+
+    Returns:
+        The exported program; call ``program.module()(*batch_inputs(batch))``.
+    """
+    model.eval()
+    wrapper = TensorGolfer(model)
+    inputs = batch_inputs(example)
+    batch_dim = torch.export.Dim("batch", min=1, max=65536)
+    dynamic = tuple({0: batch_dim} for _ in inputs)
+    with torch.no_grad():
+        program = torch.export.export(wrapper, inputs, dynamic_shapes=dynamic)
+    if path is not None:
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_name(f"{target.stem}.tmp{target.suffix}")
+        torch.export.save(program, tmp)
+        os.replace(tmp, target)
+    return program
+
+
+def run_exported(program: torch.export.ExportedProgram, batch: Batch) -> ModelOutput:
+    """Run an exported (or loaded) program on ``batch``."""
+    means, scales, correlation, logits = program.module()(*batch_inputs(batch))
+    return ModelOutput(means=means, scales=scales, correlation=correlation, logits=logits)

@@ -1,0 +1,197 @@
+"""Masked goal conditioning: which future states of the target the model may see, and their tokens.
+
+Legend: B batch, T future steps, G goal tokens (the cap on visible states), D features.
+
+In training the target's future is masked at ``goal_mask_ratio`` with at most ``goal_max_visible``
+states left visible; a coin toss per sample decides whether they join the agent set (as an agent
+whose tokens have ``AGENT_TIME > 0``) or the road set (as a polyline with ``ROAD_CTX_IS_GOAL = 1``).
+Visible states are left out of the loss. Inference is the fully masked case (``goal=None``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from golfer.constants import STEP_S
+from golfer.data.batch import (
+    AGENT_CONTEXT_DIM,
+    AGENT_COS_HEADING,
+    AGENT_CTX_IS_SDC,
+    AGENT_CTX_IS_TARGET,
+    AGENT_HEIGHT,
+    AGENT_LENGTH,
+    AGENT_POINT_DIM,
+    AGENT_TIME,
+    AGENT_VALID,
+    AGENT_X,
+    AGENT_Y,
+    ROAD_CONTEXT_DIM,
+    ROAD_CTX_IS_GOAL,
+    ROAD_POINT_DIM,
+    ROAD_X,
+    ROAD_Y,
+    Batch,
+)
+from golfer.errors import DataError
+from golfer.model.config import ModelConfig
+
+
+@dataclass(frozen=True, eq=False)
+class GoalConditioning:
+    """Which future states are shown to the model, and where they join.
+
+    Attributes:
+        visible_mask: (B, T) bool unmasked future states (each one valid in the batch).
+        join_agents: (B,) bool the goal joins the agent set (else the road set).
+    """
+
+    visible_mask: torch.Tensor
+    join_agents: torch.Tensor
+
+    def __post_init__(self) -> None:
+        if self.visible_mask.dim() != 2 or self.visible_mask.dtype != torch.bool:
+            raise DataError(
+                f"goal.visible_mask: expected a (B, T) bool tensor, got "
+                f"{tuple(self.visible_mask.shape)} {self.visible_mask.dtype}"
+            )
+        b = self.visible_mask.shape[0]
+        if tuple(self.join_agents.shape) != (b,) or self.join_agents.dtype != torch.bool:
+            raise DataError(
+                f"goal.join_agents: expected a ({b},) bool tensor, got "
+                f"{tuple(self.join_agents.shape)} {self.join_agents.dtype}"
+            )
+
+    def to(self, device: torch.device | str) -> GoalConditioning:
+        return GoalConditioning(self.visible_mask.to(device), self.join_agents.to(device))
+
+
+def sample_goal_conditioning(
+    batch: Batch, config: ModelConfig, generator: torch.Generator | None = None
+) -> GoalConditioning:
+    """Draw the training-time goal conditioning of ``batch``.
+
+    Every valid future step stays visible with probability ``1 - goal_mask_ratio``; of those, at
+    most ``goal_max_visible`` chosen uniformly at random are kept. With ``goal_enabled`` false
+    every state is masked. The random numbers are drawn on ``generator``'s device (CPU by default)
+    and moved to the batch's device, so a seeded CPU generator reproduces on any device.
+    """
+    valid = batch.target_future_mask
+    b, t = valid.shape
+    gen_device = generator.device if generator is not None else torch.device("cpu")
+    keep = torch.rand((b, t), generator=generator, device=gen_device).to(valid.device)
+    priority = torch.rand((b, t), generator=generator, device=gen_device).to(valid.device)
+    coin = torch.rand((b,), generator=generator, device=gen_device).to(valid.device)
+    join_agents = coin < config.goal_join_agents_prob
+    cap = min(config.goal_max_visible, t)
+    if not config.goal_enabled or cap == 0:
+        return GoalConditioning(torch.zeros_like(valid), join_agents)
+    candidate = valid & (keep >= config.goal_mask_ratio)
+    score = torch.where(candidate, priority, torch.full_like(priority, -1.0))
+    top_score, top_index = score.topk(cap, dim=1)
+    visible = torch.zeros_like(valid)
+    visible.scatter_(1, top_index, top_score >= 0)
+    return GoalConditioning(visible, join_agents)
+
+
+def no_goal(batch: Batch) -> GoalConditioning:
+    """The fully masked conditioning (what inference sees)."""
+    b = batch.batch_size
+    device = batch.target_future_mask.device
+    return GoalConditioning(
+        torch.zeros_like(batch.target_future_mask), torch.zeros(b, dtype=torch.bool, device=device)
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class GoalTokens:
+    """The visible goal states as one extra agent and one extra polyline per sample.
+
+    Exactly one of the two is in use per sample with a visible state (both masked otherwise).
+
+    Attributes:
+        agent_tokens: (B, 1, G, AGENT_POINT_DIM).
+        agent_token_mask: (B, 1, G) bool.
+        agent_context: (B, 1, AGENT_CONTEXT_DIM).
+        agent_mask: (B, 1) bool.
+        road_tokens: (B, 1, G, ROAD_POINT_DIM).
+        road_token_mask: (B, 1, G) bool.
+        road_context: (B, 1, ROAD_CONTEXT_DIM).
+        road_mask: (B, 1) bool.
+    """
+
+    agent_tokens: torch.Tensor
+    agent_token_mask: torch.Tensor
+    agent_context: torch.Tensor
+    agent_mask: torch.Tensor
+    road_tokens: torch.Tensor
+    road_token_mask: torch.Tensor
+    road_context: torch.Tensor
+    road_mask: torch.Tensor
+
+
+def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> GoalTokens:
+    """Tokens of the visible future states of each target, in time order.
+
+    The goal agent copies the target's size and object type from its current state; velocity and
+    heading are unknown at a future state and stay zero (``cos = 1``); ``AGENT_TIME`` is the step's
+    time after the current one. The goal polyline has zero direction and ``ROAD_CTX_IS_GOAL = 1``.
+
+    Args:
+        batch: the batch the conditioning was drawn for.
+        goal: visible states; at most ``num_tokens`` per sample.
+        num_tokens: G, token slots per goal set (the config's ``goal_max_visible``, at least 1).
+
+    Raises:
+        DataError: on shape mismatch, or more visible states than ``num_tokens``.
+    """
+    visible = goal.visible_mask & batch.target_future_mask
+    b, t = visible.shape
+    if tuple(goal.visible_mask.shape) != tuple(batch.target_future_mask.shape):
+        raise DataError(
+            f"goal.visible_mask: expected shape {tuple(batch.target_future_mask.shape)}, "
+            f"got {tuple(goal.visible_mask.shape)}"
+        )
+    g = max(1, min(num_tokens, t))
+    if num_tokens < t and bool((visible.sum(dim=1) > g).any()):
+        raise DataError(f"goal: more than {g} visible future states in a sample")
+    # A stable sort of "not visible" puts each sample's visible steps first, in time order.
+    order = torch.sort((~visible).to(torch.int8), dim=1, stable=True).indices[:, :g]
+    token_mask = torch.gather(visible, 1, order)  # (B, G)
+    xy = torch.gather(batch.target_future_xy, 1, order.unsqueeze(-1).expand(b, g, 2))
+    time_s = (order + 1).to(xy.dtype) * STEP_S
+    has_goal = token_mask.any(dim=1)
+    dtype, device = batch.agent_tokens.dtype, batch.agent_tokens.device
+
+    agent = torch.zeros(b, g, AGENT_POINT_DIM, dtype=dtype, device=device)
+    agent[..., AGENT_X] = xy[..., 0]
+    agent[..., AGENT_Y] = xy[..., 1]
+    agent[..., AGENT_COS_HEADING] = 1.0  # heading unknown: 0 rad
+    size = batch.agent_tokens[:, 0, -1, AGENT_LENGTH : AGENT_HEIGHT + 1]
+    agent[..., AGENT_LENGTH : AGENT_HEIGHT + 1] = size.unsqueeze(1)
+    agent[..., AGENT_TIME] = time_s
+    agent[..., AGENT_VALID] = token_mask.to(dtype)
+    agent_context = batch.agent_context[:, :1].clone()
+    agent_context[..., AGENT_CTX_IS_TARGET] = 0.0
+    agent_context[..., AGENT_CTX_IS_SDC] = 0.0
+    agent_mask = (has_goal & goal.join_agents).unsqueeze(1)
+
+    road = torch.zeros(b, g, ROAD_POINT_DIM, dtype=dtype, device=device)
+    road[..., ROAD_X] = xy[..., 0]
+    road[..., ROAD_Y] = xy[..., 1]
+    road_context = torch.zeros(b, 1, ROAD_CONTEXT_DIM, dtype=dtype, device=device)
+    road_context[..., ROAD_CTX_IS_GOAL] = 1.0
+    road_mask = (has_goal & ~goal.join_agents).unsqueeze(1)
+
+    assert agent_context.shape[-1] == AGENT_CONTEXT_DIM
+    return GoalTokens(
+        agent_tokens=agent.unsqueeze(1),
+        agent_token_mask=(token_mask & agent_mask).unsqueeze(1),
+        agent_context=agent_context,
+        agent_mask=agent_mask,
+        road_tokens=road.unsqueeze(1),
+        road_token_mask=(token_mask & road_mask).unsqueeze(1),
+        road_context=road_context,
+        road_mask=road_mask,
+    )

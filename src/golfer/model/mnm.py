@@ -1,0 +1,245 @@
+"""The MnM (Mix and Match) block, multi-head, in both variants.
+
+Legend: N sets, n tokens per set, D features (D = H heads x E per head).
+
+Token-only variant ``X <- MnM(X, M)`` (pre-norm)::
+
+    C = Mix(Norm(X), M);  S = Match(C, Norm(X)) + X;  X = act(Norm(S) W1) W2 + S
+
+Variant with a given query/context vector ``X, C <- MnM(X, C, M)``::
+
+    S = Match(Norm(C), Norm(X)) + X;  C = Mix(Norm(S), M)
+    X = act(Norm(S) W1) W2 + S;       C = act(Norm(C) W3) W4 + C
+
+Mix is a masked max- or mean-pool of a linear projection (one context vector per set and head),
+Match combines that context with every token, per head, by concatenation or element-wise product
+followed by a linear map, then an output projection. Self-attention is the special case
+Mix = softmax(QK^T / sqrt(E)), Match = matmul with the values: with ``mix="attention"`` the
+token-only block *is* a pre-norm transformer block, and the context variant treats C as one more
+token of the set (a CLS-style query), so both baselines keep the width and depth of the MnM network.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from golfer.model.config import ActivationKind, MatchKind, MixKind, NormKind
+from golfer.model.layers import MLP, Norm, masked_max, masked_mean
+
+
+def _check_kinds(dim: int, num_heads: int, mix: MixKind, match: MatchKind) -> None:
+    if dim % num_heads != 0:
+        raise ValueError(f"dim {dim} is not divisible by num_heads {num_heads}")
+    if mix not in ("max", "mean", "attention"):
+        raise ValueError(f"unknown mix {mix!r}")
+    if match not in ("concat", "product", "matmul"):
+        raise ValueError(f"unknown match {match!r}")
+    if (mix == "attention") != (match == "matmul"):
+        raise ValueError(f"mix {mix!r} does not go with match {match!r}")
+
+
+def _zero_padding(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    # Keeps padded rows finite and constant, so no later product or pooling can pick them up.
+    return torch.where(mask.unsqueeze(-1), x, torch.zeros_like(x))
+
+
+class PoolMix(nn.Module):
+    """Multi-head pooling Mix: ``C = pool_n(X W + b)`` over the valid tokens (zeros for empty sets).
+
+    Each head pools its own E-channel slice of the projection.
+    """
+
+    def __init__(self, dim: int, kind: MixKind) -> None:
+        super().__init__()
+        if kind not in ("max", "mean"):
+            raise ValueError(f"PoolMix takes 'max' or 'mean', got {kind!r}")
+        self.kind = kind
+        self.proj = nn.Linear(dim, dim)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """x (N, n, D), mask (N, n) -> C (N, D)."""
+        y = self.proj(x)
+        return masked_max(y, mask) if self.kind == "max" else masked_mean(y, mask)
+
+
+class PoolMatch(nn.Module):
+    """Multi-head Match of one context vector per set with every token of the set.
+
+    ``concat``: per head h, ``[V_h, C_h] W_h + b_h``; ``product``: ``(V_h * C_h) W_h + b_h``; with
+    ``V = X W_v`` and an output projection over the concatenated heads. The concat's context half is
+    computed once per set, not once per token.
+    """
+
+    def __init__(self, dim: int, num_heads: int, kind: MatchKind) -> None:
+        super().__init__()
+        if kind not in ("concat", "product"):
+            raise ValueError(f"PoolMatch takes 'concat' or 'product', got {kind!r}")
+        self.kind = kind
+        self.num_heads = num_heads
+        e = dim // num_heads
+        self.value = nn.Linear(dim, dim)
+        fan_in = 2 * e if kind == "concat" else e
+        bound = 1.0 / math.sqrt(fan_in)
+        self.weight_value = nn.Parameter(torch.empty(num_heads, e, e).uniform_(-bound, bound))
+        self.weight_context = (
+            nn.Parameter(torch.empty(num_heads, e, e).uniform_(-bound, bound))
+            if kind == "concat"
+            else None
+        )
+        self.bias = nn.Parameter(torch.empty(num_heads, e).uniform_(-bound, bound))
+        self.out = nn.Linear(dim, dim)
+
+    def forward(self, context: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """context (N, D), x (N, n, D) -> (N, n, D)."""
+        n_sets, n_tokens, dim = x.shape
+        h = self.num_heads
+        v = self.value(x).view(n_sets, n_tokens, h, dim // h)
+        c = context.view(n_sets, 1, h, dim // h)
+        if self.weight_context is not None:
+            y = torch.einsum("bnhe,hef->bnhf", v, self.weight_value)
+            y = y + torch.einsum("bnhe,hef->bnhf", c, self.weight_context)
+        else:
+            y = torch.einsum("bnhe,hef->bnhf", v * c, self.weight_value)
+        y = y + self.bias
+        return self.out(y.reshape(n_sets, n_tokens, dim))
+
+
+class MultiHeadAttention(nn.Module):
+    """Masked multi-head self-attention: Mix = softmax(QK^T / sqrt(E)), Match = matmul with V.
+
+    Parameters are laid out like :class:`torch.nn.MultiheadAttention` (``qkv`` = in_proj,
+    ``out`` = out_proj). Padded keys get the most negative finite score rather than -inf.
+    """
+
+    def __init__(self, dim: int, num_heads: int) -> None:
+        super().__init__()
+        self.num_heads = num_heads
+        self.qkv = nn.Linear(dim, 3 * dim)
+        self.out = nn.Linear(dim, dim)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """x (N, n, D), mask (N, n) -> (N, n, D)."""
+        n_sets, n_tokens, dim = x.shape
+        h = self.num_heads
+        qkv = self.qkv(x).view(n_sets, n_tokens, 3, h, dim // h).permute(2, 0, 3, 1, 4)
+        q, k, v = qkv[0], qkv[1], qkv[2]
+        # A set without valid tokens attends over its padding, which keeps the (unused) outputs
+        # and their gradients finite.
+        key_mask = mask | ~mask.any(dim=-1, keepdim=True)
+        bias = torch.zeros(n_sets, 1, 1, n_tokens, dtype=x.dtype, device=x.device)
+        bias = bias.masked_fill(~key_mask.view(n_sets, 1, 1, n_tokens), torch.finfo(x.dtype).min)
+        y = F.scaled_dot_product_attention(q, k, v, attn_mask=bias)
+        return self.out(y.transpose(1, 2).reshape(n_sets, n_tokens, dim))
+
+
+class MnMBlock(nn.Module):
+    """``X <- MnM(X, M)``: a multi-head MnM block over a padded token set.
+
+    With ``mix="attention"`` (and ``match="matmul"``) this is exactly a pre-norm transformer
+    encoder block: ``S = MHA(LN(X)) + X; X = W2 act(W1 LN(S)) + S``.
+    """
+
+    def __init__(
+        self,
+        dim: int,
+        num_heads: int,
+        *,
+        mix: MixKind = "max",
+        match: MatchKind = "concat",
+        norm: NormKind = "layer",
+        activation: ActivationKind = "relu",
+        mlp_ratio: int = 2,
+    ) -> None:
+        super().__init__()
+        _check_kinds(dim, num_heads, mix, match)
+        self.norm1 = Norm(dim, norm)
+        self.attention = MultiHeadAttention(dim, num_heads) if mix == "attention" else None
+        self.mix = PoolMix(dim, mix) if mix != "attention" else None
+        self.match = PoolMatch(dim, num_heads, match) if mix != "attention" else None
+        self.norm2 = Norm(dim, norm)
+        self.mlp = MLP(dim, mlp_ratio * dim, dim, activation)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """x (N, n, D), mask (N, n) bool -> (N, n, D) (padded rows zero)."""
+        xn = self.norm1(x, mask)
+        if self.attention is not None:
+            s = self.attention(xn, mask) + x
+        else:
+            assert self.mix is not None and self.match is not None
+            s = self.match(self.mix(xn, mask), xn) + x
+        out = self.mlp(self.norm2(s, mask)) + s
+        return _zero_padding(out, mask)
+
+
+class MnMContextBlock(nn.Module):
+    """``X, C <- MnM(X, C, M)``: tokens matched with a given context/query vector per set.
+
+    With ``mix="attention"`` C joins the set as its first token and the pair goes through one
+    pre-norm transformer block (the attention baseline of this variant). ``update_tokens=False``
+    (a last block whose tokens nobody reads) skips the token MLP and returns X = S.
+    """
+
+    def __init__(
+        self,
+        dim: int,
+        num_heads: int,
+        *,
+        mix: MixKind = "max",
+        match: MatchKind = "concat",
+        norm: NormKind = "layer",
+        activation: ActivationKind = "relu",
+        mlp_ratio: int = 2,
+        update_tokens: bool = True,
+    ) -> None:
+        super().__init__()
+        _check_kinds(dim, num_heads, mix, match)
+        self.joint: MnMBlock | None = None
+        if mix == "attention":
+            self.joint = MnMBlock(
+                dim,
+                num_heads,
+                mix=mix,
+                match=match,
+                norm=norm,
+                activation=activation,
+                mlp_ratio=mlp_ratio,
+            )
+            return
+        self.norm_x = Norm(dim, norm)
+        self.norm_c = Norm(dim, norm)
+        self.match = PoolMatch(dim, num_heads, match)
+        self.norm_s = Norm(dim, norm)
+        self.mix = PoolMix(dim, mix)
+        self.mlp_x = MLP(dim, mlp_ratio * dim, dim, activation) if update_tokens else None
+        self.norm_c2 = Norm(dim, norm)
+        self.mlp_c = MLP(dim, mlp_ratio * dim, dim, activation)
+
+    def forward(
+        self, x: torch.Tensor, c: torch.Tensor, mask: torch.Tensor, c_mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """One block.
+
+        Args:
+            x: (N, n, D) tokens.
+            c: (N, D) context/query vector of each set.
+            mask: (N, n) bool valid tokens.
+            c_mask: (N,) bool sets whose context counts (BatchNorm statistics only).
+
+        Returns:
+            x (N, n, D) with padded rows zero, c (N, D).
+        """
+        if self.joint is not None:
+            z = torch.cat([c.unsqueeze(1), x], dim=1)
+            z_mask = torch.cat([c_mask.unsqueeze(1), mask], dim=1)
+            z = self.joint(z, z_mask)
+            return z[:, 1:], z[:, 0]
+        s = self.match(self.norm_c(c, c_mask), self.norm_x(x, mask)) + x
+        sn = self.norm_s(s, mask)
+        c_new = self.mix(sn, mask)
+        x_new = _zero_padding(s if self.mlp_x is None else self.mlp_x(sn) + s, mask)
+        c_new = self.mlp_c(self.norm_c2(c_new, c_mask)) + c_new
+        return x_new, c_new

@@ -1,0 +1,126 @@
+"""Random but valid :class:`~golfer.data.batch.Batch` objects, for tests and benchmarks.
+
+The values are not a driving scene; they have the layout, masks and magnitudes of real batches
+(positions of tens of metres, one-hot contexts, padded slots), which is what shape, masking and
+speed checks need.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from golfer.constants import NUM_FUTURE_STEPS, NUM_HISTORY_STEPS, NUM_OBJECT_TYPES, STEP_S
+from golfer.data.batch import (
+    AGENT_CONTEXT_DIM,
+    AGENT_COS_HEADING,
+    AGENT_CTX_IS_TARGET,
+    AGENT_CTX_TYPE,
+    AGENT_POINT_DIM,
+    AGENT_SIN_HEADING,
+    AGENT_TIME,
+    AGENT_VALID,
+    ROAD_CONTEXT_DIM,
+    ROAD_CTX_KIND,
+    ROAD_DIR_X,
+    ROAD_DIR_Y,
+    ROAD_POINT_DIM,
+    Batch,
+)
+
+
+def random_batch(
+    batch_size: int = 4,
+    num_agents: int = 8,
+    num_polylines: int = 16,
+    num_points: int = 10,
+    *,
+    num_future_steps: int = NUM_FUTURE_STEPS,
+    generator: torch.Generator | None = None,
+    device: torch.device | str = "cpu",
+    full: bool = False,
+) -> Batch:
+    """A valid random batch: agent 0 in use with a valid current state, other slots partly padded.
+
+    Args:
+        batch_size, num_agents, num_polylines, num_points: B, A, P, V.
+        num_future_steps: T of the target future.
+        generator: CPU generator for reproducible draws.
+        device: where the tensors live.
+        full: every slot and token valid (benchmarks of dense scenes).
+    """
+    g = generator
+    b, a, p, v, t = batch_size, num_agents, num_polylines, num_points, NUM_HISTORY_STEPS
+
+    def rand(*shape: int) -> torch.Tensor:
+        return torch.rand(shape, generator=g)
+
+    def randn(*shape: int) -> torch.Tensor:
+        return torch.randn(shape, generator=g)
+
+    agent_tokens = randn(b, a, t, AGENT_POINT_DIM) * 5.0
+    heading = rand(b, a, t) * 6.2832
+    agent_tokens[..., AGENT_SIN_HEADING] = heading.sin()
+    agent_tokens[..., AGENT_COS_HEADING] = heading.cos()
+    agent_tokens[..., AGENT_TIME] = (torch.arange(t) - (t - 1)).float() * STEP_S
+    if full:
+        agent_token_mask = torch.ones(b, a, t, dtype=torch.bool)
+        agent_mask = torch.ones(b, a, dtype=torch.bool)
+        road_token_mask = torch.ones(b, p, v, dtype=torch.bool)
+        road_mask = torch.ones(b, p, dtype=torch.bool)
+        future_mask = torch.ones(b, num_future_steps, dtype=torch.bool)
+    else:
+        agent_token_mask = rand(b, a, t) < 0.8
+        agent_token_mask[:, :, -1] = True
+        agent_mask = rand(b, a) < 0.7
+        agent_mask[:, 0] = True
+        road_token_mask = rand(b, p, v) < 0.8
+        road_token_mask[..., 0] = True
+        road_mask = rand(b, p) < 0.7
+        future_mask = rand(b, num_future_steps) < 0.9
+    agent_token_mask &= agent_mask.unsqueeze(-1)
+    road_token_mask &= road_mask.unsqueeze(-1)
+    agent_tokens[..., AGENT_VALID] = agent_token_mask.float()
+    agent_tokens = torch.where(agent_token_mask.unsqueeze(-1), agent_tokens, 0.0)
+
+    agent_context = torch.zeros(b, a, AGENT_CONTEXT_DIM)
+    types = torch.randint(1, NUM_OBJECT_TYPES, (b, a), generator=g)
+    agent_context[..., AGENT_CTX_TYPE] = torch.nn.functional.one_hot(
+        types, NUM_OBJECT_TYPES
+    ).float()
+    agent_context[:, 0, AGENT_CTX_IS_TARGET] = 1.0
+
+    road_tokens = randn(b, p, v, ROAD_POINT_DIM) * 20.0
+    angle = rand(b, p, v) * 6.2832
+    road_tokens[..., ROAD_DIR_X] = angle.cos()
+    road_tokens[..., ROAD_DIR_Y] = angle.sin()
+    road_tokens = torch.where(road_token_mask.unsqueeze(-1), road_tokens, 0.0)
+    road_context = torch.zeros(b, p, ROAD_CONTEXT_DIM)
+    kind_slice = ROAD_CTX_KIND
+    kinds = torch.randint(0, kind_slice.stop - kind_slice.start, (b, p), generator=g)
+    road_context[..., kind_slice] = torch.nn.functional.one_hot(
+        kinds, kind_slice.stop - kind_slice.start
+    ).float()
+
+    steps = torch.arange(1, num_future_steps + 1).float() * STEP_S
+    speed = rand(b, 1) * 15.0
+    curve = randn(b, 1) * 0.05
+    future = torch.stack([speed * steps, curve * (speed * steps).square()], dim=-1)
+    future = torch.where(future_mask.unsqueeze(-1), future, 0.0)
+    batch = Batch(
+        agent_tokens=agent_tokens,
+        agent_token_mask=agent_token_mask,
+        agent_context=agent_context,
+        agent_mask=agent_mask,
+        road_tokens=road_tokens,
+        road_token_mask=road_token_mask,
+        road_context=road_context,
+        road_mask=road_mask,
+        target_future_xy=future,
+        target_future_mask=future_mask,
+        origin_xy=randn(b, 2).double() * 100.0,
+        heading=rand(b).double() * 6.2832,
+        track_id=torch.arange(b, dtype=torch.int64),
+        object_type=types[:, 0].clone(),
+        scenario_id=tuple(f"random{i:04d}" for i in range(b)),
+    )
+    return batch.to(device) if str(device) != "cpu" else batch

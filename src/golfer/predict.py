@@ -1,0 +1,155 @@
+"""Predictions of scenario files from one or several checkpoints (the ensemble), or the baseline.
+
+Features are built on the fly from the scenarios with each checkpoint's own
+:class:`~golfer.data.FeatureConfig`, so a checkpoint always sees the input it was trained on.
+With several checkpoints, the predictions of all of them are combined by the paper's weighted
+k-means ensemble (:mod:`golfer.ensemble`).
+
+Targets the feature pipeline skips (e.g. a target with a non-finite state) would leave holes that
+``evaluate`` and ``submit`` refuse; with ``fill_missing`` (the default) they are predicted by the
+constant-velocity baseline instead, padded to the model's K modes (the rollout first with score
+1, copies with score 0), and counted in :attr:`PredictResult.num_filled`.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from golfer.baseline import ConstantVelocityConfig, constant_velocity, constant_velocity_scenario
+from golfer.constants import MAX_TRAJECTORIES
+from golfer.ensemble import ensemble_predictions
+from golfer.errors import DataError
+from golfer.predictions import Predictions
+from golfer.scenario import Scenario
+
+log = logging.getLogger(__name__)
+
+DataSpec = str | Path | Sequence[str | Path]
+
+
+@dataclass(frozen=True, eq=False)
+class PredictResult:
+    """Predictions and what happened on the way.
+
+    Attributes:
+        predictions: world-frame predictions of every required target.
+        num_models: checkpoints used (0 for the baseline).
+        skipped: targets the feature pipeline skipped, by reason (summed over checkpoints).
+        num_filled: targets predicted by the constant-velocity fallback.
+    """
+
+    predictions: Predictions
+    num_models: int
+    skipped: Counter[str] = field(default_factory=Counter)
+    num_filled: int = 0
+
+
+def _scenarios(data: DataSpec) -> list[Scenario] | Any:
+    from golfer.io import read_scenarios
+
+    return read_scenarios(data)
+
+
+def _pad_modes(p: Predictions, k: int) -> Predictions:
+    """``p`` (K = 1) with its mode repeated to ``k`` modes; copies score 0."""
+    if p.num_modes == k:
+        return p
+    scores = np.zeros((p.num_targets, k), np.float32)
+    scores[:, 0] = 1.0
+    return Predictions(
+        scenario_ids=p.scenario_ids,
+        track_ids=p.track_ids,
+        object_types=p.object_types,
+        trajectories_xy=np.repeat(p.trajectories_xy[:, :1], k, axis=1),
+        scores=scores,
+    )
+
+
+def fill_missing_targets(predictions: Predictions, data: DataSpec) -> tuple[Predictions, int]:
+    """``predictions`` plus constant-velocity predictions of required targets they lack."""
+    have = set(zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist()))
+    fills: list[Predictions] = []
+    for scenario in _scenarios(data):
+        ids = scenario.tracks.ids[scenario.tracks_to_predict].tolist()
+        if all((scenario.scenario_id, t) in have for t in ids):
+            continue
+        cv = constant_velocity_scenario(scenario)
+        keep = np.array([(scenario.scenario_id, t) not in have for t in cv.track_ids.tolist()])
+        fills.append(_pad_modes(cv.select(keep), predictions.num_modes))
+    if not fills:
+        return predictions, 0
+    filled = Predictions.concatenate(fills)
+    return Predictions.concatenate([predictions, filled]), filled.num_targets
+
+
+def predict_checkpoints(
+    checkpoints: Sequence[Any],
+    data: DataSpec,
+    *,
+    batch_size: int = 64,
+    device: str = "cpu",
+    num_clusters: int = MAX_TRAJECTORIES,
+    fill_missing: bool = True,
+    progress: bool = False,
+) -> PredictResult:
+    """Predict every target of ``data`` with each loaded checkpoint, then ensemble.
+
+    Args:
+        checkpoints: :class:`golfer.train.LoadedCheckpoint` objects (config + model).
+        data: scenario files (a path, glob or list; see :func:`golfer.io.expand_paths`).
+        batch_size: targets per forward pass.
+        device: torch device for inference.
+        num_clusters: output modes of the ensemble (several checkpoints only).
+        fill_missing: predict targets the features skip with the constant-velocity baseline.
+        progress: tqdm bar per checkpoint on stderr.
+    """
+    from tqdm import tqdm
+
+    from golfer.data import iter_scenario_batches
+    from golfer.inference import predict_batches
+
+    if not checkpoints:
+        raise DataError("predict: no checkpoint given")
+    skipped: Counter[str] = Counter()
+    parts: list[Predictions] = []
+    filled_total = 0
+    for i, ckpt in enumerate(checkpoints):
+        batches = iter_scenario_batches(
+            _scenarios(data), ckpt.config.features, batch_size, skipped=skipped
+        )
+        desc = f"predict {i + 1}/{len(checkpoints)}" if len(checkpoints) > 1 else "predict"
+        bar = tqdm(batches, desc=desc, unit="batch", disable=not progress)
+        try:
+            part = predict_batches(ckpt.model, bar, device)
+        except DataError:
+            if not fill_missing:
+                raise
+            log.warning("checkpoint %s: no target could be featurised", ckpt.path)
+            part = _pad_modes(constant_velocity(_scenarios(data)), int(ckpt.config.model.num_modes))
+            filled_total = max(filled_total, part.num_targets)
+        if fill_missing:
+            part, filled = fill_missing_targets(part, data)
+            filled_total = max(filled_total, filled)
+        parts.append(part)
+    if skipped:
+        log.warning(
+            "feature pipeline skipped targets: %s",
+            ", ".join(f"{reason} {count}" for reason, count in sorted(skipped.items())),
+        )
+    if len(parts) == 1:
+        predictions = parts[0].sorted_by_score()
+    else:
+        predictions = ensemble_predictions(parts, num_clusters)
+    return PredictResult(predictions, len(parts), skipped, filled_total)
+
+
+def predict_baseline(data: DataSpec, config: ConstantVelocityConfig | None = None) -> PredictResult:
+    """Constant-velocity predictions of every target of ``data``."""
+    return PredictResult(constant_velocity(_scenarios(data), config or ConstantVelocityConfig()), 0)

@@ -1,0 +1,9 @@
+"""WOMD-format scenarios simulated with Eclipse SUMO (the ``golfer[sim]`` extra).
+
+Importing this package does not import SUMO; :func:`simulate` reports a missing installation
+as :class:`~golfer.errors.MissingDependencyError`.
+"""
+
+from golfer.sim.runner import SPLITS, SimulationError, SimulationSummary, shard_paths, simulate
+
+__all__ = ["SPLITS", "SimulationError", "SimulationSummary", "shard_paths", "simulate"]

@@ -1,0 +1,213 @@
+"""One long SUMO run in-process (libsumo), recorded as flat per-step rows.
+
+Legend: S recorded steps, R rows (one per object per step), O objects, L signal links.
+Many scenario windows are later cut from one recording (:mod:`golfer.sim.windows`), so SUMO
+starts once per network rather than once per scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from golfer.constants import STEP_S, SignalState
+from golfer.sim import _sumo
+from golfer.sim.network import RoadMap
+from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
+
+# SUMO link-state characters -> WOMD signal states (docs: TraCI "Traffic Lights Value Retrieval").
+_SIGNAL_LUT = np.full(256, SignalState.UNKNOWN, dtype=np.int8)
+for _char, _state in {
+    "r": SignalState.STOP,
+    "y": SignalState.CAUTION,
+    "Y": SignalState.CAUTION,
+    "u": SignalState.CAUTION,
+    "g": SignalState.GO,
+    "G": SignalState.GO,
+    "s": SignalState.FLASHING_STOP,
+    "o": SignalState.FLASHING_CAUTION,
+    "O": SignalState.UNKNOWN,
+}.items():
+    _SIGNAL_LUT[ord(_char)] = _state
+
+
+def signal_states(state_strings: list[str], road: RoadMap) -> np.ndarray:
+    """(L,) int8 SignalState of every link of ``road`` from each light's SUMO state string."""
+    out = np.full(len(road.link_tls), SignalState.UNKNOWN, dtype=np.int8)
+    for t, text in enumerate(state_strings):
+        sel = road.link_tls == t
+        codes = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
+        idx = road.link_index[sel]
+        ok = idx < len(codes)
+        states = np.full(idx.shape, SignalState.UNKNOWN, dtype=np.int8)
+        states[ok] = _SIGNAL_LUT[codes[idx[ok]]]
+        out[sel] = states
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """Every object state of a simulation, one row per object per recorded step.
+
+    Attributes:
+        step_offsets: (S + 1,) int64 CSR: rows of step ``s`` are ``step_offsets[s]:[s + 1]``.
+        obj: (R,) int64 object index.
+        x, y: (R,) float64 box centre, metres.
+        heading: (R,) float32 radians, counterclockwise from +x.
+        speed: (R,) float32 metres per second along the heading.
+        lane: (R,) int64 WOMD lane id the object is on (-1: none, e.g. on a sidewalk).
+        edge: (R,) int64 SUMO edge index of that lane (-1: none).
+        kind: (O,) int64 index into :data:`golfer.sim.traffic.ALL_KINDS`.
+        signals: (S, L) int8 SignalState of every link of the road map.
+    """
+
+    step_offsets: np.ndarray
+    obj: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    lane: np.ndarray
+    edge: np.ndarray
+    kind: np.ndarray
+    signals: np.ndarray
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.step_offsets.shape[0] - 1)
+
+
+def simulate_network(
+    net_path: Path,
+    routes_path: Path,
+    road: RoadMap,
+    *,
+    seed: int,
+    warmup_s: float,
+    record_s: float,
+) -> Recording:
+    """Run SUMO on ``net_path`` with ``routes_path`` and record ``record_s`` after ``warmup_s``."""
+    ls = _sumo.libsumo()
+    ls.start(
+        [
+            "sumo",
+            "-n",
+            str(net_path),
+            "-r",
+            str(routes_path),
+            "--step-length",
+            f"{STEP_S}",
+            "--seed",
+            str(seed % 2**31),
+            "--lanechange.duration",
+            "3",
+            "--time-to-teleport",
+            "60",
+            "--ignore-route-errors",
+            "true",
+            "--no-step-log",
+            "true",
+            "--no-warnings",
+            "true",
+            "--duration-log.disable",
+            "true",
+        ]
+    )
+    try:
+        return _record(ls, road, warmup_s=warmup_s, record_s=record_s)
+    finally:
+        ls.close()
+
+
+def _record(ls: object, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
+    lib = ls  # libsumo module; typed loosely since it has no stubs
+    veh = lib.vehicle  # type: ignore[attr-defined]
+    per = lib.person  # type: ignore[attr-defined]
+    sim = lib.simulation  # type: ignore[attr-defined]
+    tl = lib.trafficlight  # type: ignore[attr-defined]
+    var_pos, var_angle = lib.VAR_POSITION, lib.VAR_ANGLE  # type: ignore[attr-defined]
+    var_speed, var_lane = lib.VAR_SPEED, lib.VAR_LANE_ID  # type: ignore[attr-defined]
+    veh_vars = [var_pos, var_angle, var_speed, var_lane]
+    per_vars = [var_pos, var_angle, var_speed]
+    lane_ids, lane_edge = road.lane_ids, road.lane_edge
+    object_index: dict[str, int] = {}
+    kinds: list[int] = []
+    half_length: list[float] = []
+    warm_steps = int(round(warmup_s / STEP_S))
+    rec_steps = int(round(record_s / STEP_S))
+    rows_obj: list[int] = []
+    rows_x: list[float] = []
+    rows_y: list[float] = []
+    rows_angle: list[float] = []
+    rows_speed: list[float] = []
+    rows_lane: list[int] = []
+    rows_edge: list[int] = []
+    step_offsets = [0]
+    signals = np.zeros((rec_steps, len(road.link_tls)), dtype=np.int8)
+    last_states: list[str] | None = None
+    last_signal = np.zeros(len(road.link_tls), dtype=np.int8)
+
+    def register(sumo_id: str, type_id: str) -> None:
+        kind = KIND_INDEX.get(type_id, 0)
+        object_index[sumo_id] = len(kinds)
+        kinds.append(kind)
+        half_length.append(ALL_KINDS[kind].length_m / 2.0 if kind != KIND_INDEX["ped"] else 0.0)
+
+    for step in range(warm_steps + rec_steps):
+        sim.step()
+        for vid in sim.getDepartedIDList():
+            veh.subscribe(vid, veh_vars)
+            register(vid, veh.getTypeID(vid))
+        for pid in sim.getDepartedPersonIDList():
+            per.subscribe(pid, per_vars)
+            register(pid, "ped")
+        if step < warm_steps:
+            continue
+        for vid, r in veh.getAllSubscriptionResults().items():
+            o = object_index[vid]
+            x, y = r[var_pos]
+            a = r[var_angle]
+            # SUMO: position is the front bumper, angle is degrees clockwise from north.
+            rad = math.radians(90.0 - a)
+            h = half_length[o]
+            lane = r[var_lane]
+            rows_obj.append(o)
+            rows_x.append(x - h * math.cos(rad))
+            rows_y.append(y - h * math.sin(rad))
+            rows_angle.append(rad)
+            rows_speed.append(r[var_speed])
+            rows_lane.append(lane_ids.get(lane, -1))
+            rows_edge.append(lane_edge.get(lane, -1))
+        for pid, r in per.getAllSubscriptionResults().items():
+            x, y = r[var_pos]
+            rows_obj.append(object_index[pid])
+            rows_x.append(x)
+            rows_y.append(y)
+            rows_angle.append(math.radians(90.0 - r[var_angle]))
+            rows_speed.append(r[var_speed])
+            rows_lane.append(-1)
+            rows_edge.append(-1)
+        step_offsets.append(len(rows_obj))
+        if road.tls_ids:
+            states = [tl.getRedYellowGreenState(t) for t in road.tls_ids]
+            if states != last_states:
+                last_signal = signal_states(states, road)
+                last_states = states
+            signals[step - warm_steps] = last_signal
+    heading = np.array(rows_angle, dtype=np.float64)
+    heading = np.arctan2(np.sin(heading), np.cos(heading)).astype(np.float32)
+    return Recording(
+        step_offsets=np.array(step_offsets, dtype=np.int64),
+        obj=np.array(rows_obj, dtype=np.int64),
+        x=np.array(rows_x, dtype=np.float64),
+        y=np.array(rows_y, dtype=np.float64),
+        heading=heading,
+        speed=np.array(rows_speed, dtype=np.float32),
+        lane=np.array(rows_lane, dtype=np.int64),
+        edge=np.array(rows_edge, dtype=np.int64),
+        kind=np.array(kinds, dtype=np.int64),
+        signals=signals,
+    )

@@ -1,0 +1,442 @@
+"""Road networks: random generation with SUMO's ``netgenerate``/``netconvert`` and their
+conversion to WOMD map features.
+
+A network is drawn from a seed (grid, spider or random layout; 1-3 lanes per direction; several
+speed limits; traffic-light, priority, priority-stop and all-way-stop junctions; sidewalks,
+crossings and sometimes bike lanes), built by SUMO, then read back from its ``.net.xml`` into a
+:class:`RoadMap`: the static :class:`~golfer.scenario.MapFeatures` of every scenario cut from it
+plus the tables the simulation needs to fill tracks and dynamic signal states.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import xml.etree.ElementTree as ET
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from golfer.constants import (
+    MAP_POINT_SPACING_M,
+    MPH_TO_MPS,
+    LaneType,
+    MapFeatureKind,
+    RoadEdgeType,
+    RoadLineType,
+)
+from golfer.errors import GolferError
+from golfer.scenario import MapFeatures
+from golfer.sim import _sumo
+from golfer.sim.polyline import offset_left, parse_shape, resample
+
+LAYOUTS = ("grid", "spider", "rand")
+JUNCTION_TYPES = ("traffic_light", "priority", "priority_stop", "allway_stop")
+JUNCTION_WEIGHTS = (0.4, 0.2, 0.2, 0.2)
+SPEEDS_MPS = (8.33, 11.11, 13.89, 16.67, 19.44, 25.0)
+"""Edge speed limits drawn per road (30, 40, 50, 60, 70 and 90 km/h)."""
+SPEED_WEIGHTS = (0.15, 0.2, 0.3, 0.15, 0.1, 0.1)
+FREEWAY_MIN_SPEED_MPS = 22.0
+"""Lanes at least this fast are ``FREEWAY`` lanes, slower ones ``SURFACE_STREET``."""
+DEFAULT_LANE_WIDTH_M = 3.2
+
+
+class NetworkBuildError(GolferError):
+    """SUMO could not build a network from the drawn parameters (the caller draws again)."""
+
+
+@dataclass(frozen=True)
+class NetworkSpec:
+    """Parameters a network was drawn with (for provenance and summaries)."""
+
+    seed: int
+    layout: str
+    bike_lanes: bool
+    args: tuple[str, ...]
+
+
+def draw_spec(seed: int) -> NetworkSpec:
+    """Draw the netgenerate arguments of network ``seed`` (deterministic)."""
+    rng = np.random.default_rng([seed, 0x4E7])
+    layout = LAYOUTS[int(rng.choice(3, p=[0.45, 0.3, 0.25]))]
+    if layout == "grid":
+        args = [
+            "--grid",
+            f"--grid.x-number={rng.integers(3, 5)}",
+            f"--grid.y-number={rng.integers(2, 4)}",
+            f"--grid.x-length={rng.uniform(90, 150):.1f}",
+            f"--grid.y-length={rng.uniform(90, 150):.1f}",
+            f"--grid.attach-length={rng.uniform(60, 90):.1f}",
+        ]
+    elif layout == "spider":
+        args = [
+            "--spider",
+            f"--spider.arm-number={rng.integers(3, 6)}",
+            f"--spider.circle-number={rng.integers(1, 3)}",
+            f"--spider.space-radius={rng.uniform(80, 130):.1f}",
+            f"--spider.attach-length={rng.uniform(60, 90):.1f}",
+        ]
+        if rng.random() < 0.3:
+            args.append("--spider.omit-center")
+    else:
+        args = [
+            "--rand",
+            f"--rand.iterations={rng.integers(12, 25)}",
+            "--rand.min-distance=80",
+            "--rand.max-distance=160",
+            "--rand.min-angle=50",
+        ]
+        if rng.random() < 0.4:
+            args.append("--rand.grid")
+    return NetworkSpec(seed=seed, layout=layout, bike_lanes=bool(rng.random() < 0.4), args=tuple(args))
+
+
+def _run(cmd: list[str], cwd: Path) -> None:
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["(no output)"]
+        raise NetworkBuildError(f"{Path(cmd[0]).name} failed: {tail[0]}")
+
+
+def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
+    """Draw per-road lane counts and speeds and per-junction types in the plain XML files."""
+    rng = np.random.default_rng([spec.seed, 0x9A1])
+    nodes_tree = ET.parse(f"{prefix}.nod.xml")
+    edges_tree = ET.parse(f"{prefix}.edg.xml")
+    edges = edges_tree.getroot().findall("edge")
+    neighbours: dict[str, set[str]] = defaultdict(set)
+    road_of: dict[frozenset[str], tuple[int, float]] = {}
+    for edge in edges:
+        a, b = edge.get("from", ""), edge.get("to", "")
+        neighbours[a].add(b)
+        neighbours[b].add(a)
+        key = frozenset((a, b))
+        if key not in road_of:
+            lanes = int(rng.choice(3, p=[0.4, 0.4, 0.2])) + 1
+            speed = float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))])
+            road_of[key] = (lanes, speed)
+        lanes, speed = road_of[key]
+        edge.set("numLanes", str(lanes))
+        edge.set("speed", f"{speed:.2f}")
+        edge.attrib.pop("type", None)
+    for node in nodes_tree.getroot().findall("node"):
+        node.attrib.pop("tl", None)
+        if len(neighbours[node.get("id", "")]) >= 3:
+            kind = JUNCTION_TYPES[int(rng.choice(len(JUNCTION_TYPES), p=JUNCTION_WEIGHTS))]
+        else:
+            kind = "priority"
+        node.set("type", kind)
+    nodes_tree.write(f"{prefix}.nod.xml")
+    edges_tree.write(f"{prefix}.edg.xml")
+
+
+def build_network(spec: NetworkSpec, workdir: Path) -> Path:
+    """Build network ``spec`` in ``workdir`` with SUMO's tools; returns the ``.net.xml`` path."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    prefix = workdir / "plain"
+    net = workdir / "net.net.xml"
+    common = ["--no-turnarounds", "--seed", str(spec.seed % 2**31), "--no-warnings"]
+    _run(
+        [
+            _sumo.binary("netgenerate"),
+            *spec.args,
+            "--default.lanenumber=1",
+            f"--plain-output-prefix={prefix}",
+            f"--output-file={workdir / 'raw.net.xml'}",
+            *common,
+        ],
+        workdir,
+    )
+    _randomise_plain(spec, prefix)
+    cmd = [
+        _sumo.binary("netconvert"),
+        f"--node-files={prefix}.nod.xml",
+        f"--edge-files={prefix}.edg.xml",
+        "--sidewalks.guess",
+        "--crossings.guess",
+        "--junctions.corner-detail=5",
+        "--tls.default-type=static",
+        f"--output-file={net}",
+        *common,
+    ]
+    if spec.bike_lanes:
+        cmd.append("--bikelanes.guess")
+    _run(cmd, workdir)
+    return net
+
+
+@dataclass(frozen=True, eq=False)
+class RoadMap:
+    """A network's WOMD map and the lookup tables that turn SUMO states into WOMD fields.
+
+    Legend: L signal links, F map features.
+
+    Attributes:
+        map: the static map features (lanes, road lines, road edges, stop signs, crosswalks).
+        lane_ids: SUMO lane id -> WOMD lane feature id (vehicle and bike lanes only).
+        lane_edge: SUMO lane id -> index of its SUMO edge (for lane-change detection).
+        tls_ids: traffic-light ids, in the order of ``link_tls``.
+        link_tls: (L,) int64 index into ``tls_ids`` of each signal link.
+        link_index: (L,) int64 position of the link in its light's state string.
+        link_lane_id: (L,) int64 WOMD lane id of the junction lane the link controls.
+        link_stop_xyz: (L, 3) float64 stop point (start of that lane = end of its approach).
+        junction_types: SUMO type of every junction with 3+ roads.
+        vehicle_edges: ids of normal edges that carry cars (origins/destinations of trips).
+        bike_edges: ids of normal edges that allow bicycles.
+        walk_edges: ids of normal edges with a sidewalk.
+    """
+
+    map: MapFeatures
+    lane_ids: dict[str, int]
+    lane_edge: dict[str, int]
+    tls_ids: tuple[str, ...]
+    link_tls: np.ndarray
+    link_index: np.ndarray
+    link_lane_id: np.ndarray
+    link_stop_xyz: np.ndarray
+    junction_types: tuple[str, ...]
+    vehicle_edges: tuple[str, ...]
+    bike_edges: tuple[str, ...]
+    walk_edges: tuple[str, ...]
+
+
+def _allowed(lane: ET.Element) -> set[str] | None:
+    """The vehicle classes a lane allows (``None``: all but those disallowed)."""
+    allow = lane.get("allow")
+    return set(allow.split()) if allow is not None else None
+
+
+def _lane_kind(lane: ET.Element) -> str:
+    allow = _allowed(lane)
+    if allow is not None:
+        if allow <= {"pedestrian"}:
+            return "sidewalk"
+        if allow <= {"bicycle"}:
+            return "bike"
+    disallow = set((lane.get("disallow") or "").split())
+    return "sidewalk" if "passenger" in disallow and "bicycle" in disallow else "road"
+
+
+def _allows(lane: ET.Element, vclass: str) -> bool:
+    allow = _allowed(lane)
+    if allow is not None:
+        return vclass in allow
+    return vclass not in set((lane.get("disallow") or "").split())
+
+
+class _FeatureSink:
+    """Collects map features of all kinds before they are packed into ``MapFeatures``."""
+
+    def __init__(self) -> None:
+        self.kinds: list[int] = []
+        self.types: list[int] = []
+        self.shapes: list[np.ndarray] = []
+        self.speed_mph: list[float] = []
+        self.interpolating: list[bool] = []
+        self.stop_lanes: list[list[int]] = []
+
+    def add(self, kind: MapFeatureKind, type_: int, shape: np.ndarray, **extra: object) -> int:
+        self.kinds.append(int(kind))
+        self.types.append(int(type_))
+        self.shapes.append(shape)
+        self.speed_mph.append(float(extra.get("speed_mph", 0.0)))  # type: ignore[arg-type]
+        self.interpolating.append(bool(extra.get("interpolating", False)))
+        self.stop_lanes.append(list(extra.get("stop_lanes", [])))  # type: ignore[call-overload]
+        return len(self.kinds) - 1
+
+
+def _csr(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
+    counts = np.array([len(r) for r in rows], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    values = np.array([v for r in rows for v in r], dtype=np.int64)
+    return offsets, values
+
+
+def read_road_map(net_path: Path) -> RoadMap:
+    """Convert a SUMO ``.net.xml`` into a :class:`RoadMap` (map points ~0.5 m apart)."""
+    root = ET.parse(net_path).getroot()
+    sink = _FeatureSink()
+    lane_edge: dict[str, int] = {}
+    lane_ids: dict[str, int] = {}
+    vehicle_edges: list[str] = []
+    bike_edges: list[str] = []
+    walk_edges: list[str] = []
+    edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = []
+
+    for edge_number, edge in enumerate(root.iter("edge")):
+        function = edge.get("function", "")
+        lanes = edge.findall("lane")
+        if function == "crossing":
+            for lane in lanes:
+                centre = parse_shape(lane.get("shape", ""))
+                half = float(lane.get("width", "4")) / 2.0
+                left = offset_left(centre[[0, -1]], half)
+                right = offset_left(centre[[0, -1]], -half)
+                polygon = np.stack([left[0], left[1], right[1], right[0]])
+                sink.add(MapFeatureKind.CROSSWALK, 0, polygon)
+            continue
+        if function not in ("", "internal"):
+            continue
+        road_lanes = []
+        for lane in lanes:
+            kind = _lane_kind(lane)
+            if kind == "sidewalk":
+                continue
+            lane_id = lane.get("id", "")
+            speed = float(lane.get("speed", "13.89"))
+            if kind == "bike":
+                lane_type = LaneType.BIKE_LANE
+            elif speed >= FREEWAY_MIN_SPEED_MPS:
+                lane_type = LaneType.FREEWAY
+            else:
+                lane_type = LaneType.SURFACE_STREET
+            shape = parse_shape(lane.get("shape", ""))
+            if len(shape) < 2:
+                continue
+            lane_ids[lane_id] = sink.add(
+                MapFeatureKind.LANE,
+                lane_type,
+                shape,
+                speed_mph=speed / MPH_TO_MPS,
+                interpolating=function == "internal",
+            )
+            lane_edge[lane_id] = edge_number
+            road_lanes.append(lane)
+        if function == "":
+            edge_id = edge.get("id", "")
+            if any(_allows(lane, "passenger") for lane in lanes):
+                vehicle_edges.append(edge_id)
+            if any(_allows(lane, "bicycle") for lane in lanes):
+                bike_edges.append(edge_id)
+            if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
+                walk_edges.append(edge_id)
+            if road_lanes:
+                edge_lanes.append((edge, sorted(road_lanes, key=lambda e: int(e.get("index", "0")))))
+
+    # Road lines and road edges along normal edges, from the lane outlines.
+    normal_pairs = {(e.get("from"), e.get("to")): e.get("id", "") for e, _ in edge_lanes}
+    for edge, lanes in edge_lanes:
+        edge_id = edge.get("id", "")
+        opposite = normal_pairs.get((edge.get("to"), edge.get("from")))
+        for i, lane in enumerate(lanes):
+            shape = parse_shape(lane.get("shape", ""))
+            half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
+            if i == 0:
+                sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, -half))
+            if i + 1 < len(lanes):
+                bike_side = _lane_kind(lane) == "bike" or _lane_kind(lanes[i + 1]) == "bike"
+                line = RoadLineType.SOLID_SINGLE_WHITE if bike_side else RoadLineType.BROKEN_SINGLE_WHITE
+                sink.add(MapFeatureKind.ROAD_LINE, line, offset_left(shape, half))
+            elif opposite is None:
+                sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, half))
+            elif edge_id < opposite:
+                sink.add(
+                    MapFeatureKind.ROAD_LINE,
+                    RoadLineType.SOLID_SINGLE_YELLOW,
+                    offset_left(shape, half),
+                )
+
+    # Lane connectivity, signal links and stop signs from the connections.
+    junction_type = {j.get("id", ""): j.get("type", "") for j in root.iter("junction")}
+    exits: dict[int, set[int]] = defaultdict(set)
+    entries: dict[int, set[int]] = defaultdict(set)
+    links: list[tuple[str, int, int, np.ndarray]] = []
+    stop_lanes: dict[str, int] = {}
+    for conn in root.iter("connection"):
+        src = f"{conn.get('from')}_{conn.get('fromLane')}"
+        via = conn.get("via")
+        dst = via if via else f"{conn.get('to')}_{conn.get('toLane')}"
+        if src not in lane_ids or dst not in lane_ids:
+            continue
+        a, b = lane_ids[src], lane_ids[dst]
+        exits[a].add(b)
+        entries[b].add(a)
+        tls = conn.get("tl")
+        if tls is not None and via:
+            stop = sink.shapes[b][0]
+            links.append((tls, int(conn.get("linkIndex", "0")), b, stop))
+        # SUMO's link states: "s" stop (priority_stop minor road), "w" all-way stop.
+        if not src.startswith(":") and conn.get("state", "") in ("s", "w"):
+            stop_lanes[src] = a
+    for _, feature in sorted(stop_lanes.items()):
+        end = sink.shapes[feature][-1:]
+        sink.add(MapFeatureKind.STOP_SIGN, 0, end, stop_lanes=[feature])
+
+    # Resample polylines (lanes, lines, edges); polygons and stop signs keep their points.
+    kinds = np.array(sink.kinds, dtype=np.int8)
+    counts = np.array([len(s) for s in sink.shapes], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    points = np.concatenate(sink.shapes) if sink.shapes else np.zeros((0, 2))
+    polyline = np.isin(kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE])
+    poly_idx = np.flatnonzero(polyline)
+    sel = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in poly_idx])
+    sub_offsets = np.concatenate([[0], np.cumsum(counts[poly_idx])]).astype(np.int64)
+    new_pts, new_offsets = resample(points[sel], sub_offsets, MAP_POINT_SPACING_M)
+    new_counts = counts.copy()
+    new_counts[poly_idx] = np.diff(new_offsets)
+    out_offsets = np.concatenate([[0], np.cumsum(new_counts)]).astype(np.int64)
+    out_pts = np.zeros((out_offsets[-1], 3), dtype=np.float64)
+    owner = np.repeat(np.arange(len(counts)), new_counts)
+    is_poly_point = polyline[owner]
+    out_pts[is_poly_point, :2] = new_pts
+    out_pts[~is_poly_point, :2] = points[~polyline[np.repeat(np.arange(len(counts)), counts)]]
+
+    n = len(kinds)
+    entry_offsets, entry_ids = _csr([sorted(entries.get(f, ())) for f in range(n)])
+    exit_offsets, exit_ids = _csr([sorted(exits.get(f, ())) for f in range(n)])
+    stop_offsets, stop_ids = _csr(sink.stop_lanes)
+    empty4 = np.zeros((0, 4), np.int64)
+    empty5 = np.zeros((0, 5), np.int64)
+    zeros = np.zeros(n + 1, np.int64)
+    features = MapFeatures(
+        ids=np.arange(n, dtype=np.int64),
+        kinds=kinds,
+        types=np.array(sink.types, dtype=np.int8),
+        point_offsets=out_offsets,
+        points_xyz=out_pts,
+        speed_limit_mph=np.array(sink.speed_mph, dtype=np.float32),
+        interpolating=np.array(sink.interpolating, dtype=np.bool_),
+        entry_offsets=entry_offsets,
+        entry_lane_ids=entry_ids,
+        exit_offsets=exit_offsets,
+        exit_lane_ids=exit_ids,
+        stop_sign_offsets=stop_offsets,
+        stop_sign_lane_ids=stop_ids,
+        left_boundary_offsets=zeros,
+        left_boundaries=empty4,
+        right_boundary_offsets=zeros,
+        right_boundaries=empty4,
+        left_neighbor_offsets=zeros,
+        left_neighbors=empty5,
+        right_neighbor_offsets=zeros,
+        right_neighbors=empty5,
+        neighbor_boundary_offsets=np.zeros(1, np.int64),
+        neighbor_boundaries=empty4,
+    )
+    links.sort(key=lambda item: (item[0], item[1]))
+    tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))
+    tls_pos = {t: i for i, t in enumerate(tls_ids)}
+    roads_at: dict[str, set[str]] = defaultdict(set)
+    for edge, _ in edge_lanes:
+        a, b = edge.get("from", ""), edge.get("to", "")
+        roads_at[a].add(b)
+        roads_at[b].add(a)
+    junctions = tuple(
+        junction_type[node] for node in sorted(junction_type) if len(roads_at.get(node, ())) >= 3
+    )
+    return RoadMap(
+        map=features,
+        lane_ids=lane_ids,
+        lane_edge=lane_edge,
+        tls_ids=tls_ids,
+        link_tls=np.array([tls_pos[t] for t, _, _, _ in links], dtype=np.int64),
+        link_index=np.array([i for _, i, _, _ in links], dtype=np.int64),
+        link_lane_id=np.array([b for _, _, b, _ in links], dtype=np.int64),
+        link_stop_xyz=np.array([[p[0], p[1], 0.0] for *_, p in links], dtype=np.float64).reshape(-1, 3),
+        junction_types=junctions,
+        vehicle_edges=tuple(vehicle_edges),
+        bike_edges=tuple(bike_edges),
+        walk_edges=tuple(walk_edges),
+    )
+

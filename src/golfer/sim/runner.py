@@ -1,0 +1,337 @@
+"""``golfer simulate``: networks, simulations and windows, in parallel, into sharded TFRecords.
+
+The unit of work is a *network job*: draw and build one network, simulate it once for long
+enough, cut up to :data:`WINDOWS_PER_NETWORK` scenarios from the recording and write them as
+one shard. Job ``j`` depends only on ``(seed, split, j)``, so the bytes written do not depend on
+the number of workers. A job whose simulation gives too few usable windows draws another
+network (a new attempt), never a short shard.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from golfer.constants import NUM_STEPS
+from golfer.errors import DataError, GolferError
+from golfer.sim import _sumo
+
+SPLITS = ("training", "validation", "testing")
+WINDOWS_PER_NETWORK = 50
+WINDOW_STRIDE_STEPS = 20
+"""Steps between the starts of consecutive windows of one recording (2 s)."""
+WARMUP_S = 50.0
+"""Simulated time before the first window, so the network is filled with traffic."""
+SPARE_WINDOWS = 0.3
+"""Extra window starts simulated per job in case some windows are unusable."""
+MAX_ATTEMPTS = 8
+
+
+class SimulationError(GolferError):
+    """The simulation could not produce the requested scenarios."""
+
+
+@dataclass
+class SimulationSummary:
+    """What a ``simulate`` run wrote.
+
+    Attributes:
+        paths: the shard files written, in order.
+        num_scenarios: scenarios written over all shards.
+        networks: networks simulated (including retried ones).
+        retries: network attempts that were dropped for too few usable windows.
+        tracks_by_type: tracks per WOMD object type name over all scenarios.
+        targets_by_type: tracks_to_predict per object type name.
+        targets: tracks_to_predict over all scenarios.
+        targets_turning, targets_changing_lane: targets whose future turns / changes lane.
+        junction_types: junctions (3+ roads) per SUMO type over the networks used.
+        seconds: wall time of the run.
+    """
+
+    paths: list[Path] = field(default_factory=list)
+    num_scenarios: int = 0
+    networks: int = 0
+    retries: int = 0
+    tracks_by_type: Counter[str] = field(default_factory=Counter)
+    targets_by_type: Counter[str] = field(default_factory=Counter)
+    targets: int = 0
+    targets_turning: int = 0
+    targets_changing_lane: int = 0
+    junction_types: Counter[str] = field(default_factory=Counter)
+    layouts: Counter[str] = field(default_factory=Counter)
+    seconds: float = 0.0
+
+    def add(self, result: _JobResult) -> None:
+        self.num_scenarios += result.num_scenarios
+        self.networks += result.attempts
+        self.retries += result.attempts - 1
+        self.tracks_by_type.update(result.tracks_by_type)
+        self.targets_by_type.update(result.targets_by_type)
+        self.targets += result.targets
+        self.targets_turning += result.targets_turning
+        self.targets_changing_lane += result.targets_changing_lane
+        self.junction_types.update(result.junction_types)
+        self.layouts[result.layout] += 1
+
+    def format(self) -> str:
+        """A short human-readable report."""
+        share = lambda n: f"{100.0 * n / max(self.targets, 1):.0f}%"  # noqa: E731
+        kinds = ", ".join(f"{k.lower()} {v}" for k, v in sorted(self.tracks_by_type.items()))
+        target_kinds = ", ".join(
+            f"{k.lower()} {v}" for k, v in sorted(self.targets_by_type.items())
+        )
+        junctions = ", ".join(f"{k} {v}" for k, v in sorted(self.junction_types.items()))
+        layouts = ", ".join(f"{k} {v}" for k, v in sorted(self.layouts.items()))
+        rate = self.num_scenarios / self.seconds if self.seconds > 0 else float("nan")
+        return "\n".join(
+            [
+                f"scenarios: {self.num_scenarios} in {len(self.paths)} shard(s), "
+                f"{self.seconds:.1f} s ({rate:.1f} scenarios/s)",
+                f"networks: {self.networks} ({layouts}; {self.retries} retried)",
+                f"junctions: {junctions}",
+                f"agents: {kinds}",
+                f"targets: {self.targets} ({target_kinds}); turning {share(self.targets_turning)}, "
+                f"changing lane {share(self.targets_changing_lane)}",
+            ]
+        )
+
+
+@dataclass(frozen=True)
+class _Job:
+    seed: int
+    split: str
+    index: int
+    num_windows: int
+    path: Path
+
+
+@dataclass
+class _JobResult:
+    path: Path
+    num_scenarios: int
+    attempts: int
+    layout: str
+    junction_types: Counter[str]
+    tracks_by_type: Counter[str]
+    targets_by_type: Counter[str]
+    targets: int = 0
+    targets_turning: int = 0
+    targets_changing_lane: int = 0
+
+
+def _derive(*parts: object) -> int:
+    """A 63-bit seed from a tuple of parts (stable across processes and Python versions)."""
+    digest = hashlib.blake2b(repr(parts).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little") >> 1
+
+
+def scenario_id(seed: int, split: str, job: int, window: int) -> str:
+    """The deterministic, unique id of window ``window`` of network job ``job``."""
+    return hashlib.blake2b(f"golfer-sim:{seed}:{split}:{job}:{window}".encode(), digest_size=8).hexdigest()
+
+
+def _demand_rates(total_lane_m: float) -> tuple[float, float]:
+    km = total_lane_m / 1000.0
+    return float(np.clip(0.15 * km, 0.4, 1.6)), float(np.clip(0.035 * km, 0.1, 0.4))
+
+
+def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -> float:
+    seg = np.linalg.norm(np.diff(points[:, :2], axis=0), axis=1)
+    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))[1:]
+    same = owner == np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))[:-1]
+    return float(seg[same & lanes[owner]].sum())
+
+
+def _run_job(job: _Job) -> _JobResult:
+    """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
+    from golfer.constants import MapFeatureKind
+    from golfer.io import TFRecordWriter, scenario_to_bytes
+    from golfer.sim.engine import simulate_network
+    from golfer.sim.network import NetworkBuildError, build_network, draw_spec, read_road_map
+    from golfer.sim.traffic import write_demand
+    from golfer.sim.windows import cut_window
+
+    history_only = job.split == "testing"
+    starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
+    record_s = (NUM_STEPS + (starts_needed - 1) * WINDOW_STRIDE_STEPS) / 10.0
+    for attempt in range(MAX_ATTEMPTS):
+        net_seed = _derive("network", job.seed, job.split, job.index, attempt)
+        with tempfile.TemporaryDirectory(prefix="golfer-sim-") as tmp:
+            workdir = Path(tmp)
+            spec = draw_spec(net_seed)
+            try:
+                net = build_network(spec, workdir)
+            except NetworkBuildError:
+                continue
+            road = read_road_map(net)
+            m = road.map
+            lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
+            veh_rate, ped_rate = _demand_rates(_lane_length_m(m.points_xyz, m.point_offsets, lanes))
+            routes = workdir / "demand.rou.xml"
+            write_demand(
+                routes,
+                seed=net_seed,
+                duration_s=WARMUP_S + record_s,
+                vehicle_edges=road.vehicle_edges,
+                bike_edges=road.bike_edges,
+                walk_edges=road.walk_edges,
+                vehicles_per_s=veh_rate,
+                pedestrians_per_s=ped_rate,
+            )
+            rec = simulate_network(
+                net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
+            )
+        rng = np.random.default_rng(_derive("windows", net_seed))
+        windows = []
+        for k in range(starts_needed):
+            if len(windows) == job.num_windows:
+                break
+            cut = cut_window(
+                rec,
+                road,
+                k * WINDOW_STRIDE_STEPS,
+                rng,
+                scenario_id=scenario_id(job.seed, job.split, job.index, len(windows)),
+                history_only=history_only,
+            )
+            if cut is not None:
+                windows.append(cut)
+        if len(windows) < job.num_windows:
+            continue
+        result = _JobResult(
+            path=job.path,
+            num_scenarios=len(windows),
+            attempts=attempt + 1,
+            layout=spec.layout,
+            junction_types=Counter(road.junction_types),
+            tracks_by_type=Counter(),
+            targets_by_type=Counter(),
+        )
+        with TFRecordWriter(job.path) as writer:
+            for scenario, stats in windows:
+                scenario.metadata["network_seed"] = str(net_seed)
+                writer.write(scenario_to_bytes(scenario))
+                result.tracks_by_type.update(stats.tracks_by_type)
+                result.targets_by_type.update(stats.targets_by_type)
+                result.targets += stats.targets
+                result.targets_turning += stats.targets_turning
+                result.targets_changing_lane += stats.targets_changing_lane
+        return result
+    raise SimulationError(
+        f"network job {job.index} of seed {job.seed}: no usable simulation after "
+        f"{MAX_ATTEMPTS} networks"
+    )
+
+
+def shard_paths(out_dir: Path, split: str, num_shards: int) -> list[Path]:
+    """``DIR/<split>.tfrecord-00000-of-000NN`` paths of a run with ``num_shards`` shards."""
+    return [out_dir / f"{split}.tfrecord-{i:05d}-of-{num_shards:05d}" for i in range(num_shards)]
+
+
+def _plan(
+    out_dir: Path,
+    num_scenarios: int,
+    split: str,
+    seed: int,
+    windows_per_network: int = WINDOWS_PER_NETWORK,
+) -> list[_Job]:
+    num_jobs = -(-num_scenarios // windows_per_network)
+    paths = shard_paths(out_dir, split, num_jobs)
+    return [
+        _Job(
+            seed=seed,
+            split=split,
+            index=j,
+            num_windows=min(windows_per_network, num_scenarios - j * windows_per_network),
+            path=paths[j],
+        )
+        for j in range(num_jobs)
+    ]
+
+
+def _check_args(out_dir: Path, num_scenarios: int, split: str, workers: int) -> None:
+    if isinstance(num_scenarios, bool) or not isinstance(num_scenarios, int) or num_scenarios <= 0:
+        raise DataError(f"number of scenarios must be a positive integer, got {num_scenarios!r}")
+    if split not in SPLITS:
+        raise DataError(f"split must be one of {', '.join(SPLITS)}, got {split!r}")
+    if workers < 1:
+        raise DataError(f"workers must be at least 1, got {workers}")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DataError(f"{out_dir}: cannot create output directory ({exc.strerror})") from exc
+    if not os.access(out_dir, os.W_OK | os.X_OK):
+        raise DataError(f"{out_dir}: output directory is not writable")
+
+
+def run_jobs(jobs: list[_Job], workers: int) -> Iterator[_JobResult]:
+    """Results of ``jobs`` as they finish (in-process for one worker)."""
+    if workers == 1 or len(jobs) == 1:
+        for job in jobs:
+            yield _run_job(job)
+        return
+    # Processes, not threads: libsumo holds one simulation per process. "spawn" keeps workers
+    # clean of whatever the parent holds (torch threads, an open simulation).
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(min(workers, len(jobs))) as pool:
+        yield from pool.imap_unordered(_run_job, jobs)
+
+
+def simulate(
+    out_dir: str | Path,
+    num_scenarios: int,
+    *,
+    split: str = "training",
+    seed: int = 0,
+    workers: int = 1,
+    progress: bool = True,
+) -> SimulationSummary:
+    """Simulate ``num_scenarios`` WOMD-format scenarios with SUMO into sharded TFRecords.
+
+    Args:
+        out_dir: output folder (created if missing); shards are ``<split>.tfrecord-*-of-*``.
+        num_scenarios: scenarios to write (> 0).
+        split: ``training``/``validation`` (91 steps) or ``testing`` (11 history steps).
+        seed: same seed, split and count give identical files, whatever ``workers`` is.
+        workers: processes running SUMO in parallel.
+        progress: show a tqdm progress bar on stderr.
+
+    Returns:
+        the :class:`SimulationSummary` with the shard paths.
+
+    Raises:
+        MissingDependencyError: SUMO is not installed.
+        DataError: bad arguments or an unwritable ``out_dir``.
+        SimulationError: no usable network could be drawn.
+    """
+    out = Path(out_dir)
+    _check_args(out, num_scenarios, split, workers)
+    _sumo.require_sumo()
+    from tqdm import tqdm
+
+    start = time.perf_counter()
+    jobs = _plan(out, num_scenarios, split, seed)
+    summary = SimulationSummary(paths=[job.path for job in jobs])
+    bar = tqdm(total=num_scenarios, unit="scenario", desc="simulate", disable=not progress)
+    try:
+        for result in run_jobs(jobs, workers):
+            summary.add(result)
+            bar.update(result.num_scenarios)
+    except BaseException:
+        # Shards are written atomically; drop what interrupted writers left behind.
+        for tmp in out.glob(f".{split}.tfrecord-*.tmp"):
+            tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        bar.close()
+    summary.seconds = time.perf_counter() - start
+    return summary

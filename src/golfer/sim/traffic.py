@@ -1,0 +1,98 @@
+"""Random traffic demand: cars, trucks, buses, cyclists and pedestrians on random trips.
+
+Like SUMO's ``randomTrips.py``, each trip joins two random edges; SUMO routes it at insertion
+(``<trip>`` for vehicles, ``<person><walk>`` for pedestrians), so a vehicle approaching a junction
+may turn any way its destination asks for: the future at a junction is genuinely uncertain.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from golfer.constants import ObjectType
+
+
+@dataclass(frozen=True)
+class AgentKind:
+    """A SUMO vehicle type and its WOMD object type and box size (metres)."""
+
+    name: str
+    vclass: str
+    object_type: ObjectType
+    length_m: float
+    width_m: float
+    height_m: float
+    share: float
+    """Share of vehicle trips (pedestrians have their own rate)."""
+    extra: str = ""
+
+
+KINDS = (
+    AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.74),
+    AgentKind("truck", "truck", ObjectType.VEHICLE, 7.5, 2.45, 3.2, 0.07, 'maxSpeed="25"'),
+    AgentKind("bus", "bus", ObjectType.VEHICLE, 12.0, 2.55, 3.2, 0.05, 'maxSpeed="20"'),
+    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.14, 'maxSpeed="6"'),
+)
+PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.75, 0.0)
+ALL_KINDS = (*KINDS, PEDESTRIAN)
+KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
+
+
+def write_demand(
+    path: Path,
+    *,
+    seed: int,
+    duration_s: float,
+    vehicle_edges: tuple[str, ...],
+    bike_edges: tuple[str, ...],
+    walk_edges: tuple[str, ...],
+    vehicles_per_s: float,
+    pedestrians_per_s: float,
+) -> int:
+    """Write a SUMO route file of random trips departing over ``duration_s``; returns the count."""
+    rng = np.random.default_rng([seed, 0x7A1])
+    rows: list[tuple[float, str]] = []
+    n_veh = int(rng.poisson(vehicles_per_s * duration_s))
+    shares = np.array([k.share for k in KINDS])
+    kinds = rng.choice(len(KINDS), size=n_veh, p=shares / shares.sum())
+    departs = np.sort(rng.uniform(0.0, duration_s, size=n_veh))
+    for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
+        kind = KINDS[int(kind_i)]
+        edges = bike_edges if kind.vclass == "bicycle" else vehicle_edges
+        if len(edges) < 2:
+            continue
+        a, b = rng.choice(len(edges), size=2, replace=False)
+        rows.append(
+            (
+                float(depart),
+                f'    <trip id="v{i}" type="{kind.name}" depart="{depart:.1f}" '
+                f"from={quoteattr(edges[a])} to={quoteattr(edges[b])} "
+                'departLane="best" departSpeed="max" departPos="random"/>',
+            )
+        )
+    if len(walk_edges) >= 2:
+        n_ped = int(rng.poisson(pedestrians_per_s * duration_s))
+        departs = np.sort(rng.uniform(0.0, duration_s, size=n_ped))
+        for i, depart in enumerate(departs):
+            a, b = rng.choice(len(walk_edges), size=2, replace=False)
+            rows.append(
+                (
+                    float(depart),
+                    f'    <person id="p{i}" type="ped" depart="{depart:.1f}" departPos="random">'
+                    f"<walk from={quoteattr(walk_edges[a])} to={quoteattr(walk_edges[b])}/>"
+                    "</person>",
+                )
+            )
+    rows.sort(key=lambda r: r[0])
+    types = [
+        f'    <vType id="{k.name}" vClass="{k.vclass}" length="{k.length_m}" width="{k.width_m}" '
+        f'height="{k.height_m}" speedDev="0.1" {k.extra}/>'
+        for k in ALL_KINDS
+    ]
+    text = "\n".join(["<routes>", *types, *(r[1] for r in rows), "</routes>", ""])
+    path.write_text(text)
+    return len(rows)

@@ -1,0 +1,333 @@
+"""Cut WOMD scenarios (9.1 s windows) out of one long SUMO recording.
+
+Legend: A tracks, T steps (91), R rows of the recording, L signal links, K targets.
+Every window picks its own self-driving car and its own targets, so windows that overlap in time
+still differ in what is asked; all work per window is vectorised over tracks and steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from golfer.constants import (
+    CURRENT_TIME_INDEX,
+    MAX_PREDICTION_AGENTS,
+    NUM_HISTORY_STEPS,
+    NUM_STEPS,
+    STEP_S,
+    Difficulty,
+    ObjectType,
+)
+from golfer.geometry import wrap_angle
+from golfer.scenario import MapFeatures, Scenario, TrafficSignals, Tracks
+from golfer.sim.engine import Recording
+from golfer.sim.network import RoadMap
+from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
+
+SCENE_RADIUS_M = 80.0
+"""Objects that never come this close to the SDC during the window are left out."""
+MAP_RADIUS_M = 90.0
+"""Map features with no point this close to the SDC's path are left out, as in WOMD."""
+MAX_TRACKS = 128
+MAX_STEP_DISPLACEMENT_M = 6.0
+"""A larger jump between two steps is a SUMO teleport; such tracks are dropped from the window."""
+TURN_MIN_RAD = np.deg2rad(35.0)
+MIN_FUTURE_VALID_STEPS = 40
+
+_KIND_TYPE = np.array([k.object_type for k in ALL_KINDS], dtype=np.int8)
+_KIND_SIZE = np.array([[k.length_m, k.width_m, k.height_m] for k in ALL_KINDS], dtype=np.float32)
+_CAR = KIND_INDEX["car"]
+
+
+@dataclass(frozen=True)
+class WindowStats:
+    """What one scenario holds, for the closing summary."""
+
+    tracks_by_type: dict[str, int]
+    targets: int
+    targets_turning: int
+    targets_changing_lane: int
+    targets_by_type: dict[str, int]
+
+
+@dataclass(frozen=True, eq=False)
+class _Dense:
+    """(A, T) arrays of one window, before selection."""
+
+    objs: np.ndarray
+    valid: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    lane: np.ndarray
+    edge: np.ndarray
+
+
+def _densify(rec: Recording, start: int) -> _Dense:
+    lo, hi = rec.step_offsets[start], rec.step_offsets[start + NUM_STEPS]
+    counts = np.diff(rec.step_offsets[start : start + NUM_STEPS + 1])
+    step = np.repeat(np.arange(NUM_STEPS), counts)
+    objs, row_track = np.unique(rec.obj[lo:hi], return_inverse=True)
+    shape = (len(objs), NUM_STEPS)
+
+    def dense(values: np.ndarray, fill: float | int) -> np.ndarray:
+        out = np.full(shape, fill, dtype=values.dtype)
+        out[row_track, step] = values[lo:hi]
+        return out
+
+    valid = np.zeros(shape, dtype=np.bool_)
+    valid[row_track, step] = True
+    return _Dense(
+        objs=objs,
+        valid=valid,
+        x=dense(rec.x, 0.0),
+        y=dense(rec.y, 0.0),
+        heading=dense(rec.heading, 0.0),
+        speed=dense(rec.speed, 0.0),
+        lane=dense(rec.lane, -1),
+        edge=dense(rec.edge, -1),
+    )
+
+
+def _behaviour(d: _Dense) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A,) bool turn, lane change, stop and speed change over the future of each track."""
+    c = CURRENT_TIME_INDEX
+    fut = d.valid[:, c:]
+    last = NUM_STEPS - 1 - np.argmax(d.valid[:, ::-1], axis=1)
+    rows = np.arange(len(d.objs))
+    turn = np.abs(wrap_angle(d.heading[rows, last] - d.heading[:, c])) > TURN_MIN_RAD
+    lane, edge = d.lane[:, c:], d.edge[:, c:]
+    both = fut[:, 1:] & fut[:, :-1] & (lane[:, 1:] >= 0) & (lane[:, :-1] >= 0)
+    lane_change = np.any(both & (edge[:, 1:] == edge[:, :-1]) & (lane[:, 1:] != lane[:, :-1]), axis=1)
+    speed = d.speed[:, c:]
+    stop = (d.speed[:, c] > 3.0) & (np.where(fut, speed, np.inf).min(axis=1) < 0.3)
+    change = np.where(fut, np.abs(speed - speed[:, :1]), 0.0).max(axis=1) > 3.0
+    return turn & d.valid[:, c], lane_change, stop, change
+
+
+def cut_window(
+    rec: Recording,
+    road: RoadMap,
+    start: int,
+    rng: np.random.Generator,
+    *,
+    scenario_id: str,
+    history_only: bool,
+) -> tuple[Scenario, WindowStats] | None:
+    """The scenario of steps ``start .. start + 90``, or ``None`` if the window is unusable.
+
+    A window is unusable without a car valid at all 91 steps (the SDC) or without any object
+    that is valid at the current step and has a future.
+    """
+    if start + NUM_STEPS > rec.num_steps:
+        return None
+    d = _densify(rec, start)
+    c = CURRENT_TIME_INDEX
+    kind = rec.kind[d.objs]
+    # Teleports show as jumps; a window keeps only tracks that move continuously.
+    step_dx = np.hypot(np.diff(d.x, axis=1), np.diff(d.y, axis=1))
+    jumped = np.any((step_dx > MAX_STEP_DISPLACEMENT_M) & d.valid[:, 1:] & d.valid[:, :-1], axis=1)
+    sdc_ok = (kind == _CAR) & d.valid.all(axis=1) & ~jumped & (d.speed.max(axis=1) > 2.0)
+    sdc_candidates = np.flatnonzero(sdc_ok)
+    if sdc_candidates.size == 0:
+        return None
+    sdc = int(rng.choice(sdc_candidates))
+    gap = np.hypot(d.x - d.x[sdc], d.y - d.y[sdc])
+    closest = np.where(d.valid, gap, np.inf).min(axis=1)
+    keep = (closest <= SCENE_RADIUS_M) & ~jumped
+    if history_only:
+        keep &= d.valid[:, :NUM_HISTORY_STEPS].any(axis=1)
+    keep_idx = np.flatnonzero(keep)
+    keep_idx = keep_idx[np.argsort(closest[keep_idx], kind="stable")][:MAX_TRACKS]
+    keep_idx.sort()
+
+    turn, lane_change, stop, speed_change = _behaviour(d)
+    future_steps = d.valid[:, c + 1 :].sum(axis=1)
+    moved = np.hypot(d.x[:, -1] - d.x[:, c], d.y[:, -1] - d.y[:, c]) * d.valid[:, -1]
+    candidate = np.zeros(len(d.objs), dtype=np.bool_)
+    candidate[keep_idx] = True
+    candidate &= d.valid[:, c] & (future_steps >= MIN_FUTURE_VALID_STEPS)
+    candidate[sdc] = False
+    if not candidate.any():
+        return None
+    score = (
+        3.0 * turn
+        + 3.0 * lane_change
+        + 2.0 * stop
+        + 1.0 * speed_change
+        + 1.0 * (moved > 5.0)
+        - 0.02 * closest
+        + rng.random(len(d.objs))
+    )
+    score = np.where(candidate, score, -np.inf)
+    object_type = _KIND_TYPE[kind]
+    chosen: list[int] = []
+    # A mix of types: the most interesting pedestrian and cyclist first, when there are any.
+    for t in (ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
+        of_type = np.where(object_type == t, score, -np.inf)
+        best = int(np.argmax(of_type))
+        if np.isfinite(of_type[best]):
+            chosen.append(best)
+    rest = [int(i) for i in np.argsort(-score, kind="stable") if np.isfinite(score[i])]
+    for i in rest:
+        if len(chosen) >= MAX_PREDICTION_AGENTS:
+            break
+        if i not in chosen:
+            chosen.append(i)
+    targets = np.array(chosen, dtype=np.int64)
+
+    steps = NUM_HISTORY_STEPS if history_only else NUM_STEPS
+    sel = keep_idx
+    position = np.full(len(d.objs), -1, dtype=np.int64)
+    position[sel] = np.arange(len(sel))
+    sizes = _KIND_SIZE[kind[sel]]
+    valid = d.valid[sel, :steps]
+    heading = d.heading[sel, :steps]
+    speed = d.speed[sel, :steps]
+
+    def per_step(values: np.ndarray) -> np.ndarray:
+        return np.where(valid, np.broadcast_to(values[:, None], valid.shape), 0.0).astype(np.float32)
+
+    tracks = Tracks(
+        ids=d.objs[sel].astype(np.int64),
+        object_types=object_type[sel],
+        x=np.where(valid, d.x[sel, :steps], 0.0),
+        y=np.where(valid, d.y[sel, :steps], 0.0),
+        z=np.zeros(valid.shape, dtype=np.float64),
+        length=per_step(sizes[:, 0]),
+        width=per_step(sizes[:, 1]),
+        height=per_step(sizes[:, 2]),
+        heading=np.where(valid, heading, 0.0).astype(np.float32),
+        velocity_x=np.where(valid, speed * np.cos(heading), 0.0).astype(np.float32),
+        velocity_y=np.where(valid, speed * np.sin(heading), 0.0).astype(np.float32),
+        valid=valid,
+    )
+    hard = turn[targets] | lane_change[targets]
+    difficulty = np.where(hard, Difficulty.LEVEL_2, Difficulty.LEVEL_1).astype(np.int8)
+    interest = _objects_of_interest(d, targets)
+    sdc_path = np.stack([d.x[sdc, ::10], d.y[sdc, ::10]], axis=1)
+    features, kept = crop_map(road.map, sdc_path, MAP_RADIUS_M)
+    links = np.flatnonzero(kept[road.link_lane_id])
+    n_links = len(links)
+    signals = TrafficSignals(
+        lane_ids=np.broadcast_to(road.link_lane_id[links], (steps, n_links)).copy(),
+        states=rec.signals[start : start + steps, links],
+        stop_points_xyz=np.broadcast_to(road.link_stop_xyz[links], (steps, n_links, 3)).copy(),
+        valid=np.ones((steps, n_links), dtype=np.bool_),
+    )
+    scenario = Scenario(
+        scenario_id=scenario_id,
+        timestamps_seconds=np.arange(steps, dtype=np.float64) * STEP_S,
+        current_time_index=c,
+        sdc_track_index=int(position[sdc]),
+        tracks=tracks,
+        tracks_to_predict=position[targets],
+        tracks_to_predict_difficulty=difficulty,
+        objects_of_interest=d.objs[interest].astype(np.int64),
+        map=features,
+        signals=signals,
+        metadata={"simulator": "eclipse-sumo", "start_step": str(start)},
+    )
+    names = {t: t.name for t in ObjectType}
+    tracks_by_type = {
+        names[ObjectType(t)]: int(n) for t, n in zip(*np.unique(object_type[sel], return_counts=True))
+    }
+    target_types = {
+        names[ObjectType(t)]: int(n)
+        for t, n in zip(*np.unique(object_type[targets], return_counts=True))
+    }
+    stats = WindowStats(
+        tracks_by_type=tracks_by_type,
+        targets=len(targets),
+        targets_turning=int(turn[targets].sum()),
+        targets_changing_lane=int(lane_change[targets].sum()),
+        targets_by_type=target_types,
+    )
+    return scenario, stats
+
+
+def _objects_of_interest(d: _Dense, targets: np.ndarray) -> np.ndarray:
+    """Indices of the two targets that come closest to each other in the future (< 10 m)."""
+    if len(targets) < 2:
+        return np.zeros(0, dtype=np.int64)
+    c = CURRENT_TIME_INDEX
+    x, y, v = d.x[targets, c:], d.y[targets, c:], d.valid[targets, c:]
+    dist = np.hypot(x[:, None] - x[None], y[:, None] - y[None])
+    dist = np.where(v[:, None] & v[None], dist, np.inf).min(axis=2)
+    dist[np.arange(len(targets)), np.arange(len(targets))] = np.inf
+    i, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
+    if not dist[i, j] < 10.0:
+        return np.zeros(0, dtype=np.int64)
+    return targets[[min(i, j), max(i, j)]]
+
+
+def _filter_csr(
+    offsets: np.ndarray, values: np.ndarray, keep_rows: np.ndarray, keep_ids: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR ``(offsets, values)`` restricted to rows ``keep_rows`` (bool per row) and, when
+    ``keep_ids`` (bool per feature id) is given, to values whose id it keeps."""
+    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
+    sel = keep_rows[owner]
+    if keep_ids is not None:
+        sel &= keep_ids[values]
+    counts = np.bincount(owner[sel], minlength=len(offsets) - 1)[keep_rows]
+    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), values[sel]
+
+
+def crop_map(
+    features: MapFeatures, centres_xy: np.ndarray, radius_m: float
+) -> tuple[MapFeatures, np.ndarray]:
+    """The features with a point within ``radius_m`` of any of ``centres_xy`` (C, 2).
+
+    Connectivity and stop-sign lane lists keep only ids of kept features, so every id in the
+    result refers to a feature of the result.
+
+    Returns:
+        (cropped features, (F,) bool mask over the original features' indices). The original
+        ids are dense indices (``ids == arange(F)``), so the mask can be indexed by id.
+    """
+    f = features.num_features
+    pts = features.points_xyz[:, :2]
+    near = np.zeros(len(pts), dtype=np.bool_)
+    r2 = radius_m * radius_m
+    for centre in centres_xy:
+        near |= ((pts - centre) ** 2).sum(axis=1) <= r2
+    owner = features.point_feature_index()
+    kept = np.bincount(owner[near], minlength=f) > 0
+    point_offsets, points = _filter_csr(features.point_offsets, features.points_xyz, kept, None)
+    entry = _filter_csr(features.entry_offsets, features.entry_lane_ids, kept, kept)
+    exit_ = _filter_csr(features.exit_offsets, features.exit_lane_ids, kept, kept)
+    stop = _filter_csr(features.stop_sign_offsets, features.stop_sign_lane_ids, kept, kept)
+    n = int(kept.sum())
+    zeros = np.zeros(n + 1, np.int64)
+    empty4 = np.zeros((0, 4), np.int64)
+    empty5 = np.zeros((0, 5), np.int64)
+    cropped = MapFeatures(
+        ids=features.ids[kept],
+        kinds=features.kinds[kept],
+        types=features.types[kept],
+        point_offsets=point_offsets,
+        points_xyz=points,
+        speed_limit_mph=features.speed_limit_mph[kept],
+        interpolating=features.interpolating[kept],
+        entry_offsets=entry[0],
+        entry_lane_ids=entry[1],
+        exit_offsets=exit_[0],
+        exit_lane_ids=exit_[1],
+        stop_sign_offsets=stop[0],
+        stop_sign_lane_ids=stop[1],
+        left_boundary_offsets=zeros,
+        left_boundaries=empty4,
+        right_boundary_offsets=zeros,
+        right_boundaries=empty4,
+        left_neighbor_offsets=zeros,
+        left_neighbors=empty5,
+        right_neighbor_offsets=zeros,
+        right_neighbors=empty5,
+        neighbor_boundary_offsets=np.zeros(1, np.int64),
+        neighbor_boundaries=empty4,
+    )
+    return cropped, kept

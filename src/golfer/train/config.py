@@ -1,0 +1,198 @@
+"""The experiment configuration: features, model and training in one frozen, YAML-backed record.
+
+A run is fully described by an :class:`ExperimentConfig`. ``golfer train`` builds it from a YAML
+file (or a named preset) plus ``key=value`` overrides, saves the resolved form as
+``RUN_DIR/config.yaml`` and stores it in every checkpoint, so that a checkpoint alone rebuilds its
+model and its feature pipeline.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from golfer.config import check, from_dict, load_yaml, merge_overrides, to_dict
+from golfer.data import FeatureConfig
+from golfer.errors import ConfigError
+from golfer.model import ModelConfig, model_preset
+
+Schedule = Literal["cosine", "linear", "constant"]
+Amp = Literal["off", "bf16", "fp16"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How to train.
+
+    Attributes:
+        train_cache: directory of a cache written by ``golfer preprocess``.
+        val_data: glob or path of scenario TFRecords for validation with the challenge metrics
+            (features are built on the fly with the experiment's feature config); ``None`` skips
+            validation.
+        val_max_scenarios: validate on at most this many scenarios of ``val_data`` (0: all).
+        batch_size: global batch size (samples per optimizer step, over all ranks); under DDP
+            each of W ranks takes ``batch_size / W``, so a recipe means the same on any world size.
+        val_batch_size: samples per validation forward pass and rank.
+        lr: peak learning rate (AdamW).
+        weight_decay: AdamW weight decay, applied to weight matrices only (not biases or norms).
+        betas: AdamW betas.
+        warmup_steps: linear warm-up from 0 to ``lr`` over this many steps.
+        schedule: decay after warm-up to ``min_lr_ratio * lr`` at the last step.
+        min_lr_ratio: final learning rate as a fraction of ``lr``.
+        max_steps: optimizer steps of the whole run; exactly one of ``max_steps`` and ``epochs``.
+        epochs: length of the run in passes over the training cache (may be fractional).
+        grad_clip_norm: clip the global gradient norm to this value (0 disables).
+        amp: mixed precision on GPU (``bf16`` or ``fp16`` with loss scaling); CPU runs always
+            use float32.
+        seed: seeds model initialisation, data order (by seed and epoch) and goal masking.
+        num_workers: DataLoader worker processes per rank.
+        checkpoint_every: write ``checkpoints/last.pt`` every this many steps (and at the end).
+        validate_every: validate every this many steps (0: only at the end).
+        log_every: log loss, learning rate and throughput every this many steps.
+    """
+
+    train_cache: str = ""
+    val_data: str | None = None
+    val_max_scenarios: int = 200
+    batch_size: int = 32
+    val_batch_size: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 0.01
+    betas: tuple[float, ...] = (0.9, 0.999)
+    warmup_steps: int = 100
+    schedule: Schedule = "cosine"
+    min_lr_ratio: float = 0.01
+    max_steps: int | None = 1000
+    epochs: float | None = None
+    grad_clip_norm: float = 1.0
+    amp: Amp = "bf16"
+    seed: int = 0
+    num_workers: int = 2
+    checkpoint_every: int = 500
+    validate_every: int = 0
+    log_every: int = 10
+
+    def __post_init__(self) -> None:
+        check(self.val_max_scenarios >= 0, "val_max_scenarios must be >= 0")
+        check(self.batch_size >= 1, "batch_size must be >= 1")
+        check(self.val_batch_size >= 1, "val_batch_size must be >= 1")
+        check(self.lr >= 0, "lr must be >= 0")
+        check(self.weight_decay >= 0, "weight_decay must be >= 0")
+        check(
+            len(self.betas) == 2 and all(0.0 <= b < 1.0 for b in self.betas),
+            "betas must be two numbers in [0, 1)",
+        )
+        check(self.warmup_steps >= 0, "warmup_steps must be >= 0")
+        check(0.0 <= self.min_lr_ratio <= 1.0, "min_lr_ratio must be in [0, 1]")
+        check(
+            (self.max_steps is None) != (self.epochs is None),
+            "set exactly one of max_steps and epochs (the other to null)",
+        )
+        check(self.max_steps is None or self.max_steps >= 0, "max_steps must be >= 0")
+        check(self.epochs is None or self.epochs > 0, "epochs must be > 0")
+        check(self.grad_clip_norm >= 0, "grad_clip_norm must be >= 0 (0 disables clipping)")
+        check(self.num_workers >= 0, "num_workers must be >= 0")
+        check(self.checkpoint_every >= 1, "checkpoint_every must be >= 1")
+        check(self.validate_every >= 0, "validate_every must be >= 0")
+        check(self.log_every >= 1, "log_every must be >= 1")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """Everything a run needs: the feature pipeline, the model and the training recipe."""
+
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+
+
+def _demo() -> ExperimentConfig:
+    return ExperimentConfig(
+        features=FeatureConfig(max_agents=16, max_polylines=64, agent_radius_m=60.0, road_radius_m=60.0),
+        model=model_preset("small"),
+        train=TrainConfig(
+            batch_size=32,
+            lr=2e-3,
+            warmup_steps=50,
+            max_steps=600,
+            num_workers=1,
+            checkpoint_every=200,
+            validate_every=0,
+            log_every=20,
+            amp="off",
+        ),
+    )
+
+
+def _womd_8gpu() -> ExperimentConfig:
+    return ExperimentConfig(
+        features=FeatureConfig(),
+        model=model_preset("base"),
+        train=TrainConfig(
+            batch_size=512,
+            lr=2e-3,
+            weight_decay=0.01,
+            warmup_steps=1000,
+            max_steps=None,
+            epochs=30.0,
+            num_workers=6,
+            checkpoint_every=1000,
+            validate_every=5000,
+            val_max_scenarios=2000,
+            log_every=50,
+            amp="bf16",
+        ),
+    )
+
+
+_PRESETS = {"demo": _demo, "womd_8gpu": _womd_8gpu}
+PRESET_NAMES = tuple(_PRESETS)
+
+
+def experiment_preset(name: str) -> ExperimentConfig:
+    """A named experiment: ``demo`` (small model, minutes on CPU) or ``womd_8gpu`` (WOMD recipe)."""
+    try:
+        return _PRESETS[name]()
+    except KeyError:
+        raise ConfigError(f"unknown preset {name!r} (known: {', '.join(PRESET_NAMES)})") from None
+
+
+def experiment_from_dict(data: dict[str, Any], overrides: Sequence[str] = ()) -> ExperimentConfig:
+    """Strict build from a nested mapping plus ``key=value`` overrides (errors name the key)."""
+    return from_dict(ExperimentConfig, merge_overrides(data, overrides))
+
+
+def load_experiment_config(source: str | Path, overrides: Sequence[str] = ()) -> ExperimentConfig:
+    """Config from a YAML file, or from a preset name (``demo``), plus ``key=value`` overrides.
+
+    Values missing from the file take the dataclass defaults; unknown keys and bad values raise
+    :class:`~golfer.errors.ConfigError` naming the dotted key and, for files, the file.
+    """
+    text = str(source)
+    if text in _PRESETS and not Path(text).is_file():
+        return experiment_from_dict(to_dict(experiment_preset(text)), overrides)
+    path = Path(text)
+    if not path.is_file():
+        raise ConfigError(
+            f"{path}: config file not found (or use a preset: {', '.join(PRESET_NAMES)})"
+        )
+    data = load_yaml(path)
+    try:
+        return experiment_from_dict(data, overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def changed_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two config dataclasses of the same type."""
+    out: list[str] = []
+    for f in dataclasses.fields(a):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if dataclasses.is_dataclass(va) and dataclasses.is_dataclass(vb):
+            out.extend(changed_keys(va, vb, f"{prefix}{f.name}."))
+        elif va != vb:
+            out.append(f"{prefix}{f.name}")
+    return out

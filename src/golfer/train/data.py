@@ -1,0 +1,35 @@
+"""The training dataset of a run: the cache of ``train.train_cache``, checked against the config."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from torch.utils.data import Dataset
+
+from golfer.errors import DataError
+from golfer.train.config import ExperimentConfig
+
+
+def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
+    """The cache dataset of ``config.train.train_cache``.
+
+    Raises:
+        DataError: no path set, no cache there, an empty cache, or a cache built with another
+            feature config (the message names the fields that differ).
+    """
+    from golfer.data.loader import CacheDataset
+
+    raw = config.train.train_cache
+    if not raw:
+        raise DataError("train.train_cache is not set (a directory written by golfer preprocess)")
+    path = Path(raw)
+    if not path.exists():
+        raise DataError(f"train.train_cache {path}: no cache there (run golfer preprocess first)")
+    try:
+        dataset = CacheDataset(path, config.features)
+    except DataError as exc:
+        raise DataError(f"train.train_cache: {exc}") from None
+    if len(dataset) == 0:
+        raise DataError(f"train.train_cache {path}: the cache holds no samples")
+    return dataset

@@ -1,0 +1,513 @@
+"""The training loop: one process or many (``torchrun``), CPU or GPU, resumable to the step.
+
+Read top to bottom: set up (process group, data, model, optimizer, resumption), then the loop
+``fetch -> step -> backward -> clip -> update -> log / validate / checkpoint``, then the end of
+the run. Only rank 0 writes files; every rank runs the same steps.
+
+Exact resumption rests on three facts: the batch order is a function of (seed, epoch) and the
+position in the epoch follows from the step (:class:`~golfer.train.sampler.EpochBatchSampler`);
+the goal-masking generator of each step is seeded from (seed, step, rank); and the checkpoint holds
+model, optimizer, scheduler, scaler and global RNG states.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import signal
+import time
+from collections.abc import Iterator
+from contextlib import AbstractContextManager, nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset
+
+from golfer.config import dump_yaml, to_dict
+from golfer.data import Batch, collate
+from golfer.errors import CheckpointError, ConfigError, GolferError
+from golfer.model import GolferModel
+from golfer.train.checkpoint import (
+    BEST_NAME,
+    LAST_NAME,
+    capture_rng_state,
+    checkpoint_dir,
+    config_of,
+    load_model_weights,
+    read_checkpoint,
+    restore_rng_state,
+    save_checkpoint,
+)
+from golfer.train.config import ExperimentConfig, TrainConfig, changed_keys
+from golfer.train.data import open_train_dataset
+from golfer.train.distributed import DistContext, all_reduce_sum, barrier, init_distributed, shutdown
+from golfer.train.sampler import EpochBatchSampler
+from golfer.train.schedule import make_scheduler
+from golfer.train.step import step
+from golfer.train.tensorboard import NullWriter, ScalarWriter, open_writer
+from golfer.train.validate import ValidationResult, validate
+
+log = logging.getLogger(__name__)
+
+
+class TrainingDivergedError(GolferError):
+    """The loss became NaN or infinite; the message names the step and the batch."""
+
+
+@dataclass(frozen=True)
+class TrainSummary:
+    """How a ``train`` call ended.
+
+    Attributes:
+        run_dir: the run directory.
+        step: optimizer steps done in total (over all invocations of the run).
+        total_steps: steps the run is planned for.
+        last_checkpoint: ``checkpoints/last.pt``.
+        best_checkpoint: ``checkpoints/best.pt`` (``None`` without validation).
+        interrupted: stopped early by Ctrl-C / SIGTERM or ``stop_after_step``.
+        stop_reason: ``"finished"``, ``"stop_after_step"`` or ``"signal"``.
+        final_loss: training loss of the last step (NaN when no step ran).
+        validation: last validation summary (``soft_map``, ``map``, ``min_ade``, ..., ``loss``).
+        samples_per_s: training samples per second in this invocation (all ranks).
+        data_wait_fraction: share of this invocation's loop time spent waiting for batches.
+    """
+
+    run_dir: Path
+    step: int
+    total_steps: int
+    last_checkpoint: Path
+    best_checkpoint: Path | None
+    interrupted: bool
+    final_loss: float
+    stop_reason: str = "finished"
+    validation: dict[str, float] = field(default_factory=dict)
+    samples_per_s: float = 0.0
+    data_wait_fraction: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dict(self.__dict__)
+        for key in ("run_dir", "last_checkpoint", "best_checkpoint"):
+            out[key] = None if out[key] is None else str(out[key])
+        return out
+
+
+class _StopRequest:
+    """SIGINT / SIGTERM set a flag checked after each step; a second Ctrl-C stops at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: dict[int, Any] = {}
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        del frame
+        if self.requested and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.requested = True
+        log.warning("%s: finishing this step, writing a checkpoint, then exiting", signal.Signals(signum).name)
+
+    def __enter__(self) -> _StopRequest:
+        if _in_main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def _in_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _ignore_sigint_in_worker(worker_id: int) -> None:
+    """DataLoader workers leave Ctrl-C to the main process, which checkpoints before exiting."""
+    del worker_id
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _goal_generator(seed: int, step_index: int, rank: int) -> torch.Generator:
+    # One generator per (seed, step, rank): resumption needs no generator state.
+    return torch.Generator().manual_seed((seed * 1_000_003 + step_index) * 4099 + rank)
+
+
+def _autocast(config: TrainConfig, device: torch.device) -> AbstractContextManager[Any]:
+    if device.type != "cuda" or config.amp == "off":
+        return nullcontext()
+    dtype = torch.bfloat16 if config.amp == "bf16" else torch.float16
+    return torch.autocast(device_type="cuda", dtype=dtype)
+
+
+def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
+    """AdamW with weight decay on weight matrices only (biases and norm scales are not decayed)."""
+    decay = [p for p in model.parameters() if p.requires_grad and p.ndim >= 2]
+    no_decay = [p for p in model.parameters() if p.requires_grad and p.ndim < 2]
+    groups = [
+        {"params": decay, "weight_decay": config.weight_decay},
+        {"params": no_decay, "weight_decay": 0.0},
+    ]
+    return torch.optim.AdamW(groups, lr=config.lr, betas=config.betas)
+
+
+def total_steps_of(config: TrainConfig, batches_per_epoch: int) -> int:
+    if config.max_steps is not None:
+        return config.max_steps
+    assert config.epochs is not None
+    return max(1, math.ceil(config.epochs * batches_per_epoch))
+
+
+def make_train_loader(
+    dataset: Dataset[Any], sampler: EpochBatchSampler, config: TrainConfig, device: torch.device
+) -> DataLoader[Any]:
+    workers = config.num_workers
+    return DataLoader(
+        dataset,
+        batch_sampler=sampler,
+        collate_fn=collate,
+        num_workers=workers,
+        pin_memory=device.type == "cuda",
+        persistent_workers=workers > 0,
+        prefetch_factor=4 if workers > 0 else None,
+        worker_init_fn=_ignore_sigint_in_worker if workers > 0 else None,
+        # Its own generator keeps iterator creation from consuming the global torch RNG.
+        generator=torch.Generator().manual_seed(config.seed),
+    )
+
+
+def _check_resume_config(config: ExperimentConfig, state: dict[str, Any]) -> None:
+    saved = config_of(state)
+    diff = changed_keys(saved.features, config.features, "features.") + changed_keys(
+        saved.model, config.model, "model."
+    )
+    if diff:
+        raise CheckpointError(
+            f"{state['path']}: the run was trained with another config (differs in: {', '.join(diff)}); "
+            "features and model cannot change when resuming"
+        )
+
+
+class _JsonlLog:
+    """``RUN_DIR/metrics.jsonl``: one JSON object per logged step or validation (rank 0)."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+
+    def write(self, record: dict[str, Any]) -> None:
+        if self.path is None:
+            return
+        with self.path.open("a") as fh:
+            fh.write(json.dumps(record) + "\n")
+
+
+def train(
+    config: ExperimentConfig,
+    run_dir: str | Path,
+    *,
+    resume: bool = False,
+    device: str = "auto",
+    stop_after_step: int | None = None,
+    progress: bool = True,
+    dataset: Dataset[Any] | None = None,
+) -> TrainSummary:
+    """Train (or, with ``resume``, continue) the run in ``run_dir``.
+
+    Under ``torchrun`` every rank calls this; rank 0 writes ``config.yaml``, ``checkpoints/``,
+    ``metrics.jsonl``, ``summary.json`` and ``tb/``. ``stop_after_step`` ends this invocation
+    after that global step with a checkpoint, like a preemption, without changing the schedule.
+
+    Raises:
+        DataError: no cache at ``train.train_cache``, an empty cache, or one built with another
+            feature config; no validation data at ``train.val_data``.
+        CheckpointError: ``resume`` without a readable checkpoint, or with another model/features.
+        ConfigError: ``run_dir`` already holds a run and ``resume`` is false.
+        TrainingDivergedError: the loss became NaN/infinite (the last good checkpoint is kept).
+
+    ``dataset`` (samples, as the cache yields them) replaces ``train.train_cache``, for tests and
+    benchmarks.
+    """
+    ctx = init_distributed(device)
+    try:
+        return _train(config, Path(run_dir), ctx, resume, stop_after_step, progress, dataset)
+    finally:
+        shutdown(ctx)
+
+
+def _train(
+    config: ExperimentConfig,
+    run_dir: Path,
+    ctx: DistContext,
+    resume: bool,
+    stop_after_step: int | None,
+    progress: bool,
+    dataset: Dataset[Any] | None,
+) -> TrainSummary:
+    tc = config.train
+    dev = ctx.device
+    last_path = checkpoint_dir(run_dir) / LAST_NAME
+    best_path = checkpoint_dir(run_dir) / BEST_NAME
+
+    # --- resumption state, before anything is written --------------------------------------
+    state: dict[str, Any] | None = None
+    if resume:
+        if not last_path.is_file():
+            raise CheckpointError(f"{run_dir}: nothing to resume (no checkpoints/{LAST_NAME})")
+        state = read_checkpoint(last_path)
+        _check_resume_config(config, state)
+    elif last_path.is_file():
+        raise ConfigError(
+            f"{run_dir} already holds a run ({last_path}); pass --resume {run_dir} to continue it "
+            "or choose another --out"
+        )
+
+    # --- data ------------------------------------------------------------------------------
+    if dataset is None:
+        dataset = open_train_dataset(config)
+    num_samples = len(dataset)  # type: ignore[arg-type]
+    sampler = EpochBatchSampler(
+        num_samples, tc.batch_size, seed=tc.seed, rank=ctx.rank, world_size=ctx.world_size
+    )
+    loader = make_train_loader(dataset, sampler, tc, dev)
+    batches_per_epoch = sampler.batches_per_epoch
+    total_steps = total_steps_of(tc, batches_per_epoch)
+
+    # --- model, optimizer, schedule --------------------------------------------------------
+    torch.manual_seed(tc.seed)
+    np.random.seed(tc.seed % 2**32)
+    import random
+
+    random.seed(tc.seed)
+    model = GolferModel(config.model).to(dev)
+    optimizer = make_optimizer(model, tc)
+    scheduler = make_scheduler(optimizer, tc, total_steps)
+    use_scaler = dev.type == "cuda" and tc.amp == "fp16"
+    scaler = torch.amp.GradScaler("cuda", enabled=use_scaler)
+    step_index = 0
+    best_soft_map = -math.inf
+    last_val: dict[str, float] = {}
+    if state is not None:
+        load_model_weights(model, state)
+        optimizer.load_state_dict(state["optimizer"])
+        scheduler.load_state_dict(state["scheduler"])
+        if "scaler" in state and use_scaler:
+            scaler.load_state_dict(state["scaler"])
+        restore_rng_state(state["rng"])
+        step_index = int(state["step"])
+        metrics = state.get("metrics") or {}
+        best_soft_map = float(metrics.get("best_soft_map", -math.inf))
+        last_val = {k: float(v) for k, v in metrics.items() if k != "best_soft_map"}
+        log.info("resuming %s at step %d of %d", run_dir, step_index, total_steps)
+    train_model: torch.nn.Module = model
+    if ctx.distributed:
+        train_model = torch.nn.parallel.DistributedDataParallel(
+            model, device_ids=[dev.index] if dev.type == "cuda" else None
+        )
+
+    # --- outputs (rank 0) --------------------------------------------------------------------
+    writer: ScalarWriter = NullWriter()
+    jsonl = _JsonlLog(None)
+    if ctx.is_main:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        _write_text_atomic(run_dir / "config.yaml", dump_yaml(config))
+        writer = open_writer(run_dir / "tb")
+        jsonl = _JsonlLog(run_dir / "metrics.jsonl")
+        log.info(
+            "training on %s x%d: %d samples, %d steps/epoch, %d steps, global batch %d",
+            dev,
+            ctx.world_size,
+            num_samples,
+            batches_per_epoch,
+            total_steps,
+            tc.batch_size,
+        )
+
+    def checkpoint_state() -> dict[str, Any]:
+        return {
+            "config": to_dict(config),
+            "step": step_index,
+            "model": model.state_dict(),
+            "optimizer": optimizer.state_dict(),
+            "scheduler": scheduler.state_dict(),
+            "scaler": scaler.state_dict(),
+            "rng": capture_rng_state(),
+            "metrics": {**last_val, "best_soft_map": best_soft_map},
+            "world_size": ctx.world_size,
+        }
+
+    def write_checkpoint(path: Path) -> None:
+        if ctx.is_main:
+            save_checkpoint(path, checkpoint_state())
+        barrier(ctx)
+
+    def run_validation() -> None:
+        nonlocal best_soft_map, last_val
+        result: ValidationResult | None = validate(model, config, ctx, autocast=_autocast(tc, dev))
+        model.train()
+        if result is None:
+            return
+        last_val = result.to_dict()
+        if ctx.is_main:
+            for key, value in last_val.items():
+                writer.add_scalar(f"val/{key}", value, step_index)
+            jsonl.write({"split": "val", "step": step_index, **last_val})
+            log.info("step %d validation: %s", step_index, result.format_line())
+        if result.summary.get("soft_map", -math.inf) > best_soft_map:
+            best_soft_map = result.summary["soft_map"]
+            write_checkpoint(best_path)
+
+    # --- the loop --------------------------------------------------------------------------
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=total_steps,
+        initial=step_index,
+        unit="step",
+        disable=not (ctx.is_main and progress) or None,
+        dynamic_ncols=True,
+    )
+    start_step = step_index
+    final_loss = math.nan
+    interrupted = False
+    stop_reason = "finished"
+    wait_s = 0.0
+    t_start = time.perf_counter()
+    last_saved = step_index if state is not None else -1
+    model.train()
+    with _StopRequest() as stop:
+        while step_index < total_steps and not interrupted:
+            if stop_after_step is not None and step_index >= stop_after_step:
+                interrupted, stop_reason = True, "stop_after_step"
+                break
+            epoch, start_batch = divmod(step_index, batches_per_epoch)
+            sampler.set_epoch(epoch, start_batch)
+            batches: Iterator[Batch] = iter(loader)
+            while True:
+                t_fetch = time.perf_counter()
+                batch = next(batches, None)
+                if batch is None:
+                    break
+                wait_s += time.perf_counter() - t_fetch
+                batch = batch.to(dev, non_blocking=True)
+                generator = _goal_generator(tc.seed, step_index, ctx.rank)
+                with _autocast(tc, dev):
+                    result = step(train_model, batch, training=True, generator=generator)
+                assert result.loss is not None
+                loss = result.loss.total
+                # Mean loss over ranks and any rank's stop request, in one all-reduce.
+                stats = torch.stack(
+                    [
+                        loss.detach().float(),
+                        result.loss.nll.detach().float(),
+                        result.loss.ce.detach().float(),
+                        torch.tensor(float(stop.requested), device=loss.device),
+                    ]
+                )
+                stats = all_reduce_sum(stats, ctx).cpu()
+                mean_loss = float(stats[0]) / ctx.world_size
+                if not math.isfinite(mean_loss):
+                    ids = sorted(set(batch.scenario_id))
+                    shown = ", ".join(ids[:8]) + (" ..." if len(ids) > 8 else "")
+                    kept = f"{last_path} (step {last_saved})" if last_saved >= 0 else "none yet"
+                    raise TrainingDivergedError(
+                        f"loss is {mean_loss} at step {step_index + 1} (epoch {epoch}, batch "
+                        f"{step_index % batches_per_epoch} of the epoch; scenarios {shown}); "
+                        "last good checkpoint: "
+                        f"{kept}. Lower train.lr or check the data."
+                    )
+                optimizer.zero_grad(set_to_none=True)
+                scaler.scale(loss).backward()
+                grad_norm = math.nan
+                if tc.grad_clip_norm > 0:
+                    scaler.unscale_(optimizer)
+                    grad_norm = float(
+                        torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip_norm)
+                    )
+                scaler.step(optimizer)
+                scaler.update()
+                lr = float(scheduler.get_last_lr()[0])
+                scheduler.step()
+                step_index += 1
+                final_loss = mean_loss
+
+                # --- bookkeeping ----------------------------------------------------------
+                elapsed = time.perf_counter() - t_start
+                samples_per_s = (step_index - start_step) * tc.batch_size / max(elapsed, 1e-9)
+                bar.update(1)
+                bar.set_postfix(loss=f"{mean_loss:.3f}", samples_s=f"{samples_per_s:.0f}")
+                if ctx.is_main and (step_index % tc.log_every == 0 or step_index == total_steps):
+                    record = {
+                        "split": "train",
+                        "step": step_index,
+                        "epoch": epoch,
+                        "loss": mean_loss,
+                        "nll": float(stats[1]) / ctx.world_size,
+                        "ce": float(stats[2]) / ctx.world_size,
+                        "lr": lr,
+                        "grad_norm": grad_norm,
+                        "samples_per_s": samples_per_s,
+                        "data_wait_fraction": wait_s / max(elapsed, 1e-9),
+                    }
+                    for key, value in record.items():
+                        if key not in ("split", "step", "epoch"):
+                            writer.add_scalar(f"train/{key}", value, step_index)
+                    jsonl.write(record)
+                    if bar.disable:
+                        log.info(
+                            "step %d/%d loss %.4f lr %.2e %.0f samples/s",
+                            step_index,
+                            total_steps,
+                            mean_loss,
+                            lr,
+                            samples_per_s,
+                        )
+                if tc.val_data and tc.validate_every and step_index % tc.validate_every == 0:
+                    if step_index < total_steps:
+                        run_validation()
+                if step_index % tc.checkpoint_every == 0:
+                    write_checkpoint(last_path)
+                    last_saved = step_index
+                if stats[3] > 0:
+                    interrupted, stop_reason = True, "signal"
+                elif stop_after_step is not None and step_index >= stop_after_step:
+                    interrupted, stop_reason = True, "stop_after_step"
+                if interrupted or step_index >= total_steps:
+                    break
+    bar.close()
+    elapsed = time.perf_counter() - t_start
+
+    # --- end of the run --------------------------------------------------------------------
+    if not interrupted and tc.val_data:
+        run_validation()
+    if last_saved != step_index or not last_path.is_file():
+        write_checkpoint(last_path)
+    writer.flush()
+    writer.close()
+    summary = TrainSummary(
+        run_dir=run_dir,
+        step=step_index,
+        total_steps=total_steps,
+        last_checkpoint=last_path,
+        best_checkpoint=best_path if best_path.is_file() else None,
+        interrupted=interrupted,
+        final_loss=final_loss,
+        stop_reason=stop_reason,
+        validation=last_val,
+        samples_per_s=(step_index - start_step) * tc.batch_size / max(elapsed, 1e-9),
+        data_wait_fraction=wait_s / max(elapsed, 1e-9),
+    )
+    if ctx.is_main:
+        _write_text_atomic(run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n")
+    return summary
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

@@ -1,0 +1,127 @@
+"""Periodic validation: loss and the WOMD leaderboard summary on scenarios, shared out over ranks.
+
+Each rank predicts every W-th validation scenario with the shared :func:`~golfer.train.step.step`;
+rank 0 gathers the predictions and computes the metrics once on all of them, so the result does
+not depend on the number of ranks (mAP pools every prediction of a bucket before computing AP).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import AbstractContextManager
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+
+from golfer.data import iter_scenario_batches
+from golfer.inference import output_to_predictions
+from golfer.predictions import Predictions
+from golfer.scenario import Scenario
+from golfer.train.config import ExperimentConfig
+from golfer.train.distributed import DistContext, all_reduce_sum, broadcast_from_main, gather_to_main
+from golfer.train.step import step
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    """Validation of one model state.
+
+    Attributes:
+        summary: the leaderboard summary (``soft_map``, ``map``, ``min_ade``, ``min_fde``,
+            ``miss_rate``, ``overlap_rate``), the same on every rank.
+        loss: mean validation loss (fully masked goal) over the targets with a future.
+        num_scenarios: scenarios validated (all ranks).
+        num_targets: targets predicted (all ranks).
+    """
+
+    summary: dict[str, float]
+    loss: float
+    num_scenarios: int
+    num_targets: int
+
+    def to_dict(self) -> dict[str, float]:
+        return {
+            **self.summary,
+            "loss": self.loss,
+            "num_scenarios": float(self.num_scenarios),
+            "num_targets": float(self.num_targets),
+        }
+
+    def format_line(self) -> str:
+        keys = ("soft_map", "map", "min_ade", "min_fde", "miss_rate")
+        shown = " ".join(f"{k} {self.summary[k]:.4f}" for k in keys if k in self.summary)
+        return f"{shown} loss {self.loss:.4f} ({self.num_targets} targets)"
+
+
+def _scenarios(config: ExperimentConfig) -> Iterator[Scenario]:
+    from golfer.io import expand_paths, read_scenarios
+
+    tc = config.train
+    assert tc.val_data
+    paths = expand_paths(tc.val_data)
+    scenarios: Iterator[Scenario] = iter(read_scenarios(paths))
+    if tc.val_max_scenarios:
+        scenarios = itertools.islice(scenarios, tc.val_max_scenarios)
+    return scenarios
+
+
+def _summary_dict(summary: Any) -> dict[str, float]:
+    raw = summary.to_dict() if hasattr(summary, "to_dict") else dict(summary.__dict__)
+    return {k: float(v) for k, v in raw.items() if isinstance(v, (int, float))}
+
+
+@torch.no_grad()
+def validate(
+    model: torch.nn.Module,
+    config: ExperimentConfig,
+    ctx: DistContext,
+    *,
+    autocast: AbstractContextManager[Any],
+) -> ValidationResult | None:
+    """Validate ``model`` on ``config.train.val_data`` (``None`` when it is not set).
+
+    Every rank must call this. The model is left in eval mode.
+    """
+    from golfer.metrics import evaluate_predictions
+
+    tc = config.train
+    if not tc.val_data:
+        return None
+    model.eval()
+    mine = (s for i, s in enumerate(_scenarios(config)) if i % ctx.world_size == ctx.rank)
+    parts: list[Predictions] = []
+    loss_sum = 0.0
+    loss_count = 0
+    skipped: Counter[str] = Counter()
+    for batch in iter_scenario_batches(mine, config.features, tc.val_batch_size, skipped=skipped):
+        on_device = batch.to(ctx.device, non_blocking=True)
+        with autocast:
+            result = step(model, on_device, training=False)
+        if result.loss is not None:
+            count = int(result.loss.num_samples)
+            if count:
+                loss_sum += float(result.loss.total) * count
+                loss_count += count
+        parts.append(output_to_predictions(result.output, batch))
+    totals = all_reduce_sum(torch.tensor([loss_sum, float(loss_count)], dtype=torch.float64), ctx)
+    gathered = gather_to_main(parts, ctx)
+    payload: tuple[dict[str, float], int, int] | None = None
+    if gathered is not None:
+        all_parts = [p for rank_parts in gathered for p in rank_parts]
+        if not all_parts:
+            from golfer.errors import DataError
+
+            raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
+        predictions = Predictions.concatenate(all_parts)
+        scenarios = list(_scenarios(config))
+        # Targets the feature pipeline skips (e.g. invalid at the current step) have no prediction.
+        evaluation = evaluate_predictions(predictions, scenarios, allow_missing=True)
+        payload = (_summary_dict(evaluation.summary), len(scenarios), predictions.num_targets)
+    payload = broadcast_from_main(payload, ctx)
+    assert payload is not None
+    summary, num_scenarios, num_targets = payload
+    loss = float(totals[0] / totals[1]) if float(totals[1]) > 0 else float("nan")
+    return ValidationResult(summary, loss, num_scenarios, num_targets)

@@ -1,0 +1,203 @@
+"""The cache: round trip, resumability, config checks, skips, and the loaders over it."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from golfer.data import (
+    CacheDataset,
+    FeatureConfig,
+    ScenarioSampleDataset,
+    build_samples,
+    make_loader,
+    preprocess,
+    set_epoch,
+)
+from golfer.data.sample import SKIP_CORRUPT_RECORD, SKIP_NO_TARGETS, SKIP_TARGET_INVALID
+from golfer.errors import ConfigError, DataError
+from golfer.io import write_scenarios
+from golfer.scenario import Scenario
+
+CONFIG = FeatureConfig()
+
+
+def _variants(base: Scenario, n: int, offset: int = 0) -> list[Scenario]:
+    """``n`` scenarios with distinct ids and moved tracks (each with its 2 targets)."""
+    out = []
+    for i in range(n):
+        tracks = dataclasses.replace(base.tracks, x=base.tracks.x + i, y=base.tracks.y - 0.5 * i)
+        out.append(dataclasses.replace(base, scenario_id=f"s{offset + i:03d}", tracks=tracks))
+    return out
+
+
+@pytest.fixture
+def scenario_files(tmp_path: Path, scenario: Scenario) -> list[Path]:
+    paths = [tmp_path / "in" / "a.tfrecord", tmp_path / "in" / "b.tfrecord"]
+    paths[0].parent.mkdir()
+    write_scenarios(paths[0], _variants(scenario, 3))
+    no_targets = dataclasses.replace(
+        scenario,
+        scenario_id="empty",
+        tracks_to_predict=np.zeros(0, np.int64),
+        tracks_to_predict_difficulty=np.zeros(0, np.int8),
+    )
+    write_scenarios(paths[1], [*_variants(scenario, 2, offset=3), no_targets])
+    return paths
+
+
+def test_round_trip_equals_fresh_build(tmp_path: Path, scenario_files: list[Path]) -> None:
+    cache = tmp_path / "cache"
+    summary = preprocess(str(tmp_path / "in" / "*.tfrecord"), cache, CONFIG, progress=False)
+    assert (summary.scenarios, summary.samples, summary.shards_written) == (6, 10, 2)
+    assert summary.skipped == {SKIP_NO_TARGETS: 1}
+    assert summary.total_bytes_on_disk > 0
+    ds = CacheDataset(cache, CONFIG)
+    assert len(ds) == 10
+    from golfer.io import read_scenarios
+
+    fresh = [s for sc in read_scenarios(scenario_files) for s in build_samples(sc, CONFIG).samples]
+    got = {(s.scenario_id, s.track_id): s for s in (ds[i] for i in range(len(ds)))}
+    assert len(got) == 10
+    for want in fresh:
+        s = got[(want.scenario_id, want.track_id)]
+        np.testing.assert_allclose(s.agent_tokens, want.agent_tokens, atol=0.04)
+        np.testing.assert_allclose(s.road_tokens, want.road_tokens, atol=0.04)
+        np.testing.assert_array_equal(s.future_xy, want.future_xy)  # fp32: exact
+        np.testing.assert_array_equal(s.origin_xy, want.origin_xy)
+        for name in (
+            "agent_token_mask",
+            "agent_types",
+            "agent_is_sdc",
+            "road_token_mask",
+            "road_kinds",
+            "road_types",
+            "road_signal_states",
+            "future_mask",
+        ):
+            np.testing.assert_array_equal(getattr(s, name), getattr(want, name), err_msg=name)
+        assert (s.heading, s.object_type) == (want.heading, want.object_type)
+
+
+def test_rerun_resumes_and_checks_config(tmp_path: Path, scenario_files: list[Path]) -> None:
+    cache = tmp_path / "cache"
+    data = str(tmp_path / "in")
+    preprocess(data, cache, CONFIG, progress=False)
+    again = preprocess(data, cache, CONFIG, progress=False)
+    assert (again.shards_written, again.shards_resumed, again.total_samples) == (0, 2, 10)
+    # A shard lost (or never finished) is redone; a killed run's temporary dir is cleaned up.
+    shards = sorted((cache / "shards").iterdir())
+    shutil.rmtree(shards[0])
+    (cache / "shards" / f".tmp-{shards[0].name}-999").mkdir()
+    redo = preprocess(data, cache, CONFIG, progress=False)
+    assert (redo.shards_written, redo.shards_resumed, redo.total_samples) == (1, 1, 10)
+    assert not list((cache / "shards").glob(".tmp-*"))
+    other = dataclasses.replace(CONFIG, max_polylines=128, road_radius_m=50.0)
+    with pytest.raises(DataError, match=r"max_polylines: 128 != 256.*road_radius_m: 50.0 != 100.0"):
+        preprocess(data, cache, other, progress=False)
+    with pytest.raises(DataError, match="max_polylines"):
+        CacheDataset(cache, other)
+    with pytest.raises(DataError, match="all_agents"):
+        CacheDataset(cache, CONFIG, all_agents=True)
+
+
+def test_machine_shards_split_the_files(tmp_path: Path, scenario_files: list[Path]) -> None:
+    cache = tmp_path / "cache"
+    first = preprocess(str(tmp_path / "in"), cache, num_shards=2, shard_index=0, progress=False)
+    second = preprocess(str(tmp_path / "in"), cache, num_shards=2, shard_index=1, progress=False)
+    assert first.input_files == second.input_files == 1
+    assert first.samples + second.samples == len(CacheDataset(cache)) == 10
+    with pytest.raises(ConfigError, match="shard_index"):
+        preprocess(str(tmp_path / "in"), cache, num_shards=2, shard_index=2, progress=False)
+    with pytest.raises(ConfigError, match="all_agents"):
+        preprocess(str(tmp_path / "in"), cache, split="validation", all_agents=True, progress=False)
+
+
+def test_workers_and_bad_records(
+    tmp_path: Path, scenario_files: list[Path], scenario: Scenario
+) -> None:
+    bad = tmp_path / "in" / "c.tfrecord"
+    valid = scenario.tracks.valid.copy()
+    valid[0, 10] = False
+    write_scenarios(
+        bad,
+        [
+            dataclasses.replace(
+                scenario,
+                scenario_id="bad",
+                tracks=dataclasses.replace(scenario.tracks, valid=valid),
+            )
+        ],
+    )
+    raw = bytearray(bad.read_bytes())
+    (tmp_path / "in" / "d.tfrecord").write_bytes(bytes(raw) + bytes(raw[:-1]) + b"\x00")  # bad CRC
+    cache = tmp_path / "cache"
+    summary = preprocess(str(tmp_path / "in"), cache, workers=2, progress=False)
+    assert summary.shards_written == 4
+    assert summary.skipped == Counter(
+        {SKIP_NO_TARGETS: 1, SKIP_TARGET_INVALID: 2, SKIP_CORRUPT_RECORD: 1}
+    )
+    assert summary.samples == 10 + 2  # track 1 of each "bad" scenario
+
+
+def _ids(loader: torch.utils.data.DataLoader) -> list[tuple[str, int]]:  # type: ignore[type-arg]
+    return [(sid, int(t)) for b in loader for sid, t in zip(b.scenario_id, b.track_id)]
+
+
+def test_loader_with_workers_yields_each_sample_once(
+    tmp_path: Path, scenario_files: list[Path]
+) -> None:
+    cache = tmp_path / "cache"
+    preprocess(str(tmp_path / "in"), cache, progress=False)
+    ds = CacheDataset(cache, CONFIG)
+    everything = sorted((ds[i].scenario_id, ds[i].track_id) for i in range(len(ds)))
+    loader = make_loader(ds, 3, shuffle=True, seed=7, num_workers=2)
+    epoch0 = _ids(loader)
+    assert sorted(epoch0) == everything  # each exactly once
+    assert _ids(loader) == epoch0  # same epoch, same order
+    set_epoch(loader, 1)
+    epoch1 = _ids(loader)
+    assert sorted(epoch1) == everything and epoch1 != epoch0
+    again = make_loader(ds, 3, shuffle=True, seed=7, num_workers=0)
+    set_epoch(again, 1)
+    assert _ids(again) == epoch1  # the order depends on seed and epoch only
+    # DDP: two ranks split an epoch without overlap.
+    ranks = [
+        _ids(make_loader(ds, 2, shuffle=True, seed=7, distributed=True, num_replicas=2, rank=r))
+        for r in (0, 1)
+    ]
+    assert sorted(ranks[0] + ranks[1]) == everything
+    batch = next(iter(make_loader(ds, 4, shuffle=False, drop_last=True)))
+    assert batch.batch_size == 4 and batch.agent_tokens.dtype == torch.float32
+
+
+def test_scenario_dataset_splits_records_between_workers(scenario_files: list[Path]) -> None:
+    ds = ScenarioSampleDataset(scenario_files, CONFIG)
+    loader = make_loader(ds, 4, shuffle=False, num_workers=2)
+    ids = _ids(loader)
+    assert len(ids) == len(set(ids)) == 10
+    with pytest.raises(ConfigError, match="shuffle"):
+        make_loader(ds, 4, shuffle=True)
+
+
+def test_not_a_cache_and_empty_cache(tmp_path: Path, scenario: Scenario) -> None:
+    with pytest.raises(DataError, match="no such cache"):
+        CacheDataset(tmp_path / "missing")
+    (tmp_path / "x").mkdir()
+    with pytest.raises(DataError, match="not a golfer cache"):
+        CacheDataset(tmp_path / "x")
+    empty = dataclasses.replace(
+        scenario,
+        tracks_to_predict=np.zeros(0, np.int64),
+        tracks_to_predict_difficulty=np.zeros(0, np.int8),
+    )
+    write_scenarios(tmp_path / "e.tfrecord", [empty])
+    preprocess(tmp_path / "e.tfrecord", tmp_path / "c", progress=False)
+    with pytest.raises(DataError, match="no samples"):
+        CacheDataset(tmp_path / "c")

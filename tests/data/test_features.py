@@ -1,0 +1,232 @@
+"""Agent-centric sample building on hand-made scenarios: geometry, selection, masks, skips."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from golfer.constants import MapFeatureKind, SignalState
+from golfer.data import FeatureConfig, build_samples, collate, road_segments
+from golfer.data.batch import (
+    AGENT_COS_HEADING,
+    AGENT_SIN_HEADING,
+    AGENT_TIME,
+    AGENT_VALID,
+    AGENT_VX,
+    AGENT_VY,
+    AGENT_X,
+    AGENT_Y,
+    ROAD_DIR_X,
+    ROAD_DIR_Y,
+)
+from golfer.data.sample import (
+    NO_SIGNAL,
+    SKIP_NO_TARGETS,
+    SKIP_NONFINITE,
+    SKIP_TARGET_INVALID,
+)
+from golfer.errors import ConfigError
+from golfer.scenario import MapFeatures, Scenario, Tracks
+
+CONFIG = FeatureConfig()
+
+
+def test_target_lands_at_origin_heading_zero(scenario: Scenario) -> None:
+    sample = build_samples(scenario, CONFIG).samples[0]
+    assert sample.track_id == 100
+    np.testing.assert_allclose(sample.origin_xy, [10.0, 5.0])
+    assert sample.heading == pytest.approx(np.pi / 2)
+    now = sample.agent_tokens[0, -1]
+    np.testing.assert_allclose(now[[AGENT_X, AGENT_Y]], [0.0, 0.0], atol=1e-5)
+    np.testing.assert_allclose(now[[AGENT_SIN_HEADING, AGENT_COS_HEADING]], [0.0, 1.0], atol=1e-6)
+    # It drives at 8 m/s along world +y, i.e. along its own +x.
+    np.testing.assert_allclose(now[[AGENT_VX, AGENT_VY]], [8.0, 0.0], atol=1e-4)
+    assert now[AGENT_TIME] == 0.0 and now[AGENT_VALID] == 1.0
+    np.testing.assert_allclose(sample.agent_tokens[0, 0, AGENT_TIME], -1.0, atol=1e-6)
+    np.testing.assert_allclose(
+        sample.agent_tokens[0, 0, [AGENT_X, AGENT_Y]], [-8.0, 0.0], atol=1e-4
+    )
+    # The future: 0.8 m per step straight ahead.
+    assert sample.future_mask.all()
+    np.testing.assert_allclose(sample.future_xy[:, 0], 0.8 * np.arange(1, 81), atol=1e-4)
+    np.testing.assert_allclose(sample.future_xy[:, 1], 0.0, atol=1e-4)
+
+
+def test_point_ahead_lands_on_positive_x(scenario: Scenario) -> None:
+    sample = build_samples(scenario, CONFIG).samples[0]
+    # Lane 7 runs along world +y through the target: its points ahead lie on +x, direction +x.
+    on_lane = (sample.road_kinds == MapFeatureKind.LANE) & (
+        sample.road_signal_states == SignalState.GO
+    )
+    pts = sample.road_tokens[on_lane][sample.road_token_mask[on_lane]]
+    np.testing.assert_allclose(pts[:, 1], 0.0, atol=1e-4)
+    assert pts[:, 0].max() > 20.0
+    np.testing.assert_allclose(pts[:, [ROAD_DIR_X, ROAD_DIR_Y]], [[1.0, 0.0]] * len(pts), atol=1e-5)
+    # The stop sign at world (12, 12) is 7 m ahead and 2 m to the right.
+    stop = sample.road_tokens[sample.road_kinds == MapFeatureKind.STOP_SIGN]
+    np.testing.assert_allclose(stop[0, 0, :2], [7.0, -2.0], atol=1e-5)
+    assert (sample.road_signal_states[sample.road_kinds != MapFeatureKind.LANE] == NO_SIGNAL).all()
+
+
+def test_target_first_sdc_always_in_and_nearest_selection(scenario: Scenario) -> None:
+    config = dataclasses.replace(CONFIG, max_agents=3)
+    sample = build_samples(scenario, config).samples[0]
+    assert sample.num_agents == 3
+    assert sample.agent_is_sdc.tolist() == [False, True, False]
+    # Nearest non-SDC agent to (10, 5) at the current step is the pedestrian at (4, -4).
+    assert sample.agent_types.tolist() == [1, 1, 2]
+    # With a small radius only the target and the SDC remain.
+    near = build_samples(scenario, dataclasses.replace(CONFIG, agent_radius_m=5.0)).samples[0]
+    assert near.num_agents == 2 and near.agent_is_sdc[1]
+
+
+def test_nearest_polylines_and_segment_cutting(scenario: Scenario) -> None:
+    seg = road_segments(scenario, CONFIG)
+    # 60 m lane at 0.5 m spacing: 121 points, stride 2 -> 61 points -> 4 segments (20+20+20+1).
+    lane7 = seg.mask[: int(np.ceil(61 / 20))].sum(axis=1)
+    assert lane7.tolist() == [20, 20, 20, 1]
+    # The crosswalk keeps all its corners and is closed.
+    cw = seg.kinds == MapFeatureKind.CROSSWALK
+    assert seg.mask[cw].sum() == 5
+    np.testing.assert_allclose(seg.xy[cw][0, 0], seg.xy[cw][0, 4])
+    sample = build_samples(scenario, dataclasses.replace(CONFIG, max_polylines=2)).samples[0]
+    assert sample.num_polylines == 2
+    # The two nearest: the crosswalk (3 m to its edge) and the lane segment through the target.
+    assert set(sample.road_kinds.tolist()) == {MapFeatureKind.LANE, MapFeatureKind.CROSSWALK}
+    far = build_samples(scenario, dataclasses.replace(CONFIG, road_radius_m=1.0)).samples[0]
+    assert far.num_polylines == 1  # only the lane 7 segment through the target (y -10..9)
+
+
+def _moved(scenario: Scenario, angle: float, shift: tuple[float, float]) -> Scenario:
+    c, s = np.cos(angle), np.sin(angle)
+
+    def move(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return c * x - s * y + shift[0], s * x + c * y + shift[1]
+
+    t = scenario.tracks
+    x, y = move(t.x, t.y)
+    vx, vy = move(t.velocity_x.astype(np.float64), t.velocity_y.astype(np.float64))
+    vx, vy = vx - shift[0], vy - shift[1]
+    tracks = dataclasses.replace(
+        t,
+        x=x,
+        y=y,
+        heading=(t.heading + angle).astype(np.float32),
+        velocity_x=vx.astype(np.float32),
+        velocity_y=vy.astype(np.float32),
+    )
+    pts = scenario.map.points_xyz.copy()
+    pts[:, 0], pts[:, 1] = move(pts[:, 0], pts[:, 1])
+    return dataclasses.replace(
+        scenario, tracks=tracks, map=dataclasses.replace(scenario.map, points_xyz=pts)
+    )
+
+
+def test_invariant_to_rigid_motion_of_the_scene(scenario: Scenario) -> None:
+    a = build_samples(scenario, CONFIG).samples
+    b = build_samples(_moved(scenario, 2.1, (1234.5, -987.25)), CONFIG).samples
+    assert len(a) == len(b) == 2
+    for sa, sb in zip(a, b):
+        for name in ("agent_tokens", "road_tokens", "future_xy"):
+            np.testing.assert_allclose(
+                getattr(sa, name), getattr(sb, name), atol=2e-3, err_msg=name
+            )
+        for name in (
+            "agent_token_mask",
+            "road_token_mask",
+            "road_kinds",
+            "agent_types",
+            "future_mask",
+        ):
+            np.testing.assert_array_equal(getattr(sa, name), getattr(sb, name), err_msg=name)
+        assert sb.heading == pytest.approx(sa.heading + 2.1, abs=1e-6)
+
+
+def test_invalid_history_is_masked_and_zero(scenario: Scenario) -> None:
+    valid = scenario.tracks.valid.copy()
+    valid[1, 3] = False
+    moved = dataclasses.replace(scenario, tracks=dataclasses.replace(scenario.tracks, valid=valid))
+    sample = build_samples(moved, CONFIG).samples[1]  # target: track 1
+    assert not sample.agent_token_mask[0, 3] and sample.agent_token_mask[0, [2, 4]].all()
+    assert (sample.agent_tokens[0, 3] == 0).all()
+
+
+def _with_tracks(scenario: Scenario, **changes: np.ndarray) -> Scenario:
+    return dataclasses.replace(scenario, tracks=dataclasses.replace(scenario.tracks, **changes))
+
+
+def test_bad_targets_are_skipped_and_counted(scenario: Scenario) -> None:
+    valid = scenario.tracks.valid.copy()
+    valid[0, 10] = False
+    x = scenario.tracks.x.copy()
+    x[1, 10] = np.nan
+    x[3, 5] = np.inf  # another agent's bad state: masked, not fatal
+    result = build_samples(_with_tracks(scenario, valid=valid, x=x), CONFIG)
+    assert result.samples == []
+    assert result.skipped == {SKIP_TARGET_INVALID: 1, SKIP_NONFINITE: 1}
+    x = scenario.tracks.x.copy()
+    x[3, 5] = np.inf
+    ok = build_samples(_with_tracks(scenario, x=x), CONFIG).samples[0]
+    assert np.isfinite(ok.agent_tokens).all()
+    ped = ok.agent_types.tolist().index(2)
+    assert not ok.agent_token_mask[ped, 5]
+    none = build_samples(
+        dataclasses.replace(
+            scenario,
+            tracks_to_predict=np.zeros(0, np.int64),
+            tracks_to_predict_difficulty=np.zeros(0, np.int8),
+        ),
+        CONFIG,
+    )
+    assert none.samples == [] and none.skipped == {SKIP_NO_TARGETS: 1}
+
+
+def test_empty_roadgraph_and_testing_split(scenario_factory) -> None:  # type: ignore[no-untyped-def]
+    result = build_samples(scenario_factory(num_steps=11, with_map=False), CONFIG)
+    assert len(result.samples) == 2
+    for s in result.samples:
+        assert s.num_polylines == 0
+        assert not s.future_mask.any() and (s.future_xy == 0).all()
+    batch = collate(result.samples)
+    assert batch.road_tokens.shape[1] == 1 and not batch.road_mask.any()
+    assert not batch.target_future_mask.any()
+
+
+def test_all_agents_adds_valid_agents_with_future(scenario: Scenario) -> None:
+    result = build_samples(scenario, CONFIG, all_agents=True)
+    assert [s.track_id for s in result.samples] == [100, 101, 102, 103]
+    valid = scenario.tracks.valid.copy()
+    valid[3, 11:] = False  # the pedestrian has no future: not a training target
+    result = build_samples(_with_tracks(scenario, valid=valid), CONFIG, all_agents=True)
+    assert [s.track_id for s in result.samples] == [100, 101, 102]
+
+
+def test_map_with_non_finite_points(scenario: Scenario) -> None:
+    pts = scenario.map.points_xyz.copy()
+    pts[3] = np.nan
+    moved = dataclasses.replace(scenario, map=dataclasses.replace(scenario.map, points_xyz=pts))
+    sample = build_samples(moved, CONFIG).samples[0]
+    assert np.isfinite(sample.road_tokens).all()
+
+
+def test_config_checks() -> None:
+    with pytest.raises(ConfigError, match="max_agents"):
+        FeatureConfig(max_agents=1)
+    with pytest.raises(ConfigError, match="radius"):
+        FeatureConfig(road_radius_m=500.0)
+
+
+def test_no_tracks_scenario_is_not_a_crash(scenario: Scenario) -> None:
+    empty = Tracks(
+        **{f.name: getattr(scenario.tracks, f.name)[:0] for f in dataclasses.fields(Tracks)}
+    )
+    s = dataclasses.replace(
+        scenario,
+        tracks=empty,
+        tracks_to_predict=np.zeros(0, np.int64),
+        tracks_to_predict_difficulty=np.zeros(0, np.int8),
+        map=MapFeatures.empty(),
+    )
+    assert build_samples(s, CONFIG).skipped == {SKIP_NO_TARGETS: 1}

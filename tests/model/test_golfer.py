@@ -1,0 +1,177 @@
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+
+from golfer.data.batch import Batch
+from golfer.model import (
+    GolferModel,
+    ModelConfig,
+    count_parameters,
+    golfer_loss,
+    parameter_breakdown,
+    sample_goal_conditioning,
+)
+from golfer.model.synthetic import random_batch
+
+VARIANTS = {
+    "mnm": {},
+    "attention": {"mix": "attention", "extractor_match": "matmul", "interaction_match": "matmul"},
+    "batchnorm_mean": {"norm": "batch", "mix": "mean", "extractor_match": "product"},
+}
+
+
+def _config(tiny_config: ModelConfig, variant: str) -> ModelConfig:
+    return dataclasses.replace(tiny_config, **VARIANTS[variant])  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+@pytest.mark.parametrize("batch_size", [1, 3, 6])
+def test_output_shapes(tiny_config: ModelConfig, variant: str, batch_size: int) -> None:
+    config = _config(tiny_config, variant)
+    model = GolferModel(config)
+    out = model(random_batch(batch_size, 5, 9, 4))
+    assert out.means.shape == (batch_size, config.num_modes, 80, 2)
+    assert out.scales.shape == (batch_size, config.num_modes, 80, 2)
+    assert out.correlation.shape == (batch_size, config.num_modes, 80)
+    assert out.logits.shape == (batch_size, config.num_modes)
+    assert (out.scales > 0).all() and (out.correlation.abs() < 1).all()
+
+
+def test_more_modes_and_empty_scenes(tiny_config: ModelConfig, generator: torch.Generator) -> None:
+    model = GolferModel(dataclasses.replace(tiny_config, num_modes=16))
+    batch = random_batch(2, 1, 3, 4, generator=generator)
+    empty = dataclasses.replace(batch, road_mask=torch.zeros_like(batch.road_mask))
+    out = model(empty)  # no other agent, no road
+    assert out.means.shape[1] == 16
+    assert torch.isfinite(out.means).all()
+
+
+def _scramble_padding(batch: Batch, generator: torch.Generator) -> Batch:
+    """Wild values (and NaN) everywhere the masks say padding, including unused slots' tokens."""
+
+    def wild(x: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
+        noise = torch.randn(x.shape, generator=generator) * 1e6
+        noise[..., 0] = float("nan")
+        return torch.where(keep.unsqueeze(-1), x, noise)
+
+    agent_keep = batch.agent_token_mask & batch.agent_mask.unsqueeze(-1)
+    road_keep = batch.road_token_mask & batch.road_mask.unsqueeze(-1)
+    return dataclasses.replace(
+        batch,
+        agent_tokens=wild(batch.agent_tokens, agent_keep),
+        # an unused slot may even claim valid tokens: the slot mask wins
+        agent_token_mask=batch.agent_token_mask | ~batch.agent_mask.unsqueeze(-1),
+        agent_context=wild(batch.agent_context, batch.agent_mask),
+        road_tokens=wild(batch.road_tokens, road_keep),
+        road_token_mask=batch.road_token_mask | ~batch.road_mask.unsqueeze(-1),
+        road_context=wild(batch.road_context, batch.road_mask),
+        target_future_xy=wild(batch.target_future_xy, batch.target_future_mask),
+    )
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_padding_does_not_change_outputs(
+    tiny_config: ModelConfig, variant: str, generator: torch.Generator
+) -> None:
+    config = _config(tiny_config, variant)
+    model = GolferModel(config).train()  # BatchNorm uses batch statistics in training
+    batch = random_batch(4, 6, 10, 5, generator=generator)
+    goal = sample_goal_conditioning(batch, config, generator)
+    scrambled = _scramble_padding(batch, generator)
+    for g in (None, goal):
+        a, b = model(batch, g), model(scrambled, g)
+        torch.testing.assert_close(a.means, b.means)
+        torch.testing.assert_close(a.scales, b.scales)
+        torch.testing.assert_close(a.logits, b.logits)
+        la, lb = golfer_loss(a, batch, g), golfer_loss(b, scrambled, g)
+        torch.testing.assert_close(la.total, lb.total)
+
+
+def _permute(batch: Batch, agents: torch.Tensor, polylines: torch.Tensor) -> Batch:
+    return dataclasses.replace(
+        batch,
+        agent_tokens=batch.agent_tokens[:, agents],
+        agent_token_mask=batch.agent_token_mask[:, agents],
+        agent_context=batch.agent_context[:, agents],
+        agent_mask=batch.agent_mask[:, agents],
+        road_tokens=batch.road_tokens[:, polylines],
+        road_token_mask=batch.road_token_mask[:, polylines],
+        road_context=batch.road_context[:, polylines],
+        road_mask=batch.road_mask[:, polylines],
+    )
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_permutation_invariance_over_agents_and_polylines(
+    tiny_config: ModelConfig, variant: str, generator: torch.Generator
+) -> None:
+    model = GolferModel(_config(tiny_config, variant)).eval()
+    batch = random_batch(3, 7, 12, 5, generator=generator)
+    agents = torch.cat(
+        [torch.zeros(1, dtype=torch.long), 1 + torch.randperm(6, generator=generator)]
+    )
+    polylines = torch.randperm(12, generator=generator)
+    a, b = model(batch), model(_permute(batch, agents, polylines))
+    torch.testing.assert_close(a.means, b.means, rtol=1e-4, atol=1e-4)
+    torch.testing.assert_close(a.logits, b.logits, rtol=1e-4, atol=1e-4)
+    # The target is special: swapping it with another agent changes the prediction.
+    swapped = torch.tensor([1, 0, 2, 3, 4, 5, 6])
+    batch_full = dataclasses.replace(batch, agent_mask=torch.ones_like(batch.agent_mask))
+    c = model(_permute(batch_full, swapped, torch.arange(12)))
+    assert not torch.allclose(model(batch_full).means, c.means)
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_gradients_reach_every_parameter(
+    tiny_config: ModelConfig, variant: str, generator: torch.Generator
+) -> None:
+    config = dataclasses.replace(_config(tiny_config, variant), interaction_layers=2)
+    model = GolferModel(config)
+    batch = random_batch(4, 5, 8, 4, generator=generator)
+    goal = sample_goal_conditioning(batch, config, generator)
+    goal = dataclasses.replace(goal, join_agents=torch.tensor([True, False, True, False]))
+    golfer_loss(model(batch, goal), batch, goal).total.backward()
+    dead = [n for n, p in model.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
+    assert dead == []
+
+
+def test_parameter_breakdown_sums_to_total(tiny_config: ModelConfig) -> None:
+    model = GolferModel(tiny_config)
+    parts = parameter_breakdown(model)
+    total = parts.pop("total")
+    assert total == count_parameters(model) == sum(parts.values())
+    assert set(parts) == {
+        "agent_encoder",
+        "road_encoder",
+        "pl2a",
+        "a2a",
+        "fuse_norm",
+        "fuse",
+        "decoder",
+    }
+
+
+def test_tiny_model_overfits_a_handful_of_samples(tiny_config: ModelConfig) -> None:
+    torch.manual_seed(0)
+    config = dataclasses.replace(tiny_config, hidden_dim=32, goal_enabled=False)
+    model = GolferModel(config)
+    batch = random_batch(4, 4, 6, 4, generator=torch.Generator().manual_seed(3))
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(150):
+        optimiser.zero_grad()
+        out = model(batch)
+        terms = golfer_loss(out, batch)
+        terms.total.backward()
+        optimiser.step()
+        losses.append(terms.total.item())
+    model.eval()
+    out = model(batch)
+    best = out.means[torch.arange(4), out.logits.argmax(dim=1)]
+    err = (best - batch.target_future_xy).norm(dim=-1)[batch.target_future_mask].mean().item()
+    assert losses[-1] < losses[0] - 5.0
+    assert losses[-1] < 3.0, losses[-1]
+    assert err < 1.0, err

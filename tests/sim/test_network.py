@@ -1,0 +1,70 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
+from golfer.sim.network import RoadMap, build_network, draw_spec, read_road_map
+
+from .conftest import needs_sumo
+
+
+def test_draw_spec_is_deterministic_and_varies() -> None:
+    assert draw_spec(3) == draw_spec(3)
+    layouts = {draw_spec(s).layout for s in range(30)}
+    assert layouts == {"grid", "spider", "rand"}
+
+
+@pytest.fixture(scope="module")
+def road(tmp_path_factory: pytest.TempPathFactory) -> RoadMap:
+    if not needs_sumo.args[0] is False:
+        pass
+    spec = draw_spec(2)
+    net = build_network(spec, Path(tmp_path_factory.mktemp("net")))
+    return read_road_map(net)
+
+
+@needs_sumo
+def test_lanes_are_connected_and_typed(road: RoadMap) -> None:
+    m = road.map
+    lanes = m.kinds == MapFeatureKind.LANE
+    ids = set(m.ids[lanes].tolist())
+    assert set(m.entry_lane_ids.tolist()) <= ids
+    assert set(m.exit_lane_ids.tolist()) <= ids
+    # Junction lanes are interpolating and join an entry to an exit.
+    inner = np.flatnonzero(lanes & m.interpolating)
+    assert inner.size > 0
+    assert all(np.diff(m.entry_offsets)[i] >= 1 and np.diff(m.exit_offsets)[i] >= 1 for i in inner)
+    assert set(m.types[lanes].tolist()) <= {LaneType.FREEWAY, LaneType.SURFACE_STREET, LaneType.BIKE_LANE}
+    # Speed limits are stored in mph: 50 km/h is 31.07 mph.
+    assert np.all(m.speed_limit_mph[lanes] > 0)
+    assert np.any(np.isclose(m.speed_limit_mph[lanes], 13.89 / MPH_TO_MPS, atol=0.01))
+
+
+@needs_sumo
+def test_map_points_are_half_a_metre_apart(road: RoadMap) -> None:
+    m = road.map
+    owner = m.point_feature_index()
+    step = np.linalg.norm(np.diff(m.points_xyz[:, :2], axis=0), axis=1)
+    same = owner[1:] == owner[:-1]
+    polyline = np.isin(m.kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE])[owner[1:]]
+    assert step[same & polyline].max() <= 0.5 + 1e-6
+
+
+@needs_sumo
+def test_crosswalks_stop_signs_and_signals(road: RoadMap) -> None:
+    m = road.map
+    cross = np.flatnonzero(m.kinds == MapFeatureKind.CROSSWALK)
+    assert cross.size > 0 and np.all(m.num_points_per_feature()[cross] == 4)
+    signs = np.flatnonzero(m.kinds == MapFeatureKind.STOP_SIGN)
+    assert signs.size > 0
+    assert np.all(np.diff(m.stop_sign_offsets)[signs] == 1)
+    lane_ids = set(m.ids[m.kinds == MapFeatureKind.LANE].tolist())
+    assert set(m.stop_sign_lane_ids.tolist()) <= lane_ids
+    assert len(road.link_tls) > 0 and set(road.link_lane_id.tolist()) <= lane_ids
+    # The stop point of a signal link is the start of the junction lane it controls.
+    first = m.points_xyz[m.point_offsets[road.link_lane_id]]
+    np.testing.assert_allclose(road.link_stop_xyz[:, :2], first[:, :2], atol=1e-6)
+    assert {"traffic_light", "allway_stop"} <= set(road.junction_types)

@@ -1,0 +1,39 @@
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from golfer.train import TrainConfig, lr_factor
+from golfer.train.schedule import make_scheduler
+
+
+def test_warmup_then_cosine_to_min() -> None:
+    config = TrainConfig(warmup_steps=4, min_lr_ratio=0.1, max_steps=14)
+    factors = [lr_factor(s, config, 14) for s in range(14)]
+    assert factors[:4] == pytest.approx([0.25, 0.5, 0.75, 1.0])
+    assert factors[4] == pytest.approx(1.0)
+    # halfway through the decay the cosine is at the midpoint of 1 and the floor
+    assert factors[9] == pytest.approx(0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * 0.5)))
+    assert all(a >= b for a, b in zip(factors[4:], factors[5:]))
+    assert lr_factor(14, config, 14) == pytest.approx(0.1)
+
+
+def test_linear_and_constant() -> None:
+    lin = TrainConfig(warmup_steps=0, schedule="linear", min_lr_ratio=0.0, max_steps=10)
+    assert [lr_factor(s, lin, 10) for s in (0, 5, 10)] == pytest.approx([1.0, 0.5, 0.0])
+    const = TrainConfig(warmup_steps=2, schedule="constant", max_steps=10)
+    assert [lr_factor(s, const, 10) for s in (0, 1, 7)] == pytest.approx([0.5, 1.0, 1.0])
+
+
+def test_scheduler_state_is_plain_numbers() -> None:
+    p = torch.nn.Parameter(torch.zeros(1))
+    opt = torch.optim.AdamW([p], lr=0.1)
+    sched = make_scheduler(opt, TrainConfig(warmup_steps=2, max_steps=5), 5)
+    opt.step()
+    sched.step()
+    state = sched.state_dict()
+    assert state["last_epoch"] == 1
+    assert opt.param_groups[0]["lr"] == pytest.approx(0.1)
+    assert all(fn is None for fn in state["lr_lambdas"])

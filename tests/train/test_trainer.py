@@ -1,0 +1,154 @@
+"""The training loop through the real CLI: resume, Ctrl-C, NaN, bad input, overfitting."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import torch
+
+from golfer.cli.main import main
+from golfer.data import Sample
+from golfer.train import read_checkpoint, train
+from golfer.train import trainer as trainer_module
+
+from .conftest import tiny_experiment, write_config
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _cli(*args: object) -> int:
+    return main(["train", "--device", "cpu", "--no-progress", *map(str, args)])
+
+
+def _records(run: Path, split: str) -> list[dict[str, Any]]:
+    lines = (run / "metrics.jsonl").read_text().splitlines()
+    return [r for r in map(json.loads, lines) if r["split"] == split]
+
+
+def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
+    config = tiny_experiment(f"train.train_cache={train_cache}", num_workers=1, max_steps=7)
+    path = write_config(tmp_path / "tiny.yaml", config)
+    assert _cli("--config", path, "--out", tmp_path / "a") == 0
+    # "killed" after step 4 (mid-epoch: 13 batches per epoch), then resumed
+    assert _cli("--config", path, "--out", tmp_path / "b", "--stop-after-step", 4) == 0
+    assert read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")["step"] == 4
+    assert _cli("--resume", tmp_path / "b") == 0
+    a = read_checkpoint(tmp_path / "a" / "checkpoints" / "last.pt")
+    b = read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")
+    assert a["step"] == b["step"] == 7
+    assert a["model"].keys() == b["model"].keys()
+    for key, value in a["model"].items():
+        assert torch.equal(value, b["model"][key]), key
+    for sa, sb in zip(a["optimizer"]["state"].values(), b["optimizer"]["state"].values()):
+        assert torch.equal(sa["exp_avg_sq"], sb["exp_avg_sq"])
+    assert [r["loss"] for r in _records(tmp_path / "a", "train")] == [
+        r["loss"] for r in _records(tmp_path / "b", "train")
+    ]
+    assert (tmp_path / "b" / "config.yaml").is_file()
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["step"] == 7 and summary["stop_reason"] == "finished"
+
+
+def test_an_existing_run_is_never_overwritten(tmp_path: Path, train_cache: Path, capsys: Any) -> None:
+    path = write_config(tmp_path / "t.yaml", tiny_experiment(f"train.train_cache={train_cache}", max_steps=1))
+    assert _cli("--config", path, "--out", tmp_path / "r") == 0
+    assert _cli("--config", path, "--out", tmp_path / "r") == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+def test_sigint_writes_a_checkpoint_then_exits(tmp_path: Path, train_cache: Path) -> None:
+    config = tiny_experiment(
+        f"train.train_cache={train_cache}", max_steps=100_000, checkpoint_every=100_000, num_workers=1
+    )
+    path = write_config(tmp_path / "t.yaml", config)
+    run = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
+    cmd = [sys.executable, "-m", "golfer", "train", "--config", path, "--out", run, "--device", "cpu"]
+    proc = subprocess.Popen(list(map(str, cmd)), env=env, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if (run / "metrics.jsonl").is_file() and len(_records(run, "train")) >= 3:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    state = read_checkpoint(run / "checkpoints" / "last.pt")
+    assert state["step"] == _records(run, "train")[-1]["step"] >= 3
+    assert "--resume" in err
+
+
+def test_nan_loss_stops_naming_step_and_batch(
+    tmp_path: Path, train_samples: list[Sample], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real_step = trainer_module.step
+    calls = {"n": 0}
+
+    def poisoned(*args: Any, **kwargs: Any) -> Any:
+        result = real_step(*args, **kwargs)
+        calls["n"] += 1
+        if calls["n"] == 5:
+            result.loss.total.data.fill_(float("nan"))
+        return result
+
+    monkeypatch.setattr(trainer_module, "step", poisoned)
+    with pytest.raises(trainer_module.TrainingDivergedError) as info:
+        train(tiny_experiment(max_steps=10), tmp_path / "r", dataset=train_samples, progress=False)
+    message = str(info.value)
+    assert "at step 5" in message and "scenarios" in message and "637f20cafde22ff8" in message
+    assert "step 3" in message  # the last good checkpoint, which is kept
+    assert read_checkpoint(tmp_path / "r" / "checkpoints" / "last.pt")["step"] == 3
+
+
+def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: Any) -> None:
+    def fails(match: str, *args: object) -> None:
+        capsys.readouterr()
+        assert _cli(*args) == 2
+        err = capsys.readouterr().err
+        assert match in err, err
+
+    base = tiny_experiment(f"train.train_cache={train_cache}", max_steps=2)
+    good = write_config(tmp_path / "good.yaml", base)
+    fails("no cache there", "--config", good, "train.train_cache=/no/such/cache", "--out", tmp_path / "x")
+    fails("train.train_cache is not set", "--config", good, "train.train_cache=", "--out", tmp_path / "x")
+    fails("max_agents", "--config", good, "features.max_agents=9", "--out", tmp_path / "x")
+    from golfer.data import CacheMeta
+    from golfer.data.cache import open_cache_for_writing
+
+    empty = tmp_path / "empty_cache"
+    open_cache_for_writing(empty, CacheMeta(base.features, all_agents=True, split="training"))
+    fails("no samples", "--config", good, f"train.train_cache={empty}", "--out", tmp_path / "x")
+    fails("unknown config key train.lrr", "--config", good, "train.lrr=1", "--out", tmp_path / "x")
+    fails("nothing to resume", "--resume", tmp_path / "x")
+
+    assert _cli("--config", good, "--out", tmp_path / "run") == 0
+    fails("model.hidden_dim", "--resume", tmp_path / "run", "model.hidden_dim=8")
+    last = tmp_path / "run" / "checkpoints" / "last.pt"
+    last.write_bytes(last.read_bytes()[:1000])
+    fails("cannot read checkpoint", "--resume", tmp_path / "run")
+
+
+def test_tiny_model_overfits_a_handful_of_samples(tmp_path: Path, train_samples: list[Sample]) -> None:
+    few = train_samples[:8]
+    config = tiny_experiment(
+        "model.goal_enabled=false",
+        max_steps=150,
+        lr=3e-3,
+        warmup_steps=10,
+        checkpoint_every=1000,
+        log_every=1,
+        grad_clip_norm=5.0,
+    )
+    summary = train(config, tmp_path / "r", dataset=few, progress=False, device="cpu")
+    losses = [r["loss"] for r in _records(tmp_path / "r", "train")]
+    first, last = sum(losses[:5]) / 5, sum(losses[-5:]) / 5
+    assert summary.step == 150
+    assert last < first - 0.5 * abs(first), (first, last)
