@@ -15,11 +15,19 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
 
 from golfer.sim import runner, simulate
+
+
+def _cpu_s() -> float:
+    """CPU seconds (user + system) of this process and its finished children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def main() -> None:
@@ -32,12 +40,13 @@ def main() -> None:
     n_base = 6 if args.quick else 20
     with tempfile.TemporaryDirectory(prefix="golfer-bench-sim-") as tmp:
         out = Path(tmp)
-        start = time.perf_counter()
+        start, cpu0 = time.perf_counter(), _cpu_s()
         jobs = runner._plan(out / "base", n_base, "training", args.seed, windows_per_network=1)
         (out / "base").mkdir()
         done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
-        base_s = time.perf_counter() - start
+        base_s, cpu1 = time.perf_counter() - start, _cpu_s()
         summary = simulate(out / "golfer", n, seed=args.seed, workers=args.workers, progress=False)
+        cpu2 = _cpu_s()
         size = sum(p.stat().st_size for p in summary.paths)
     rate = summary.num_scenarios / summary.seconds
     base_rate = done / base_s
@@ -51,10 +60,17 @@ def main() -> None:
         "scenarios_per_s": round(rate, 2),
         "projected_s_per_1000": round(1000.0 / rate, 1),
         "target_s_per_1000": 120.0,
+        "cpu_s": round(cpu2 - cpu1, 1),
+        "cpu_s_per_1000": round((cpu2 - cpu1) * 1000.0 / summary.num_scenarios, 1),
+        "idle_machine_s_per_1000": round(
+            (cpu2 - cpu1) * 1000.0 / summary.num_scenarios / args.workers, 1
+        ),
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "baseline": "fresh network + SUMO run per scenario",
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),
         "baseline_scenarios_per_s": round(base_rate, 2),
+        "baseline_cpu_s_per_scenario": round((cpu1 - cpu0) / done, 2),
         "speedup": round(rate / base_rate, 1),
         "mb_per_scenario": round(size / summary.num_scenarios / 1e6, 3),
         "share_targets_turning": round(summary.targets_turning / max(summary.targets, 1), 3),

@@ -52,18 +52,38 @@ def full_proto() -> scenario_pb2.Scenario:
         _point(lane.polyline.add(), float(i), 0.5 * i, 0.1)
     lane.entry_lanes.extend([101])
     lane.exit_lanes.extend([101, 102])
-    lane.left_boundaries.add(lane_start_index=0, lane_end_index=3, boundary_feature_id=200, boundary_type=6)
-    lane.right_boundaries.add(lane_start_index=0, lane_end_index=1, boundary_feature_id=201, boundary_type=0)
-    lane.right_boundaries.add(lane_start_index=1, lane_end_index=3, boundary_feature_id=200, boundary_type=1)
+    lane.left_boundaries.add(
+        lane_start_index=0, lane_end_index=3, boundary_feature_id=200, boundary_type=6
+    )
+    lane.right_boundaries.add(
+        lane_start_index=0, lane_end_index=1, boundary_feature_id=201, boundary_type=0
+    )
+    lane.right_boundaries.add(
+        lane_start_index=1, lane_end_index=3, boundary_feature_id=200, boundary_type=1
+    )
     nb = lane.left_neighbors.add(
-        feature_id=101, self_start_index=0, self_end_index=3, neighbor_start_index=1, neighbor_end_index=4
+        feature_id=101,
+        self_start_index=0,
+        self_end_index=3,
+        neighbor_start_index=1,
+        neighbor_end_index=4,
     )
-    nb.boundaries.add(lane_start_index=0, lane_end_index=2, boundary_feature_id=200, boundary_type=1)
-    nb.boundaries.add(lane_start_index=2, lane_end_index=3, boundary_feature_id=200, boundary_type=2)
+    nb.boundaries.add(
+        lane_start_index=0, lane_end_index=2, boundary_feature_id=200, boundary_type=1
+    )
+    nb.boundaries.add(
+        lane_start_index=2, lane_end_index=3, boundary_feature_id=200, boundary_type=2
+    )
     rn = lane.right_neighbors.add(
-        feature_id=102, self_start_index=1, self_end_index=2, neighbor_start_index=0, neighbor_end_index=1
+        feature_id=102,
+        self_start_index=1,
+        self_end_index=2,
+        neighbor_start_index=0,
+        neighbor_end_index=1,
     )
-    rn.boundaries.add(lane_start_index=1, lane_end_index=2, boundary_feature_id=201, boundary_type=3)
+    rn.boundaries.add(
+        lane_start_index=1, lane_end_index=2, boundary_feature_id=201, boundary_type=3
+    )
     lane2 = s.map_features.add(id=101).lane
     lane2.speed_limit_mph = 0.0
     lane2.type = 3

@@ -43,9 +43,22 @@ def test_hand_made_scenario_fields() -> None:
     assert m.points(0)[3].tolist() == [3.0, 1.5, 0.1]
     assert m.speed_limit_mph.tolist() == [25.0, 0, 0, 0, 0, 0, 0, 0]
     assert m.interpolating.tolist() == [True] + [False] * 7
-    assert m.entry_lane_ids.tolist() == [101] and m.entry_offsets.tolist() == [0, 1, 1, 1, 1, 1, 1, 1, 1]
+    assert m.entry_lane_ids.tolist() == [101] and m.entry_offsets.tolist() == [
+        0,
+        1,
+        1,
+        1,
+        1,
+        1,
+        1,
+        1,
+        1,
+    ]
     assert m.exit_lane_ids.tolist() == [101, 102]
-    assert m.stop_sign_lane_ids.tolist() == [100, 101] and m.stop_sign_offsets[4:6].tolist() == [0, 2]
+    assert m.stop_sign_lane_ids.tolist() == [100, 101] and m.stop_sign_offsets[4:6].tolist() == [
+        0,
+        2,
+    ]
     assert m.left_boundaries.tolist() == [[0, 3, 200, 6]]
     assert m.right_boundaries.tolist() == [[0, 1, 201, 0], [1, 3, 200, 1]]
     assert m.left_neighbors.tolist() == [[101, 0, 3, 1, 4]]
@@ -118,7 +131,7 @@ def test_bad_messages_are_data_errors() -> None:
         parse_scenario(b"")
     msg = full_proto()
     msg.tracks[0].states.add()
-    with pytest.raises(DataError, match="track 0 .id 7. has 4 states"):
+    with pytest.raises(DataError, match=r"track 0 \(id 7\) has 4 states"):
         parse_scenario(msg.SerializeToString())
     msg = full_proto()
     msg.tracks_to_predict.add(track_index=5)

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from google.protobuf import unknown_fields
 
 from golfer.io.protos import map_pb2, scenario_pb2, submission_pb2
@@ -59,7 +63,14 @@ def test_unknown_and_sensor_fields_survive_parse_and_serialize() -> None:
 
 
 def test_enum_values_match_constants() -> None:
-    from golfer.constants import Difficulty, LaneType, ObjectType, RoadEdgeType, RoadLineType, SignalState
+    from golfer.constants import (
+        Difficulty,
+        LaneType,
+        ObjectType,
+        RoadEdgeType,
+        RoadLineType,
+        SignalState,
+    )
 
     pairs = [
         (scenario_pb2.Track.ObjectType, ObjectType, "TYPE_"),
@@ -74,3 +85,22 @@ def test_enum_values_match_constants() -> None:
         }
     names = {v.value: v.name for v in RoadEdgeType}
     assert map_pb2.RoadEdge.RoadEdgeType.Name(RoadEdgeType.MEDIAN) == "TYPE_ROAD_EDGE_" + names[2]
+
+
+def test_generated_modules_match_the_proto_files(tmp_path: Path) -> None:
+    pytest.importorskip("grpc_tools")
+    repo = Path(__file__).resolve().parents[2]
+    subprocess.run(
+        ["bash", str(repo / "scripts" / "gen_protos.sh"), str(tmp_path)],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PYTHON": sys.executable},
+    )
+    fresh = tmp_path / "golfer" / "io" / "protos"
+    committed = repo / "src" / "golfer" / "io" / "protos"
+    names = sorted(p.name for p in fresh.iterdir())
+    assert names == sorted(p.name for p in committed.glob("*_pb2.py*"))
+    for name in names:
+        assert (fresh / name).read_text() == (committed / name).read_text(), (
+            f"{name} is stale: run bash scripts/gen_protos.sh"
+        )

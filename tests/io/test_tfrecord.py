@@ -127,17 +127,34 @@ def test_corrupted_data_checksum_names_record(tmp_path: Path) -> None:
     assert "record 1" in stats.messages[0]
 
 
-def test_corrupted_length_checksum(tmp_path: Path) -> None:
-    path = _write(tmp_path / "r.tfrecord", [b"first", b"second"])
+def test_corrupted_length_checksum_resyncs(tmp_path: Path) -> None:
+    records = [b"first", b"second" * 1000, b"third", b"fourth"]
+    path = _write(tmp_path / "r.tfrecord", records)
     raw = bytearray(path.read_bytes())
-    raw[len(frame_record(b"first"))] ^= 0x01
+    raw[len(frame_record(records[0])) + 5] ^= 0x01  # a huge length, its checksum fails
     path.write_bytes(bytes(raw))
     with pytest.raises(RecordError, match="length checksum") as info:
         list(iter_records(path))
     assert info.value.index == 1
     stats = ReadStats()
-    assert list(iter_records(path, skip_corrupt=True, stats=stats)) == [b"first"]
+    got = list(iter_records(path, skip_corrupt=True, stats=stats))
+    assert got == [records[0], records[2], records[3]]
     assert stats.skipped == 1
+    # Shards see the same resync, so they still split without repeats.
+    shards = [
+        list(iter_records(path, skip_corrupt=True, shard_index=k, num_shards=2)) for k in range(2)
+    ]
+    assert shards == [[records[0], records[2]], [records[3]]]
+    gz = tmp_path / "r.gz"
+    gz.write_bytes(gzip.compress(bytes(raw), mtime=0))
+    assert list(iter_records(gz, skip_corrupt=True)) == [records[0]]  # a gzip stream ends there
+
+
+def test_not_a_tfrecord_file(tmp_path: Path) -> None:
+    path = tmp_path / "notes.txt"
+    path.write_text("just some text that is long enough for a header")
+    with pytest.raises(RecordError, match=r"record 0: corrupted length checksum \(not a TFRecord"):
+        list(iter_records(path))
 
 
 @pytest.mark.parametrize("cut", [1, HEADER_BYTES - 1, HEADER_BYTES + 2, -1])
@@ -187,12 +204,16 @@ def test_shards_are_disjoint_and_complete(
 ) -> None:
     records = [str(i).encode() for i in range(10)]
     path = _write(tmp_path / "r.tfrecord", records, compression)
-    shards = [list(iter_records(path, shard_index=k, num_shards=num_shards)) for k in range(num_shards)]
+    shards = [
+        list(iter_records(path, shard_index=k, num_shards=num_shards)) for k in range(num_shards)
+    ]
     assert sorted(r for shard in shards for r in shard) == sorted(records)
     assert sum(len(s) for s in shards) == len(records)
     if compression is None:
         index = RecordIndex.build(path)
-        by_index = [[index.read(int(i)) for i in index.shard(k, num_shards)] for k in range(num_shards)]
+        by_index = [
+            [index.read(int(i)) for i in index.shard(k, num_shards)] for k in range(num_shards)
+        ]
         assert by_index == shards
 
 
@@ -253,8 +274,12 @@ def test_property_any_single_byte_change_is_detected(
         list(iter_records(path))
     stats = ReadStats()
     kept = list(iter_records(path, skip_corrupt=True, stats=stats))
+    # Exactly the record holding the changed byte is lost, wherever the byte is.
+    hit = int(
+        np.searchsorted(np.cumsum([len(frame_record(r)) for r in records]), position, "right")
+    )
     assert stats.skipped == 1
-    assert kept == records[: len(kept)] or len(kept) == len(records) - 1
+    assert kept == records[:hit] + records[hit + 1 :]
 
 
 @_fs_settings

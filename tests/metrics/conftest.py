@@ -68,7 +68,44 @@ def gt_predictions(gt: np.ndarray, k: int = 6) -> np.ndarray:
     return np.repeat(xy[:, None], k, axis=1)
 
 
-@pytest.fixture
+def random_batch(seed: int, b: int = 12, m: int = 4, k: int = 6, a: int = 10) -> dict[str, Any]:
+    """Random scenes with near-miss predictions, ties, invalid steps and padding."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(91)
+    speed = rng.uniform(0, 15, (b, a))
+    h0 = rng.uniform(-np.pi, np.pi, (b, a))
+    yaw = rng.uniform(-0.05, 0.05, (b, a))
+    heading = h0[..., None] + yaw[..., None] * (t - 10)
+    step = speed[..., None, None] * 0.1 * np.stack([np.cos(heading), np.sin(heading)], -1)
+    xy = np.cumsum(step, axis=2) + rng.uniform(-10, 10, (b, a, 1, 2))
+    gt = np.zeros((b, a, 91, 7), np.float32)
+    gt[..., :2] = xy
+    gt[..., 2] = rng.uniform(1, 5, (b, a, 1))
+    gt[..., 3] = rng.uniform(0.5, 2.2, (b, a, 1))
+    gt[..., 4] = heading
+    gt[..., 5:7] = step / 0.1
+    valid = rng.uniform(size=(b, a, 91)) > 0.1
+    valid[:, -1] = False  # padding agent
+    idx = np.stack([rng.permutation(a - 1)[:m] for _ in range(b)])[..., None]
+    mask = rng.uniform(size=(b, m, 1)) > 0.15
+    tsteps = np.arange(15, 91, 5)
+    gt_p = gt[np.arange(b)[:, None], idx[..., 0]][:, :, tsteps, :2]  # (b, m, 16, 2)
+    noise = rng.normal(0, rng.uniform(0.1, 3, (b, m, k, 1, 1)), (b, m, k, 16, 2))
+    pred = (gt_p[:, :, None] + np.cumsum(noise * 0.3, axis=3))[:, :, :, None].astype(np.float32)
+    score = (rng.integers(0, 5, (b, m, k)) / 5.0).astype(np.float32)
+    otype = rng.integers(0, 5, (b, a))
+    return {
+        "prediction_trajectory": pred,
+        "prediction_score": score,
+        "ground_truth_trajectory": gt,
+        "ground_truth_is_valid": valid,
+        "prediction_ground_truth_indices": idx.astype(np.int64),
+        "prediction_ground_truth_indices_mask": mask,
+        "object_type": otype,
+    }
+
+
+@pytest.fixture(scope="session")
 def build() -> SimpleNamespace:
     """The builders above (test modules cannot import conftest under importlib mode)."""
     return SimpleNamespace(
@@ -76,4 +113,5 @@ def build() -> SimpleNamespace:
         op_inputs=op_inputs,
         gt_predictions=gt_predictions,
         track_steps=TRACK_STEPS,
+        random_batch=random_batch,
     )

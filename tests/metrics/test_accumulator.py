@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -15,43 +16,6 @@ from golfer.metrics import (
     all_gather_accumulator,
     motion_metrics,
 )
-
-
-def random_batch(seed: int, b: int = 12, m: int = 4, k: int = 6, a: int = 10) -> dict[str, Any]:
-    """Random scenes with near-miss predictions, ties, invalid steps and padding."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(91)
-    speed = rng.uniform(0, 15, (b, a))
-    h0 = rng.uniform(-np.pi, np.pi, (b, a))
-    yaw = rng.uniform(-0.05, 0.05, (b, a))
-    heading = h0[..., None] + yaw[..., None] * (t - 10)
-    step = speed[..., None, None] * 0.1 * np.stack([np.cos(heading), np.sin(heading)], -1)
-    xy = np.cumsum(step, axis=2) + rng.uniform(-30, 30, (b, a, 1, 2))
-    gt = np.zeros((b, a, 91, 7), np.float32)
-    gt[..., :2] = xy
-    gt[..., 2] = rng.uniform(1, 5, (b, a, 1))
-    gt[..., 3] = rng.uniform(0.5, 2.2, (b, a, 1))
-    gt[..., 4] = heading
-    gt[..., 5:7] = step / 0.1
-    valid = rng.uniform(size=(b, a, 91)) > 0.1
-    valid[:, -1] = False  # padding agent
-    idx = np.stack([rng.permutation(a - 1)[:m] for _ in range(b)])[..., None]
-    mask = rng.uniform(size=(b, m, 1)) > 0.15
-    tsteps = np.arange(15, 91, 5)
-    gt_p = gt[np.arange(b)[:, None], idx[..., 0]][:, :, tsteps, :2]  # (b, m, 16, 2)
-    noise = rng.normal(0, rng.uniform(0.1, 3, (b, m, k, 1, 1)), (b, m, k, 16, 2))
-    pred = (gt_p[:, :, None] + np.cumsum(noise * 0.3, axis=3))[:, :, :, None].astype(np.float32)
-    score = (rng.integers(0, 5, (b, m, k)) / 5.0).astype(np.float32)
-    otype = rng.integers(0, 5, (b, a))
-    return {
-        "prediction_trajectory": pred,
-        "prediction_score": score,
-        "ground_truth_trajectory": gt,
-        "ground_truth_is_valid": valid,
-        "prediction_ground_truth_indices": idx.astype(np.int64),
-        "prediction_ground_truth_indices_mask": mask,
-        "object_type": otype,
-    }
 
 
 def rows(batch: dict[str, Any], sel: np.ndarray) -> dict[str, Any]:
@@ -77,8 +41,8 @@ def assert_same(a: Any, b: Any, exact_means: bool = False) -> None:
 
 
 @pytest.fixture(scope="module")
-def batch() -> dict[str, Any]:
-    return random_batch(7)
+def batch(build: SimpleNamespace) -> dict[str, Any]:
+    return build.random_batch(7)
 
 
 def test_random_batch_exercises_every_type_and_map(batch: dict[str, Any]) -> None:
@@ -160,12 +124,25 @@ def test_all_gather_without_process_group_copies(batch: dict[str, Any]) -> None:
     assert_same(acc.result(), gathered.result(), exact_means=True)
 
 
+def random_batch_for_ranks(seed: int) -> dict[str, Any]:
+    """The fixture's batch, rebuilt in a spawned process (fixtures do not travel)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "metrics_conftest", Path(__file__).with_name("conftest.py")
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.random_batch(seed)
+
+
 def _rank_main(rank: int, world: int, init_file: str, out_dir: str) -> None:
     import torch.distributed as dist
 
     dist.init_process_group("gloo", init_method=f"file://{init_file}", rank=rank, world_size=world)
     try:
-        batch = random_batch(7)
+        batch = random_batch_for_ranks(7)
         acc = MotionMetricsAccumulator()
         acc.update(**rows(batch, np.arange(rank, 12, world)))
         result = acc.all_reduce().result()
@@ -174,6 +151,7 @@ def _rank_main(rank: int, world: int, init_file: str, out_dir: str) -> None:
         dist.destroy_process_group()
 
 
+@pytest.mark.slow
 def test_all_reduce_across_two_gloo_ranks(tmp_path: Path, batch: dict[str, Any]) -> None:
     torch_mp = pytest.importorskip("torch.multiprocessing")
     torch_mp.spawn(_rank_main, args=(2, str(tmp_path / "init"), str(tmp_path)), nprocs=2, join=True)

@@ -65,7 +65,10 @@ def _clip_area(subject: list[tuple[float, float]], clip: list[tuple[float, float
     out = subject
     for i in range(len(clip)):
         (ax, ay), (bx, by) = clip[i], clip[(i + 1) % len(clip)]
-        inside = lambda p: (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) >= 0  # noqa: E731
+
+        def inside(p: tuple[float, float], ax=ax, ay=ay, bx=bx, by=by) -> bool:  # type: ignore[no-untyped-def]
+            return (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) >= 0
+
         src, out = out, []
         for j in range(len(src)):
             p, q = src[j], src[(j + 1) % len(src)]

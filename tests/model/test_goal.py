@@ -16,8 +16,8 @@ from golfer.data.batch import (
 )
 from golfer.errors import DataError
 from golfer.model import (
-    GolferModel,
     GoalConditioning,
+    GolferModel,
     ModelConfig,
     no_goal,
     sample_goal_conditioning,

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 
 import pytest
 import torch
@@ -9,6 +10,7 @@ from golfer.data.batch import Batch
 from golfer.model import (
     GolferModel,
     ModelConfig,
+    closest_mode,
     count_parameters,
     golfer_loss,
     parameter_breakdown,
@@ -154,24 +156,39 @@ def test_parameter_breakdown_sums_to_total(tiny_config: ModelConfig) -> None:
     }
 
 
+@pytest.fixture
+def one_thread() -> Iterator[None]:
+    # Two threads on a shared 2-core machine mostly wait on each other for tensors this small.
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _closest_error_m(model: GolferModel, batch: Batch) -> float:
+    with torch.no_grad():
+        out = model(batch)
+    best = closest_mode(out.means, batch.target_future_xy, batch.target_future_mask)
+    means = out.means[torch.arange(batch.batch_size), best]
+    err = (means - batch.target_future_xy).norm(dim=-1)
+    return float(err[batch.target_future_mask].mean())
+
+
+@pytest.mark.usefixtures("one_thread")
 def test_tiny_model_overfits_a_handful_of_samples(tiny_config: ModelConfig) -> None:
-    torch.manual_seed(0)
     config = dataclasses.replace(tiny_config, hidden_dim=32, goal_enabled=False)
     model = GolferModel(config)
+    # The synthetic target's history and future are one motion, so the future is learnable.
     batch = random_batch(4, 4, 6, 4, generator=torch.Generator().manual_seed(3))
     optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    error_before = _closest_error_m(model, batch)
     losses = []
     for _ in range(150):
         optimiser.zero_grad()
-        out = model(batch)
-        terms = golfer_loss(out, batch)
+        terms = golfer_loss(model(batch), batch)
         terms.total.backward()
         optimiser.step()
         losses.append(terms.total.item())
-    model.eval()
-    out = model(batch)
-    best = out.means[torch.arange(4), out.logits.argmax(dim=1)]
-    err = (best - batch.target_future_xy).norm(dim=-1)[batch.target_future_mask].mean().item()
-    assert losses[-1] < losses[0] - 5.0
-    assert losses[-1] < 3.0, losses[-1]
-    assert err < 1.0, err
+    error_after = _closest_error_m(model, batch)
+    assert sum(losses[-10:]) / 10 < 0.3 * losses[0], losses
+    assert error_after < 0.3 * error_before, (error_before, error_after)

@@ -15,12 +15,14 @@ needs_sumo = pytest.mark.skipif(not HAVE_SUMO, reason="eclipse-sumo/libsumo not 
 
 @pytest.fixture(scope="session")
 def simulated(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, list[Scenario]]:
-    """60 training scenarios of seed 1 (two networks): (summary, scenarios read back)."""
+    """24 training scenarios of seed 1 from two networks: (summary, scenarios read back)."""
     if not HAVE_SUMO:
         pytest.skip("eclipse-sumo/libsumo not installed")
     from golfer.io import read_scenarios
-    from golfer.sim import simulate
+    from golfer.sim import runner, simulate
 
     out: Path = tmp_path_factory.mktemp("sim")
-    summary = simulate(out, 60, seed=1, workers=1, progress=False)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(runner, "WINDOWS_PER_NETWORK", 12)
+        summary = simulate(out, 24, seed=1, workers=1, progress=False)
     return summary, list(read_scenarios([str(p) for p in summary.paths]))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
-from golfer.sim.network import RoadMap, build_network, draw_spec, read_road_map
+from golfer.sim.network import SPEEDS_MPS, RoadMap, build_network, draw_spec, read_road_map
 
-from .conftest import needs_sumo
+from .conftest import HAVE_SUMO, needs_sumo
 
 
 def test_draw_spec_is_deterministic_and_varies() -> None:
@@ -19,8 +19,8 @@ def test_draw_spec_is_deterministic_and_varies() -> None:
 
 @pytest.fixture(scope="module")
 def road(tmp_path_factory: pytest.TempPathFactory) -> RoadMap:
-    if not needs_sumo.args[0] is False:
-        pass
+    if not HAVE_SUMO:
+        pytest.skip("eclipse-sumo/libsumo not installed")
     spec = draw_spec(2)
     net = build_network(spec, Path(tmp_path_factory.mktemp("net")))
     return read_road_map(net)
@@ -37,10 +37,16 @@ def test_lanes_are_connected_and_typed(road: RoadMap) -> None:
     inner = np.flatnonzero(lanes & m.interpolating)
     assert inner.size > 0
     assert all(np.diff(m.entry_offsets)[i] >= 1 and np.diff(m.exit_offsets)[i] >= 1 for i in inner)
-    assert set(m.types[lanes].tolist()) <= {LaneType.FREEWAY, LaneType.SURFACE_STREET, LaneType.BIKE_LANE}
-    # Speed limits are stored in mph: 50 km/h is 31.07 mph.
+    assert set(m.types[lanes].tolist()) <= {
+        LaneType.FREEWAY,
+        LaneType.SURFACE_STREET,
+        LaneType.BIKE_LANE,
+    }
+    # Speed limits are stored in mph; a road's lanes carry one of the drawn limits.
     assert np.all(m.speed_limit_mph[lanes] > 0)
-    assert np.any(np.isclose(m.speed_limit_mph[lanes], 13.89 / MPH_TO_MPS, atol=0.01))
+    road_lanes = lanes & ~m.interpolating & (m.types != LaneType.BIKE_LANE)
+    mps = m.speed_limit_mph[road_lanes].astype(np.float64) * MPH_TO_MPS
+    assert np.all(np.min(np.abs(mps[:, None] - np.array(SPEEDS_MPS)[None]), axis=1) < 0.01)
 
 
 @needs_sumo
@@ -68,3 +74,34 @@ def test_crosswalks_stop_signs_and_signals(road: RoadMap) -> None:
     first = m.points_xyz[m.point_offsets[road.link_lane_id]]
     np.testing.assert_allclose(road.link_stop_xyz[:, :2], first[:, :2], atol=1e-6)
     assert {"traffic_light", "allway_stop"} <= set(road.junction_types)
+
+
+@needs_sumo
+def test_lane_boundaries_and_neighbours(road: RoadMap) -> None:
+    m = road.map
+    kinds = dict(zip(m.ids.tolist(), m.kinds.tolist()))
+    road_lanes = np.flatnonzero((m.kinds == MapFeatureKind.LANE) & ~m.interpolating)
+    # Every lane of a road has a boundary on each side: a road line or a road edge.
+    assert np.all(np.diff(m.left_boundary_offsets)[road_lanes] >= 1)
+    assert np.all(np.diff(m.right_boundary_offsets)[road_lanes] >= 1)
+    for rows in (m.left_boundaries, m.right_boundaries, m.neighbor_boundaries):
+        assert {kinds[i] for i in rows[:, 2].tolist()} <= {
+            MapFeatureKind.ROAD_LINE,
+            MapFeatureKind.ROAD_EDGE,
+        }
+    counts = m.num_points_per_feature()
+    owner = np.repeat(np.arange(m.num_features), np.diff(m.left_neighbor_offsets))
+    nb = m.left_neighbors
+    assert len(nb) > 0 and {kinds[i] for i in nb[:, 0].tolist()} == {MapFeatureKind.LANE}
+    # Ranges cover both lanes fully.
+    np.testing.assert_array_equal(nb[:, 2], counts[owner] - 1)
+    np.testing.assert_array_equal(nb[:, 4], counts[nb[:, 0]] - 1)
+    # Neighbourhood is symmetric: my left neighbour has me as its right neighbour.
+    right_pairs = set(
+        zip(
+            np.repeat(np.arange(m.num_features), np.diff(m.right_neighbor_offsets)).tolist(),
+            m.right_neighbors[:, 0].tolist(),
+        )
+    )
+    assert {(int(b), int(a)) for a, b in zip(owner, nb[:, 0])} == right_pairs
+    assert len(m.neighbor_boundaries) == len(m.left_neighbors) + len(m.right_neighbors)

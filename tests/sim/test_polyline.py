@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -26,7 +28,7 @@ def test_resample_spacing_never_exceeds_target() -> None:
     rng = np.random.default_rng(0)
     points = np.cumsum(rng.normal(size=(40, 2)) * 3.0, axis=0)
     out, offsets = resample(points, np.array([0, 15, 40]), 0.5)
-    for a, b in zip(offsets[:-1], offsets[1:]):
+    for a, b in itertools.pairwise(offsets):
         step = np.linalg.norm(np.diff(out[a:b], axis=0), axis=1)
         assert step.max() <= 0.5 + 1e-9
     np.testing.assert_allclose(out[[0, offsets[1] - 1, offsets[1], -1]], points[[0, 14, 15, 39]])

@@ -127,7 +127,7 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
     open_cache_for_writing(empty, CacheMeta(base.features, all_agents=True, split="training"))
     fails("no samples", "--config", good, f"train.train_cache={empty}", "--out", tmp_path / "x")
     fails("unknown config key train.lrr", "--config", good, "train.lrr=1", "--out", tmp_path / "x")
-    fails("nothing to resume", "--resume", tmp_path / "x")
+    fails("to resume", "--resume", tmp_path / "x")
 
     assert _cli("--config", good, "--out", tmp_path / "run") == 0
     fails("model.hidden_dim", "--resume", tmp_path / "run", "model.hidden_dim=8")

@@ -1,16 +1,60 @@
-"""``golfer demo``: placeholder until its issue lands (replaced by the owner of that issue)."""
+"""``golfer demo``: the whole pipeline end to end on embedded default data."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-HELP = "(not yet available)"
+HELP = "run the whole pipeline end to end on simulated data (simulate ... submit)"
+DESCRIPTION = """\
+End to end on golfer's embedded default data: simulate WOMD-format scenarios with SUMO
+(training, validation, testing) -> preprocess -> train the demo model (configs/demo.yaml) ->
+predict the validation split -> evaluate against the constant-velocity baseline -> pictures ->
+a challenge submission for the testing split. Prints where everything is.
+
+OUT (default ./golfer-demo) receives metrics.json ({"golfer": ..., "constant_velocity": ...}),
+report.md (tables, timings, machine), viz/*.png, submission.tar.gz, and the data, cache, run
+and predictions of every stage. The full demo takes about 10-15 minutes on 2 CPU cores;
+--quick (tiny data, a few training steps; numbers are not meaningful) under 3 minutes.
+"""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    del parser
+    parser.add_argument("--quick", action="store_true", help="tiny run (< 3 min), for smoke tests")
+    parser.add_argument("--out", type=Path, default=Path("golfer-demo"), help="output directory")
+    parser.add_argument("--workers", type=int, default=2, help="processes for simulate/preprocess")
+    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    parser.add_argument("--seed", type=int, default=0, help="simulation and training seed")
+    parser.add_argument("--train-steps", type=int, default=None, help="override the training steps")
 
 
 def run(args: argparse.Namespace) -> int:
-    del args
-    raise NotImplementedError
+    from dataclasses import replace
+
+    from golfer.demo import FULL, QUICK, run_demo
+
+    config = QUICK if args.quick else FULL
+    config = replace(config, seed=args.seed)
+    if args.train_steps is not None:
+        config = replace(config, train_steps=args.train_steps)
+    result = run_demo(
+        args.out,
+        config,
+        workers=args.workers,
+        device=args.device,
+        progress=sys.stderr.isatty(),
+    )
+    g, c = result.metrics["golfer"], result.metrics["constant_velocity"]
+    print()
+    print(f"{'':20s}{'soft mAP':>10s}{'mAP':>10s}{'minADE':>10s}{'minFDE':>10s}{'miss rate':>11s}")
+    for name, m in (("golfer", g), ("constant velocity", c)):
+        print(
+            f"{name:20s}{m['soft_map']:10.4f}{m['map']:10.4f}{m['min_ade']:10.4f}"
+            f"{m['min_fde']:10.4f}{m['miss_rate']:11.4f}"
+        )
+    print()
+    print(f"demo finished in {result.timings_s['total']:.0f} s; everything is in {result.out_dir}/")
+    for name in ("report", "metrics", "viz", "submission", "predictions", "checkpoint"):
+        print(f"  {name:12s} {result.paths[name]}")
+    return 0

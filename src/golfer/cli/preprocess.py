@@ -28,9 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="scenario TFRecord file, directory or glob")
     parser.add_argument("--out", required=True, help="cache directory (created or resumed)")
     parser.add_argument(
-        "--workers", type=int, default=min(8, os.cpu_count() or 1), help="processes (default: CPUs, at most 8)"
+        "--workers",
+        type=int,
+        default=min(8, os.cpu_count() or 1),
+        help="processes (default: CPUs, at most 8)",
     )
-    parser.add_argument("--num-shards", type=int, default=1, help="split the files between N machines")
+    parser.add_argument(
+        "--num-shards", type=int, default=1, help="split the files between N machines"
+    )
     parser.add_argument("--shard-index", type=int, default=0, help="this machine's share, 0..N-1")
     parser.add_argument(
         "--split",

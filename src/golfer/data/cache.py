@@ -12,11 +12,13 @@ arrays one row per polyline segment (``road_offsets``). A shard is written into 
 directory and renamed into place, so a shard directory with its ``shard.json`` is complete;
 a rerun skips it.
 
-Precision: point tokens are stored as fp16. Coordinates in the agent frame are bounded by the
-selection radii (``FeatureConfig`` checks <= 200 m; the defaults give |x| <= ~130 m), where fp16
-rounds to at most 6.3 cm (3.1 cm below 64 m, 1.6 cm below 32 m), below WOMD's 0.5 m map
-sampling; directions, sines and times round to < 1e-3. The regression target (the future) stays
-fp32 and the frame (origin, heading) float64.
+Precision (measured by ``bench/preprocess_speed.py``): positions, velocities, sizes, sines and
+speed limits are stored as fp16. Coordinates in the agent frame are bounded by the selection
+radii (``FeatureConfig`` allows <= 200 m; with the defaults road points stay within ~130 m and
+agent states mostly too, the always-kept SDC may be farther), and fp16 rounds to at most 3.1 cm
+below 64 m and 6.3 cm below 256 m: far below WOMD's 0.5 m map spacing and box sizes. Unit
+directions are int8 (about 0.5 degree). The regression target (the future) stays fp32 and the
+frame (origin, heading) float64, so predictions map back to the world frame exactly.
 """
 
 from __future__ import annotations
@@ -32,7 +34,17 @@ from typing import Any
 import numpy as np
 
 from golfer.config import from_dict, to_dict
-from golfer.constants import NUM_FUTURE_STEPS
+from golfer.constants import NUM_FUTURE_STEPS, STEP_S
+from golfer.data.batch import (
+    AGENT_POINT_DIM,
+    AGENT_TIME,
+    AGENT_VALID,
+    ROAD_DIR_X,
+    ROAD_DIR_Y,
+    ROAD_POINT_DIM,
+    ROAD_X,
+    ROAD_Y,
+)
 from golfer.data.config import FeatureConfig, config_difference
 from golfer.data.sample import Sample
 from golfer.errors import DataError
@@ -42,18 +54,23 @@ CACHE_META = "cache.json"
 SHARD_META = "shard.json"
 SHARDS_DIR = "shards"
 
-# Arrays of a shard: name -> (dtype, row kind). Row kinds: per "sample", per "agent", per "road".
+# Arrays of a shard: name -> (dtype, row kind). Rows are per "sample", per "agent", per valid
+# agent "state", per "road" segment, per valid road "point", or "offsets" (N + 1 per sample).
+# Only valid states and points are stored (padding is rebuilt from the masks and counts), the
+# time and valid channels of agent tokens are implied by the mask, and unit directions are
+# stored as int8 (x 127, renormalised on reading): about half the bytes of padded fp16.
 _ARRAYS: dict[str, tuple[str, str]] = {
-    "agent_tokens": ("float16", "agent"),
     "agent_token_mask": ("bool", "agent"),
     "agent_types": ("int8", "agent"),
     "agent_is_sdc": ("bool", "agent"),
-    "road_tokens": ("float16", "road"),
+    "agent_states": ("float16", "state"),
     "road_point_count": ("int16", "road"),
     "road_kinds": ("int8", "road"),
     "road_types": ("int8", "road"),
     "road_signal_states": ("int8", "road"),
     "road_speed_limit_mps": ("float16", "road"),
+    "road_xy": ("float16", "point"),
+    "road_dir": ("int8", "point"),
     "future_xy": ("float32", "sample"),
     "future_mask": ("bool", "sample"),
     "origin_xy": ("float64", "sample"),
@@ -62,8 +79,14 @@ _ARRAYS: dict[str, tuple[str, str]] = {
     "object_type": ("int8", "sample"),
     "scenario_index": ("int32", "sample"),
     "agent_offsets": ("int64", "offsets"),
+    "state_offsets": ("int64", "offsets"),
     "road_offsets": ("int64", "offsets"),
+    "point_offsets": ("int64", "offsets"),
 }
+_STATE_CHANNELS = np.array(
+    [c for c in range(AGENT_POINT_DIM) if c not in (AGENT_TIME, AGENT_VALID)]
+)
+_DIR_SCALE = 127.0
 
 
 @dataclass(frozen=True)
@@ -166,11 +189,10 @@ class ShardWriter:
         self._files = {k: open(self.tmp / f"{k}.bin", "wb") for k in _ARRAYS}
         self._rows = dict.fromkeys(_ARRAYS, 0)
         self._shapes: dict[str, tuple[int, ...]] = {}
-        self._agents = 0
-        self._roads = 0
+        self._counts = dict.fromkeys(("agent", "state", "road", "point"), 0)
         self.scenario_ids: list[str] = []
-        self._write("agent_offsets", np.zeros(1, np.int64))
-        self._write("road_offsets", np.zeros(1, np.int64))
+        for name in ("agent_offsets", "state_offsets", "road_offsets", "point_offsets"):
+            self._write(name, np.zeros(1, np.int64))
 
     def _write(self, name: str, array: np.ndarray) -> None:
         dtype = _ARRAYS[name][0]
@@ -190,16 +212,19 @@ class ShardWriter:
         self.scenario_ids.append(samples[0].scenario_id)
         scenario_index = len(self.scenario_ids) - 1
         for s in samples:
-            self._write("agent_tokens", s.agent_tokens)
+            states = s.agent_tokens[s.agent_token_mask][:, _STATE_CHANNELS]
+            points = s.road_tokens[s.road_token_mask]
             self._write("agent_token_mask", s.agent_token_mask)
             self._write("agent_types", s.agent_types)
             self._write("agent_is_sdc", s.agent_is_sdc)
-            self._write("road_tokens", s.road_tokens)
+            self._write("agent_states", states)
             self._write("road_point_count", s.road_token_mask.sum(axis=1))
             self._write("road_kinds", s.road_kinds)
             self._write("road_types", s.road_types)
             self._write("road_signal_states", s.road_signal_states)
             self._write("road_speed_limit_mps", s.road_speed_limit_mps)
+            self._write("road_xy", points[:, [ROAD_X, ROAD_Y]])
+            self._write("road_dir", np.rint(points[:, [ROAD_DIR_X, ROAD_DIR_Y]] * _DIR_SCALE))
             self._write("future_xy", s.future_xy[None])
             self._write("future_mask", s.future_mask[None])
             self._write("origin_xy", s.origin_xy[None])
@@ -207,10 +232,14 @@ class ShardWriter:
             self._write("track_id", np.array([s.track_id]))
             self._write("object_type", np.array([s.object_type]))
             self._write("scenario_index", np.array([scenario_index]))
-            self._agents += s.num_agents
-            self._roads += s.num_polylines
-            self._write("agent_offsets", np.array([self._agents]))
-            self._write("road_offsets", np.array([self._roads]))
+            for kind, n in (
+                ("agent", s.num_agents),
+                ("state", len(states)),
+                ("road", s.num_polylines),
+                ("point", len(points)),
+            ):
+                self._counts[kind] += n
+                self._write(f"{kind}_offsets", np.array([self._counts[kind]]))
 
     def abort(self) -> None:
         for f in self._files.values():
@@ -307,25 +336,48 @@ class ShardReader:
                 self._arrays[name] = np.zeros(shape, spec["dtype"])
             else:
                 self._arrays[name] = np.memmap(path, dtype=spec["dtype"], mode="r", shape=shape)
-        self._agent_off = np.asarray(self._arrays["agent_offsets"])
-        self._road_off = np.asarray(self._arrays["road_offsets"])
+        self._off = {
+            k: np.asarray(self._arrays[f"{k}_offsets"]) for k in ("agent", "state", "road", "point")
+        }
+
+    def _span(self, kind: str, i: int) -> slice:
+        off = self._off[kind]
+        return slice(int(off[i]), int(off[i + 1]))
 
     def sample(self, i: int) -> Sample:
         arr = self._arrays
-        a0, a1 = int(self._agent_off[i]), int(self._agent_off[i + 1])
-        r0, r1 = int(self._road_off[i]), int(self._road_off[i + 1])
-        counts = np.asarray(arr["road_point_count"][r0:r1])
+        agents, states = self._span("agent", i), self._span("state", i)
+        roads, points = self._span("road", i), self._span("point", i)
+        mask = np.array(arr["agent_token_mask"][agents])
+        tokens = np.zeros((*mask.shape, AGENT_POINT_DIM), np.float32)
+        tokens[:, :, AGENT_TIME] = (np.arange(mask.shape[1]) - (mask.shape[1] - 1)) * STEP_S
+        tokens[:, :, AGENT_VALID] = 1.0
+        tokens *= mask[..., None]
+        full = np.zeros((int(mask.sum()), AGENT_POINT_DIM), np.float32)
+        full[:, _STATE_CHANNELS] = arr["agent_states"][states]
+        full[:, [AGENT_TIME, AGENT_VALID]] = tokens[mask][:, [AGENT_TIME, AGENT_VALID]]
+        tokens[mask] = full
+        counts = np.asarray(arr["road_point_count"][roads])
+        road_mask = np.arange(self._v)[None] < counts[:, None]
+        direction = np.asarray(arr["road_dir"][points], np.float32)
+        norm = np.linalg.norm(direction, axis=1, keepdims=True)
+        direction = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 0)
+        road = np.zeros((*road_mask.shape, ROAD_POINT_DIM), np.float32)
+        flat = np.empty((len(direction), ROAD_POINT_DIM), np.float32)
+        flat[:, [ROAD_X, ROAD_Y]] = arr["road_xy"][points]
+        flat[:, [ROAD_DIR_X, ROAD_DIR_Y]] = direction
+        road[road_mask] = flat
         return Sample(
-            agent_tokens=np.asarray(arr["agent_tokens"][a0:a1], np.float32),
-            agent_token_mask=np.array(arr["agent_token_mask"][a0:a1]),
-            agent_types=np.array(arr["agent_types"][a0:a1]),
-            agent_is_sdc=np.array(arr["agent_is_sdc"][a0:a1]),
-            road_tokens=np.asarray(arr["road_tokens"][r0:r1], np.float32),
-            road_token_mask=np.arange(self._v)[None] < counts[:, None],
-            road_kinds=np.array(arr["road_kinds"][r0:r1]),
-            road_types=np.array(arr["road_types"][r0:r1]),
-            road_signal_states=np.array(arr["road_signal_states"][r0:r1]),
-            road_speed_limit_mps=np.asarray(arr["road_speed_limit_mps"][r0:r1], np.float32),
+            agent_tokens=tokens,
+            agent_token_mask=mask,
+            agent_types=np.array(arr["agent_types"][agents]),
+            agent_is_sdc=np.array(arr["agent_is_sdc"][agents]),
+            road_tokens=road,
+            road_token_mask=road_mask,
+            road_kinds=np.array(arr["road_kinds"][roads]),
+            road_types=np.array(arr["road_types"][roads]),
+            road_signal_states=np.array(arr["road_signal_states"][roads]),
+            road_speed_limit_mps=np.asarray(arr["road_speed_limit_mps"][roads], np.float32),
             future_xy=np.array(arr["future_xy"][i]),
             future_mask=np.array(arr["future_mask"][i]),
             origin_xy=np.array(arr["origin_xy"][i]),

@@ -205,25 +205,28 @@ def preprocess(
                 bar.set_postfix(samples=sum(r.samples for r in results))
         else:
             ctx = mp.get_context()
-            progress_q = ctx.Manager().Queue()
-            with ctx.Pool(min(workers, len(todo)), _init_worker, (progress_q,)) as pool:
-                pending = [
-                    pool.apply_async(_process_file, (p, cache, name, config, all_agents))
-                    for p, name in todo
-                ]
-                scenarios = 0
-                while pending:
-                    try:
-                        while True:
+            with ctx.Manager() as manager:
+                progress_q = manager.Queue()
+                with ctx.Pool(min(workers, len(todo)), _init_worker, (progress_q,)) as pool:
+                    pending = [
+                        pool.apply_async(_process_file, (p, cache, name, config, all_agents))
+                        for p, name in todo
+                    ]
+                    scenarios = 0
+                    while pending:
+                        try:
                             scenarios += progress_q.get(timeout=0.2)
-                    except queue.Empty:
-                        pass
-                    done = [r for r in pending if r.ready()]
-                    for r in done:
-                        results.append(r.get())
-                        pending.remove(r)
-                        bar.update(1)
-                    bar.set_postfix(scenarios=scenarios, samples=sum(r.samples for r in results))
+                            while True:
+                                scenarios += progress_q.get_nowait()
+                        except queue.Empty:
+                            pass
+                        for job in [j for j in pending if j.ready()]:
+                            results.append(job.get())
+                            pending.remove(job)
+                            bar.update(1)
+                        bar.set_postfix(
+                            scenarios=scenarios, samples=sum(x.samples for x in results)
+                        )
     finally:
         bar.close()
     for r in results:

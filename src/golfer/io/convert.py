@@ -478,14 +478,24 @@ def _fill(records: np.ndarray, number: int, layout: _Layout) -> None:
         records["m"][name] = tag
 
 
-def _encode_points(number: int, xyz: np.ndarray) -> bytes:
-    """``xyz`` (V, 3) as the wire bytes of V entries of the repeated MapPoint field ``number``."""
-    block = np.empty(xyz.shape[0], dtype=_framed(number, _POINT_FULL))
-    _fill(block, number, _POINT_FULL)
-    block["m"]["x"] = xyz[:, 0]
-    block["m"]["y"] = xyz[:, 1]
-    block["m"]["z"] = xyz[:, 2]
-    return block.tobytes()
+# Field number of the repeated MapPoint field of each MapFeatureKind (0: stop signs use
+# ``position`` instead).
+_POINT_FIELD_OF_KIND = np.array([8, 2, 2, 0, 1, 1, 1], np.uint8)
+
+
+def _encode_points(m: MapFeatures) -> tuple[bytes, int]:
+    """All map points as wire bytes of repeated MapPoint entries, and the bytes per point.
+
+    Point ``i`` occupies ``[i * size, (i + 1) * size)``, tagged with its feature's field.
+    """
+    block = np.empty(m.points_xyz.shape[0], dtype=_framed(0, _POINT_FULL))
+    _fill(block, 0, _POINT_FULL)
+    fields = _POINT_FIELD_OF_KIND[m.kinds.astype(np.intp)]
+    block["tag"] = np.repeat((fields << 3) | 2, m.num_points_per_feature())
+    block["m"]["x"] = m.points_xyz[:, 0]
+    block["m"]["y"] = m.points_xyz[:, 1]
+    block["m"]["z"] = m.points_xyz[:, 2]
+    return block.tobytes(), block.dtype.itemsize
 
 
 def _short_state_bytes() -> np.ndarray:
@@ -550,16 +560,19 @@ def scenario_to_proto(scenario: Scenario) -> scenario_pb2.Scenario:
         msg.tracks.add(id=track_id, object_type=object_type).MergeFromString(states)
 
     sig = scenario.signals
-    for step in range(sig.num_steps):
+    counts = sig.valid.sum(axis=1).tolist()
+    lanes = sig.lane_ids[sig.valid].tolist()
+    states = sig.states[sig.valid].tolist()
+    stops = sig.stop_points_xyz[sig.valid].tolist()
+    first = 0
+    for count in counts:
         dyn = msg.dynamic_map_states.add()
-        slots = np.flatnonzero(sig.valid[step])
-        for lane, state, (x, y, z) in zip(
-            sig.lane_ids[step, slots].tolist(),
-            sig.states[step, slots].tolist(),
-            sig.stop_points_xyz[step, slots].tolist(),
-        ):
-            ls = dyn.lane_states.add(lane=lane, state=state)
-            ls.stop_point.x, ls.stop_point.y, ls.stop_point.z = x, y, z
+        for k in range(first, first + count):
+            x, y, z = stops[k]
+            dyn.lane_states.add(lane=lanes[k], state=states[k]).stop_point.MergeFrom(
+                map_pb2.MapPoint(x=x, y=y, z=z)
+            )
+        first += count
 
     _map_to_proto(scenario.map, msg)
 
@@ -598,6 +611,7 @@ def _map_to_proto(m: MapFeatures, msg: scenario_pb2.Scenario) -> None:
     speed = m.speed_limit_mph.astype(np.float64).tolist()
     interp = m.interpolating.tolist()
     types = m.types.tolist()
+    points, size = _encode_points(m)
 
     def add_neighbors(
         target: object, rows: list[list[int]], first: int, last: int, base: int
@@ -619,23 +633,16 @@ def _map_to_proto(m: MapFeatures, msg: scenario_pb2.Scenario) -> None:
         feat = msg.map_features.add(id=feature_id)
         name = _KIND_FIELDS[kind]
         data = getattr(feat, name)
-        xyz = m.points_xyz[po[f] : po[f + 1]]
+        start, end = po[f], po[f + 1]
         if kind == MapFeatureKind.STOP_SIGN:
             data.SetInParent()
-            if xyz.shape[0] > 1:
+            if end - start > 1:
                 raise DataError(f"map feature {feature_id}: a stop sign has one position")
-            if xyz.shape[0] == 1:
-                data.position.x, data.position.y, data.position.z = xyz[0].tolist()
+            if end > start:
+                data.position.x, data.position.y, data.position.z = m.points_xyz[start].tolist()
             data.lane.extend(stop[so[f] : so[f + 1]])
             continue
-        field_number = (
-            1
-            if kind
-            in (MapFeatureKind.CROSSWALK, MapFeatureKind.SPEED_BUMP, MapFeatureKind.DRIVEWAY)
-            else 2
-        )
         if kind == MapFeatureKind.LANE:
-            field_number = 8
             data.speed_limit_mph = speed[f]
             data.type = types[f]
             if interp[f]:  # WOMD leaves the field unset when false
@@ -652,8 +659,8 @@ def _map_to_proto(m: MapFeatures, msg: scenario_pb2.Scenario) -> None:
             data.type = types[f]
         else:
             data.SetInParent()
-        if xyz.shape[0]:
-            data.MergeFromString(_encode_points(field_number, xyz))
+        if end > start:
+            data.MergeFromString(points[start * size : end * size])
 
 
 def scenario_to_bytes(scenario: Scenario) -> bytes:

@@ -19,6 +19,7 @@ import logging
 import os
 import struct
 import tempfile
+import zlib
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +44,7 @@ FOOTER_BYTES = _FOOTER.size
 """Bytes of a record's data checksum (4)."""
 _MASK_DELTA = 0xA282EAD8
 DATA_CHECKSUM_ERROR = "corrupted data checksum"
+_RESYNC_CHUNK = 1 << 20
 _GZIP_MAGIC = b"\x1f\x8b"
 
 
@@ -138,7 +140,7 @@ class _Reader:
     def _read_exact(self, n: int, what: str) -> bytes:
         try:
             data = self.stream.read(n)
-        except (OSError, EOFError, gzip.BadGzipFile) as exc:
+        except (OSError, EOFError, zlib.error) as exc:
             raise RecordError(self.path, self.index, f"cannot read {what}: {exc}") from None
         if len(data) != n:
             raise RecordError(
@@ -150,7 +152,7 @@ class _Reader:
         """Length of the next record, or ``None`` at a clean end of file."""
         try:
             head = self.stream.read(HEADER_BYTES)
-        except (OSError, EOFError, gzip.BadGzipFile) as exc:
+        except (OSError, EOFError, zlib.error) as exc:
             raise RecordError(self.path, self.index, f"cannot read header: {exc}") from None
         if not head:
             return None
@@ -172,6 +174,46 @@ class _Reader:
         if verify and crc != masked_crc32c(data):
             raise RecordError(self.path, self.index, DATA_CHECKSUM_ERROR)
         return data
+
+    @property
+    def seekable(self) -> bool:
+        return not isinstance(self.stream, gzip.GzipFile)
+
+    def resync(self, after: int) -> bool:
+        """Move to the first whole, intact record starting after byte ``after`` (plain files).
+
+        A candidate must pass both checksums, so a false match inside record data is as likely
+        as a random 64-bit collision. Scans in chunks, filtering candidates with numpy (records
+        are shorter than 4 GiB, so the high half of a length field is zero).
+        Returns ``False`` when no further record exists.
+        """
+        f = self.stream
+        size = os.fstat(f.fileno()).st_size
+        pos = after + 1
+        while pos + HEADER_BYTES + FOOTER_BYTES <= size:
+            f.seek(pos)
+            buf = f.read(_RESYNC_CHUNK + HEADER_BYTES - 1)
+            n = len(buf) - HEADER_BYTES + 1
+            if n <= 0:
+                break
+            zero = np.frombuffer(buf, np.uint8) == 0
+            candidates = zero[4 : 4 + n] & zero[5 : 5 + n] & zero[6 : 6 + n] & zero[7 : 7 + n]
+            for i in np.flatnonzero(candidates).tolist():
+                length, crc = _HEADER.unpack_from(buf, i)
+                start = pos + i
+                if crc != masked_crc32c(buf[i : i + 8]):
+                    continue
+                if start + HEADER_BYTES + length + FOOTER_BYTES > size:
+                    continue
+                f.seek(start + HEADER_BYTES)
+                data = f.read(length)
+                (data_crc,) = _FOOTER.unpack(f.read(FOOTER_BYTES))
+                if data_crc == masked_crc32c(data):
+                    f.seek(start)
+                    return True
+            pos += n
+        f.seek(size)
+        return False
 
     def skip_body(self, length: int) -> None:
         if isinstance(self.stream, gzip.GzipFile):
@@ -212,6 +254,7 @@ def _file_records(
         reader = _Reader(path, stream)
         while True:
             counter[0] = reader.index
+            start = stream.tell() if reader.seekable else 0
             try:
                 length = reader.read_header()
                 if length is None:
@@ -232,9 +275,13 @@ def _file_records(
             except RecordError as exc:
                 if not skip_corrupt:
                     raise
-                # Past a bad length or a cut-off record the framing is lost: end the file.
                 stats.skip(exc)
-                return
+                # Past a bad length the framing is lost: look for the next intact record (plain
+                # files); a GZIP stream cannot be searched, so it ends there.
+                if not reader.seekable or not reader.resync(start):
+                    return
+                reader.index += 1
+                continue
             stats.records += 1
             yield reader.index, data
             reader.index += 1
@@ -267,9 +314,9 @@ def iter_records(
         path: the file.
         compression: ``"auto"`` (detect), ``None`` or ``"gzip"``.
         skip_corrupt: skip a bad record with a logged warning, counting it in ``stats``, instead
-            of raising. A record whose data checksum fails is skipped and reading goes on; a bad
-            length checksum or a truncated record ends the file (past it, record boundaries are
-            unknown).
+            of raising, and go on with the next intact record. After a bad length (whose
+            checksum fails), the next record is found by a scan (plain files; a GZIP file ends
+            there), and the records after it are numbered as if only one had been lost.
         stats: filled with counts as records are read.
         shard_index, num_shards: yield only records ``i`` with ``i % num_shards == shard_index``;
             the other records are skipped by seeking (plain files) without reading their data,

@@ -125,6 +125,7 @@ def evaluate_predictions(
     if chunk_size < 1:
         raise ValueError(f"chunk_size: expected >= 1, got {chunk_size}")
     fut = _future_indices(config, predictions)
+    traj_2hz = predictions.trajectories_xy[:, :, fut]  # (N, K, P, 2), subsampled once
     lookup = {
         key: row
         for row, key in enumerate(
@@ -149,7 +150,7 @@ def evaluate_predictions(
         num_targets += int((rows >= 0).sum())
         chunk.append((scenario, rows))
         if len(chunk) >= chunk_size:
-            _add_chunk(acc, chunk, predictions, fut)
+            _add_chunk(acc, chunk, traj_2hz, predictions.scores)
             chunk = []
     if missing:
         listed = ", ".join(f"({s}, {t})" for s, t in missing[:_MAX_LISTED_MISSING])
@@ -161,7 +162,7 @@ def evaluate_predictions(
     if num_scenarios == 0:
         raise DataError("no scenarios to evaluate")
     if chunk:
-        _add_chunk(acc, chunk, predictions, fut)
+        _add_chunk(acc, chunk, traj_2hz, predictions.scores)
     return EvaluationResult(
         metrics=acc.result(),
         num_scenarios=num_scenarios,
@@ -234,8 +235,8 @@ def _target_rows(
 def _add_chunk(
     acc: MotionMetricsAccumulator,
     chunk: list[tuple[Scenario, np.ndarray]],
-    predictions: Predictions,
-    fut: np.ndarray,
+    traj_2hz: np.ndarray,
+    scores: np.ndarray,
 ) -> None:
     """Pad the chunk's scenarios into one op-style batch and add it."""
     b = len(chunk)
@@ -263,6 +264,5 @@ def _add_chunk(
         idx[i, :r, 0] = scenario.tracks_to_predict[keep]
         mask[i, :r, 0] = True
         pred_rows[i, :r] = rows[keep]
-    traj = predictions.trajectories_xy[pred_rows][:, :, :, fut]  # (B, M, K, P, 2)
-    score = predictions.scores[pred_rows]  # (B, M, K)
-    acc.update(traj[:, :, :, None], score, gt, valid, idx, mask, otype)
+    traj = traj_2hz[pred_rows]  # (B, M, K, P, 2)
+    acc.update(traj[:, :, :, None], scores[pred_rows], gt, valid, idx, mask, otype)

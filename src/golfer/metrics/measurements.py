@@ -167,7 +167,7 @@ def validate_op_inputs(
             f"got values in [{used.min()}, {used.max()}]"
         )
     rows = np.broadcast_to(np.arange(b)[:, None, None], mask.shape)[mask]
-    has_valid = valid.any(axis=-1)
+    has_valid = np.asarray(valid.any(axis=-1))
     if used.size and not has_valid[rows, used].all():
         bad = np.flatnonzero(~has_valid[rows, used])[0]
         raise ValueError(
@@ -315,6 +315,17 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
     )
 
 
+def _path_extent(
+    xy: np.ndarray, radius: np.ndarray, ok: np.ndarray, axes: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(X, 2) lower and upper corners of the rectangle holding every box of a path (where ok)."""
+    ok = np.broadcast_to(ok, radius.shape)
+    r = np.where(ok, radius, 0.0)[..., None]
+    lo = np.where(ok[..., None], xy - r, np.inf).min(axis=axes)
+    hi = np.where(ok[..., None], xy + r, -np.inf).max(axis=axes)
+    return lo, hi
+
+
 def _overlap(
     inputs: OpInputs,
     config: MetricsConfig,
@@ -340,44 +351,51 @@ def _overlap(
     box_heading = trajectory_box_headings(box_xy)  # (G, N, P)
     box_length, box_width = gt_p[..., _LENGTH], gt_p[..., _WIDTH]  # own GT size, valid or not
 
-    # Candidates: agents valid at the current step, of the group's batch row.
+    # Candidates: agents valid at the current step, of the group's batch row, at the P steps.
     cand_b, cand_a = np.nonzero(inputs.ground_truth_is_valid[:, :, cur])
+    cand = inputs.ground_truth_trajectory[cand_b[:, None], cand_a[:, None], track_steps]
+    cand_ok = inputs.ground_truth_is_valid[cand_b[:, None], cand_a[:, None], track_steps]
+    cand_r = bounding_radius(cand[..., _LENGTH], cand[..., _WIDTH])  # (C, P)
+    box_r = bounding_radius(box_length, box_width)  # (G, N, P)
     b_count = inputs.ground_truth_is_valid.shape[0]
     per_row = np.bincount(cand_b, minlength=b_count)
-    row_start = np.concatenate([[0], np.cumsum(per_row)[:-1]])
+    row_start = np.cumsum(per_row) - per_row
     pairs_per_group = per_row[gb]
     q = int(pairs_per_group.sum())
     hit = np.zeros((g_count, n, p_steps), dtype=bool)
     if q:
+        # (group, candidate) pairs Q, then a dense (Q, N, P) bounding-circle prefilter.
         pair_g = np.repeat(np.arange(g_count), pairs_per_group)
         within = np.arange(q) - np.repeat(
             np.cumsum(pairs_per_group) - pairs_per_group, pairs_per_group
         )
-        pair_a = cand_a[row_start[gb[pair_g]] + within]  # (Q,)
-        cand = inputs.ground_truth_trajectory[gb[pair_g], pair_a][:, track_steps]  # (Q, P, 7)
-        cand_ok = inputs.ground_truth_is_valid[gb[pair_g], pair_a][:, track_steps]  # (Q, P)
-        # (Q, N, P): skip unused slots, the agent itself, and candidates invalid at the step.
-        live = slot[pair_g] & (agent[pair_g] != pair_a[:, None])
-        live = live[:, :, None] & cand_ok[:, None, :]
-        c_xy = np.broadcast_to(cand[:, None, :, _X : _Y + 1], (q, n, p_steps, 2))
-        b_xy = box_xy[pair_g]
-        reach = bounding_radius(box_length[pair_g], box_width[pair_g]) + bounding_radius(
-            cand[:, None, :, _LENGTH], cand[:, None, :, _WIDTH]
+        pair_c = row_start[gb[pair_g]] + within  # (Q,) index into the candidates
+        # Cheap pair-level prefilter: bounding rectangles of the whole predicted and GT paths.
+        box_lo, box_hi = _path_extent(box_xy, box_r, slot[:, :, None], axes=(1, 2))
+        cand_lo, cand_hi = _path_extent(cand[..., _X : _Y + 1], cand_r, cand_ok, axes=(1,))
+        near = (box_lo[pair_g] < cand_hi[pair_c]).all(-1) & (cand_lo[pair_c] < box_hi[pair_g]).all(
+            -1
         )
-        delta = c_xy - b_xy
-        live &= delta[..., 0] ** 2 + delta[..., 1] ** 2 < reach**2
+        pair_g, pair_c = pair_g[near], pair_c[near]
+        # Skip unused slots, the agent itself, and candidates invalid at the step.
+        live = slot[pair_g] & (agent[pair_g] != cand_a[pair_c][:, None])
+        live = live[:, :, None] & cand_ok[pair_c][:, None, :]
+        dx = cand[pair_c, None, :, _X] - box_xy[pair_g, :, :, 0]
+        dy = cand[pair_c, None, :, _Y] - box_xy[pair_g, :, :, 1]
+        reach = box_r[pair_g] + cand_r[pair_c, None]
+        live &= dx * dx + dy * dy < reach * reach
         qi, ni, pi = np.nonzero(live)
         if qi.size:
-            gi = pair_g[qi]
+            gi, ci = pair_g[qi], pair_c[qi]
             over = boxes_overlap(
                 box_xy[gi, ni, pi],
                 box_heading[gi, ni, pi],
                 box_length[gi, ni, pi],
                 box_width[gi, ni, pi],
-                cand[qi, pi, _X : _Y + 1],
-                cand[qi, pi, _HEADING],
-                cand[qi, pi, _LENGTH],
-                cand[qi, pi, _WIDTH],
+                cand[ci, pi, _X : _Y + 1],
+                cand[ci, pi, _HEADING],
+                cand[ci, pi, _LENGTH],
+                cand[ci, pi, _WIDTH],
             )
             hit[gi[over], ni[over], pi[over]] = True
     cumulative = np.logical_or.accumulate(hit.any(axis=1), axis=-1)  # (G, P)

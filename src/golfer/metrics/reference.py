@@ -164,6 +164,11 @@ def _overlap_per_step(
     return hits
 
 
+def _mean_or_none(values: list[float | None]) -> float | None:
+    defined = [v for v in values if v is not None]
+    return sum(defined) / len(defined) if len(defined) == len(values) else None
+
+
 def reference_motion_metrics(
     prediction_trajectory: Any,
     prediction_score: Any,
@@ -228,9 +233,13 @@ def reference_motion_metrics(
                 s = step.measurement_step
                 lat_t = float(np.float32(step.lateral_miss_threshold))
                 lon_t = float(np.float32(step.longitudinal_miss_threshold))
-                ades, fdes, matches = [], [], []
+                ades: list[float | None] = []
+                fdes: list[float | None] = []
+                matches: list[bool | None] = []
                 for k in range(k_n):
-                    agent_ade, agent_fde, match = [], [], True
+                    agent_ade: list[float | None] = []
+                    agent_fde: list[float | None] = []
+                    match: bool | None = True
                     for i, a in enumerate(agents):
                         del a
                         d = [
@@ -242,7 +251,7 @@ def reference_motion_metrics(
                         ts = tsteps[s]
                         if not valid[i, ts]:
                             agent_fde.append(None)
-                            match = None  # type: ignore[assignment]
+                            match = None
                             continue
                         dx, dy = pred[k, i, s] - gt[i, ts, :2]
                         agent_fde.append(math.hypot(dx, dy))
@@ -261,8 +270,8 @@ def reference_motion_metrics(
                             abs(lat) / scale > lat_t or abs(lon) / scale > lon_t
                         ):
                             match = False
-                    ades.append(None if None in agent_ade else float(np.mean(agent_ade)))
-                    fdes.append(None if None in agent_fde else float(np.mean(agent_fde)))
+                    ades.append(_mean_or_none(agent_ade))
+                    fdes.append(_mean_or_none(agent_fde))
                     matches.append(match)
                 if any(v is not None for v in ades):
                     sums[("ade", otype, si)].append(min(v for v in ades if v is not None))

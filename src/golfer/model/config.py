@@ -39,8 +39,9 @@ class ModelConfig:
         num_modes: K decoder branches (trajectories per target).
         num_future_steps: T predicted steps (80 at 10 Hz).
         decoder_hidden_dim: hidden width of each decoder branch.
-        output_unit_m: the decoder regresses means and scales in units of this many metres, so
-            that unit-size outputs of a fresh network already span a typical 8 s motion.
+        step_unit_m: the decoder regresses per-step displacements in units of this many metres
+            and the means are their running sum, so unit-size outputs of a fresh network already
+            span a typical 8 s motion and a constant output is a constant velocity.
         min_scale_m, max_scale_m: bounds of the Gaussian standard deviations.
         max_correlation: |rho| bound of the Gaussian correlation.
         goal_enabled: masked goal conditioning in training (off: always fully masked).
@@ -63,7 +64,7 @@ class ModelConfig:
     num_modes: int = 6
     num_future_steps: int = NUM_FUTURE_STEPS
     decoder_hidden_dim: int = 256
-    output_unit_m: float = 10.0
+    step_unit_m: float = 0.5
     min_scale_m: float = 0.05
     max_scale_m: float = 200.0
     max_correlation: float = 0.99
@@ -108,7 +109,7 @@ class ModelConfig:
             self.decoder_hidden_dim > 0,
             f"model.decoder_hidden_dim must be positive, got {self.decoder_hidden_dim}",
         )
-        check(self.output_unit_m > 0, f"model.output_unit_m must be positive, got {self.output_unit_m}")
+        check(self.step_unit_m > 0, f"model.step_unit_m must be positive, got {self.step_unit_m}")
         check(
             0.0 < self.min_scale_m < self.max_scale_m,
             f"model: need 0 < min_scale_m < max_scale_m, got {self.min_scale_m}, {self.max_scale_m}",

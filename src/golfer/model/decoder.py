@@ -89,14 +89,15 @@ class ModeBranches(nn.Module):
 class GMMDecoder(nn.Module):
     """f_enc (B, D) -> :class:`ModelOutput` with bounded scales and correlations.
 
-    Means are ``unit * raw``, scales ``min + unit * softplus(raw)`` clamped at ``max_scale_m``; the correlation is
-    ``max_correlation * tanh(raw)``, so the NLL stays finite for any input.
+    Means are the running sum of ``step_unit_m * raw`` displacements, scales (m)
+    ``min_scale_m + softplus(raw)`` clamped at ``max_scale_m``, the correlation
+    ``max_correlation * tanh(raw)``: the NLL stays finite for any input.
     """
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
         self.num_steps = config.num_future_steps
-        self.unit = config.output_unit_m
+        self.step_unit = config.step_unit_m
         self.min_scale = config.min_scale_m
         self.max_scale = config.max_scale_m
         self.max_correlation = config.max_correlation
@@ -113,9 +114,9 @@ class GMMDecoder(nn.Module):
         b, k, _ = y.shape
         t = self.num_steps
         steps = y[..., : 5 * t].reshape(b, k, t, 5)
-        scales = self.min_scale + self.unit * F.softplus(steps[..., 2:4])
+        scales = self.min_scale + F.softplus(steps[..., 2:4])
         return ModelOutput(
-            means=self.unit * steps[..., 0:2],
+            means=self.step_unit * steps[..., 0:2].cumsum(dim=2),
             scales=scales.clamp(max=self.max_scale),
             correlation=self.max_correlation * torch.tanh(steps[..., 4]),
             logits=y[..., 5 * t],

@@ -19,6 +19,10 @@ from golfer.data.batch import (
     AGENT_SIN_HEADING,
     AGENT_TIME,
     AGENT_VALID,
+    AGENT_VX,
+    AGENT_VY,
+    AGENT_X,
+    AGENT_Y,
     ROAD_CONTEXT_DIM,
     ROAD_CTX_KIND,
     ROAD_DIR_X,
@@ -62,6 +66,22 @@ def random_batch(
     agent_tokens[..., AGENT_SIN_HEADING] = heading.sin()
     agent_tokens[..., AGENT_COS_HEADING] = heading.cos()
     agent_tokens[..., AGENT_TIME] = (torch.arange(t) - (t - 1)).float() * STEP_S
+    # The target drives along a parabola through the origin: its history and its future are one
+    # motion, so a model can learn the future from the inputs.
+    speed = rand(b, 1) * 15.0
+    curvature = randn(b, 1) * 0.005  # 1/m
+
+    def along(time_s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        travelled = speed * time_s
+        return travelled, 0.5 * curvature * travelled.square()
+
+    hist_x, hist_y = along(agent_tokens[:, 0, :, AGENT_TIME])
+    agent_tokens[:, 0, :, AGENT_X] = hist_x
+    agent_tokens[:, 0, :, AGENT_Y] = hist_y
+    agent_tokens[:, 0, :, AGENT_VX] = speed
+    agent_tokens[:, 0, :, AGENT_VY] = curvature * speed * hist_x
+    agent_tokens[:, 0, :, AGENT_SIN_HEADING] = 0.0
+    agent_tokens[:, 0, :, AGENT_COS_HEADING] = 1.0
     if full:
         agent_token_mask = torch.ones(b, a, t, dtype=torch.bool)
         agent_mask = torch.ones(b, a, dtype=torch.bool)
@@ -101,10 +121,8 @@ def random_batch(
         kinds, kind_slice.stop - kind_slice.start
     ).float()
 
-    steps = torch.arange(1, num_future_steps + 1).float() * STEP_S
-    speed = rand(b, 1) * 15.0
-    curve = randn(b, 1) * 0.05
-    future = torch.stack([speed * steps, curve * (speed * steps).square()], dim=-1)
+    fut_x, fut_y = along(torch.arange(1, num_future_steps + 1).float() * STEP_S)
+    future = torch.stack([fut_x, fut_y], dim=-1)
     future = torch.where(future_mask.unsqueeze(-1), future, 0.0)
     batch = Batch(
         agent_tokens=agent_tokens,

@@ -136,8 +136,8 @@ def _record(ls: object, road: RoadMap, *, warmup_s: float, record_s: float) -> R
     object_index: dict[str, int] = {}
     kinds: list[int] = []
     half_length: list[float] = []
-    warm_steps = int(round(warmup_s / STEP_S))
-    rec_steps = int(round(record_s / STEP_S))
+    warm_steps = round(warmup_s / STEP_S)
+    rec_steps = round(record_s / STEP_S)
     rows_obj: list[int] = []
     rows_x: list[float] = []
     rows_y: list[float] = []

@@ -10,9 +10,11 @@ plus the tables the simulation needs to fill tracks and dynamic signal states.
 
 from __future__ import annotations
 
+import itertools
 import subprocess
 import xml.etree.ElementTree as ET
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,7 +91,9 @@ def draw_spec(seed: int) -> NetworkSpec:
         ]
         if rng.random() < 0.4:
             args.append("--rand.grid")
-    return NetworkSpec(seed=seed, layout=layout, bike_lanes=bool(rng.random() < 0.4), args=tuple(args))
+    return NetworkSpec(
+        seed=seed, layout=layout, bike_lanes=bool(rng.random() < 0.4), args=tuple(args)
+    )
 
 
 def _run(cmd: list[str], cwd: Path) -> None:
@@ -253,6 +257,16 @@ def _csr(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
     return offsets, values
 
 
+def _csr_rows(
+    rows: Sequence[Sequence[tuple[int, ...]]], width: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """CSR of fixed-width integer rows per feature: (offsets (F + 1,), values (M, width))."""
+    counts = np.array([len(r) for r in rows], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    values = np.array([v for r in rows for v in r], dtype=np.int64).reshape(-1, width)
+    return offsets, values
+
+
 def read_road_map(net_path: Path) -> RoadMap:
     """Convert a SUMO ``.net.xml`` into a :class:`RoadMap` (map points ~0.5 m apart)."""
     root = ET.parse(net_path).getroot()
@@ -312,30 +326,65 @@ def read_road_map(net_path: Path) -> RoadMap:
             if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
                 walk_edges.append(edge_id)
             if road_lanes:
-                edge_lanes.append((edge, sorted(road_lanes, key=lambda e: int(e.get("index", "0")))))
+                edge_lanes.append(
+                    (edge, sorted(road_lanes, key=lambda e: int(e.get("index", "0"))))
+                )
 
-    # Road lines and road edges along normal edges, from the lane outlines.
+    # Road lines and road edges along normal edges, from the lane outlines; each lane records
+    # its boundaries and same-direction neighbours (point ranges are filled in after resampling).
     normal_pairs = {(e.get("from"), e.get("to")): e.get("id", "") for e, _ in edge_lanes}
+    left_of: dict[int, list[tuple[int, int]]] = defaultdict(list)
+    right_of: dict[int, list[tuple[int, int]]] = defaultdict(list)
+    yellow_of: dict[frozenset[str], int] = {}
+    pending_yellow: list[tuple[int, frozenset[str]]] = []
     for edge, lanes in edge_lanes:
         edge_id = edge.get("id", "")
         opposite = normal_pairs.get((edge.get("to"), edge.get("from")))
         for i, lane in enumerate(lanes):
+            me = lane_ids[lane.get("id", "")]
             shape = parse_shape(lane.get("shape", ""))
             half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
             if i == 0:
-                sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, -half))
+                curb = sink.add(
+                    MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, -half)
+                )
+                right_of[me].append((curb, RoadLineType.UNKNOWN))
             if i + 1 < len(lanes):
                 bike_side = _lane_kind(lane) == "bike" or _lane_kind(lanes[i + 1]) == "bike"
-                line = RoadLineType.SOLID_SINGLE_WHITE if bike_side else RoadLineType.BROKEN_SINGLE_WHITE
-                sink.add(MapFeatureKind.ROAD_LINE, line, offset_left(shape, half))
-            elif opposite is None:
-                sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, half))
-            elif edge_id < opposite:
-                sink.add(
-                    MapFeatureKind.ROAD_LINE,
-                    RoadLineType.SOLID_SINGLE_YELLOW,
-                    offset_left(shape, half),
+                line = (
+                    RoadLineType.SOLID_SINGLE_WHITE
+                    if bike_side
+                    else RoadLineType.BROKEN_SINGLE_WHITE
                 )
+                between = sink.add(MapFeatureKind.ROAD_LINE, line, offset_left(shape, half))
+                left_of[me].append((between, line))
+                right_of[lane_ids[lanes[i + 1].get("id", "")]].append((between, line))
+            elif opposite is None:
+                curb = sink.add(
+                    MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, half)
+                )
+                left_of[me].append((curb, RoadLineType.UNKNOWN))
+            else:
+                pair = frozenset((edge_id, opposite))
+                if edge_id < opposite:
+                    yellow_of[pair] = sink.add(
+                        MapFeatureKind.ROAD_LINE,
+                        RoadLineType.SOLID_SINGLE_YELLOW,
+                        offset_left(shape, half),
+                    )
+                pending_yellow.append((me, pair))
+    for me, pair in pending_yellow:
+        if pair in yellow_of:
+            left_of[me].append((yellow_of[pair], RoadLineType.SOLID_SINGLE_YELLOW))
+    # Neighbours: lanes of one edge, the next index to the left, with the line between them.
+    left_nb: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
+    right_nb: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
+    for _, lanes in edge_lanes:
+        ids = [lane_ids[lane.get("id", "")] for lane in lanes]
+        for lo, hi in itertools.pairwise(ids):
+            between, between_type = left_of[lo][0]
+            left_nb[lo].append((hi, between, between_type))
+            right_nb[hi].append((lo, between, between_type))
 
     # Lane connectivity, signal links and stop signs from the connections.
     junction_type = {j.get("id", ""): j.get("type", "") for j in root.iter("junction")}
@@ -368,7 +417,9 @@ def read_road_map(net_path: Path) -> RoadMap:
     counts = np.array([len(s) for s in sink.shapes], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     points = np.concatenate(sink.shapes) if sink.shapes else np.zeros((0, 2))
-    polyline = np.isin(kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE])
+    polyline = np.isin(
+        kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE]
+    )
     poly_idx = np.flatnonzero(polyline)
     sel = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in poly_idx])
     sub_offsets = np.concatenate([[0], np.cumsum(counts[poly_idx])]).astype(np.int64)
@@ -386,9 +437,30 @@ def read_road_map(net_path: Path) -> RoadMap:
     entry_offsets, entry_ids = _csr([sorted(entries.get(f, ())) for f in range(n)])
     exit_offsets, exit_ids = _csr([sorted(exits.get(f, ())) for f in range(n)])
     stop_offsets, stop_ids = _csr(sink.stop_lanes)
-    empty4 = np.zeros((0, 4), np.int64)
-    empty5 = np.zeros((0, 5), np.int64)
-    zeros = np.zeros(n + 1, np.int64)
+    last = new_counts - 1  # index of each feature's last point after resampling
+
+    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
+        rows = [[(0, int(last[f]), b, t) for b, t in table.get(f, ())] for f in range(n)]
+        return _csr_rows(rows, 4)
+
+    def neighbour_rows(table: dict[int, list[tuple[int, int, int]]]) -> list[list[tuple[int, ...]]]:
+        return [
+            [(nb, 0, int(last[f]), 0, int(last[nb])) for nb, _, _ in table.get(f, ())]
+            for f in range(n)
+        ]
+
+    left_b = boundary_rows(left_of)
+    right_b = boundary_rows(right_of)
+    left_n = _csr_rows(neighbour_rows(left_nb), 5)
+    right_n = _csr_rows(neighbour_rows(right_nb), 5)
+    # One boundary segment per neighbour row: left rows first, then right rows.
+    nb_bounds = [
+        [(0, int(last[f]), line, line_type)]
+        for table in (left_nb, right_nb)
+        for f in range(n)
+        for _, line, line_type in table.get(f, ())
+    ]
+    nb_b = _csr_rows(nb_bounds, 4)
     features = MapFeatures(
         ids=np.arange(n, dtype=np.int64),
         kinds=kinds,
@@ -403,25 +475,25 @@ def read_road_map(net_path: Path) -> RoadMap:
         exit_lane_ids=exit_ids,
         stop_sign_offsets=stop_offsets,
         stop_sign_lane_ids=stop_ids,
-        left_boundary_offsets=zeros,
-        left_boundaries=empty4,
-        right_boundary_offsets=zeros,
-        right_boundaries=empty4,
-        left_neighbor_offsets=zeros,
-        left_neighbors=empty5,
-        right_neighbor_offsets=zeros,
-        right_neighbors=empty5,
-        neighbor_boundary_offsets=np.zeros(1, np.int64),
-        neighbor_boundaries=empty4,
+        left_boundary_offsets=left_b[0],
+        left_boundaries=left_b[1],
+        right_boundary_offsets=right_b[0],
+        right_boundaries=right_b[1],
+        left_neighbor_offsets=left_n[0],
+        left_neighbors=left_n[1],
+        right_neighbor_offsets=right_n[0],
+        right_neighbors=right_n[1],
+        neighbor_boundary_offsets=nb_b[0],
+        neighbor_boundaries=nb_b[1],
     )
     links.sort(key=lambda item: (item[0], item[1]))
     tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))
     tls_pos = {t: i for i, t in enumerate(tls_ids)}
     roads_at: dict[str, set[str]] = defaultdict(set)
     for edge, _ in edge_lanes:
-        a, b = edge.get("from", ""), edge.get("to", "")
-        roads_at[a].add(b)
-        roads_at[b].add(a)
+        node_a, node_b = edge.get("from", ""), edge.get("to", "")
+        roads_at[node_a].add(node_b)
+        roads_at[node_b].add(node_a)
     junctions = tuple(
         junction_type[node] for node in sorted(junction_type) if len(roads_at.get(node, ())) >= 3
     )
@@ -433,10 +505,11 @@ def read_road_map(net_path: Path) -> RoadMap:
         link_tls=np.array([tls_pos[t] for t, _, _, _ in links], dtype=np.int64),
         link_index=np.array([i for _, i, _, _ in links], dtype=np.int64),
         link_lane_id=np.array([b for _, _, b, _ in links], dtype=np.int64),
-        link_stop_xyz=np.array([[p[0], p[1], 0.0] for *_, p in links], dtype=np.float64).reshape(-1, 3),
+        link_stop_xyz=np.array([[p[0], p[1], 0.0] for *_, p in links], dtype=np.float64).reshape(
+            -1, 3
+        ),
         junction_types=junctions,
         vehicle_edges=tuple(vehicle_edges),
         bike_edges=tuple(bike_edges),
         walk_edges=tuple(walk_edges),
     )
-

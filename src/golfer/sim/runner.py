@@ -10,6 +10,7 @@ network (a new attempt), never a short shard.
 from __future__ import annotations
 
 import hashlib
+import logging
 import multiprocessing
 import os
 import tempfile
@@ -18,12 +19,19 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from golfer.constants import NUM_STEPS
 from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
+
+if TYPE_CHECKING:
+    from golfer.scenario import Scenario
+    from golfer.sim.windows import WindowStats
+
+log = logging.getLogger(__name__)
 
 SPLITS = ("training", "validation", "testing")
 WINDOWS_PER_NETWORK = 50
@@ -136,7 +144,9 @@ def _derive(*parts: object) -> int:
 
 def scenario_id(seed: int, split: str, job: int, window: int) -> str:
     """The deterministic, unique id of window ``window`` of network job ``job``."""
-    return hashlib.blake2b(f"golfer-sim:{seed}:{split}:{job}:{window}".encode(), digest_size=8).hexdigest()
+    return hashlib.blake2b(
+        f"golfer-sim:{seed}:{split}:{job}:{window}".encode(), digest_size=8
+    ).hexdigest()
 
 
 def _demand_rates(total_lane_m: float) -> tuple[float, float]:
@@ -191,7 +201,7 @@ def _run_job(job: _Job) -> _JobResult:
                 net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
             )
         rng = np.random.default_rng(_derive("windows", net_seed))
-        windows = []
+        windows: list[tuple[Scenario, WindowStats]] = []
         for k in range(starts_needed):
             if len(windows) == job.num_windows:
                 break
@@ -242,8 +252,10 @@ def _plan(
     num_scenarios: int,
     split: str,
     seed: int,
-    windows_per_network: int = WINDOWS_PER_NETWORK,
+    windows_per_network: int | None = None,
 ) -> list[_Job]:
+    if windows_per_network is None:
+        windows_per_network = WINDOWS_PER_NETWORK
     num_jobs = -(-num_scenarios // windows_per_network)
     paths = shard_paths(out_dir, split, num_jobs)
     return [
@@ -320,6 +332,17 @@ def simulate(
 
     start = time.perf_counter()
     jobs = _plan(out, num_scenarios, split, seed)
+    planned = {job.path for job in jobs}
+    stale = sorted(p for p in out.glob(f"{split}.tfrecord-*-of-*") if p not in planned)
+    if stale:
+        # Not deleted (they may be wanted), but a glob over DIR would mix the two runs.
+        log.warning(
+            "%s holds %d %s shard(s) of another run (e.g. %s); globs over it mix both runs",
+            out,
+            len(stale),
+            split,
+            stale[0].name,
+        )
     summary = SimulationSummary(paths=[job.path for job in jobs])
     bar = tqdm(total=num_scenarios, unit="scenario", desc="simulate", disable=not progress)
     try:

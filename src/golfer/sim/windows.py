@@ -21,7 +21,7 @@ from golfer.constants import (
     ObjectType,
 )
 from golfer.geometry import wrap_angle
-from golfer.scenario import MapFeatures, Scenario, TrafficSignals, Tracks
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
@@ -101,7 +101,9 @@ def _behaviour(d: _Dense) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     turn = np.abs(wrap_angle(d.heading[rows, last] - d.heading[:, c])) > TURN_MIN_RAD
     lane, edge = d.lane[:, c:], d.edge[:, c:]
     both = fut[:, 1:] & fut[:, :-1] & (lane[:, 1:] >= 0) & (lane[:, :-1] >= 0)
-    lane_change = np.any(both & (edge[:, 1:] == edge[:, :-1]) & (lane[:, 1:] != lane[:, :-1]), axis=1)
+    lane_change = np.any(
+        both & (edge[:, 1:] == edge[:, :-1]) & (lane[:, 1:] != lane[:, :-1]), axis=1
+    )
     speed = d.speed[:, c:]
     stop = (d.speed[:, c] > 3.0) & (np.where(fut, speed, np.inf).min(axis=1) < 0.3)
     change = np.where(fut, np.abs(speed - speed[:, :1]), 0.0).max(axis=1) > 3.0
@@ -189,7 +191,9 @@ def cut_window(
     speed = d.speed[sel, :steps]
 
     def per_step(values: np.ndarray) -> np.ndarray:
-        return np.where(valid, np.broadcast_to(values[:, None], valid.shape), 0.0).astype(np.float32)
+        return np.where(valid, np.broadcast_to(values[:, None], valid.shape), 0.0).astype(
+            np.float32
+        )
 
     tracks = Tracks(
         ids=d.objs[sel].astype(np.int64),
@@ -233,7 +237,8 @@ def cut_window(
     )
     names = {t: t.name for t in ObjectType}
     tracks_by_type = {
-        names[ObjectType(t)]: int(n) for t, n in zip(*np.unique(object_type[sel], return_counts=True))
+        names[ObjectType(t)]: int(n)
+        for t, n in zip(*np.unique(object_type[sel], return_counts=True))
     }
     target_types = {
         names[ObjectType(t)]: int(n)
@@ -265,16 +270,26 @@ def _objects_of_interest(d: _Dense, targets: np.ndarray) -> np.ndarray:
 
 
 def _filter_csr(
-    offsets: np.ndarray, values: np.ndarray, keep_rows: np.ndarray, keep_ids: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
+    offsets: np.ndarray,
+    values: np.ndarray,
+    keep_rows: np.ndarray,
+    keep_ids: np.ndarray | None,
+    id_column: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The CSR ``(offsets, values)`` restricted to rows ``keep_rows`` (bool per row) and, when
-    ``keep_ids`` (bool per feature id) is given, to values whose id it keeps."""
+    ``keep_ids`` (bool per feature id) is given, to values whose id (``values[:, id_column]``
+    for 2-D values) it keeps.
+
+    Returns:
+        (offsets over the kept rows, kept values, (M,) bool mask of the kept values).
+    """
     owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
     sel = keep_rows[owner]
     if keep_ids is not None:
-        sel &= keep_ids[values]
+        ids = values if values.ndim == 1 else values[:, id_column]
+        sel &= keep_ids[ids]
     counts = np.bincount(owner[sel], minlength=len(offsets) - 1)[keep_rows]
-    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), values[sel]
+    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), values[sel], sel
 
 
 def crop_map(
@@ -291,20 +306,26 @@ def crop_map(
     """
     f = features.num_features
     pts = features.points_xyz[:, :2]
-    near = np.zeros(len(pts), dtype=np.bool_)
-    r2 = radius_m * radius_m
-    for centre in centres_xy:
-        near |= ((pts - centre) ** 2).sum(axis=1) <= r2
+    # A bounding-box test first leaves few points for the exact distance test.
+    lo, hi = centres_xy.min(axis=0) - radius_m, centres_xy.max(axis=0) + radius_m
+    candidates = np.flatnonzero(np.all((pts >= lo) & (pts <= hi), axis=1))
+    d2 = ((pts[candidates, None, :] - centres_xy[None]) ** 2).sum(axis=2).min(axis=1)
+    near = candidates[d2 <= radius_m * radius_m]
     owner = features.point_feature_index()
     kept = np.bincount(owner[near], minlength=f) > 0
-    point_offsets, points = _filter_csr(features.point_offsets, features.points_xyz, kept, None)
+    point_offsets, points, _ = _filter_csr(features.point_offsets, features.points_xyz, kept, None)
     entry = _filter_csr(features.entry_offsets, features.entry_lane_ids, kept, kept)
     exit_ = _filter_csr(features.exit_offsets, features.exit_lane_ids, kept, kept)
     stop = _filter_csr(features.stop_sign_offsets, features.stop_sign_lane_ids, kept, kept)
-    n = int(kept.sum())
-    zeros = np.zeros(n + 1, np.int64)
-    empty4 = np.zeros((0, 4), np.int64)
-    empty5 = np.zeros((0, 5), np.int64)
+    left_b = _filter_csr(features.left_boundary_offsets, features.left_boundaries, kept, kept, 2)
+    right_b = _filter_csr(features.right_boundary_offsets, features.right_boundaries, kept, kept, 2)
+    left_n = _filter_csr(features.left_neighbor_offsets, features.left_neighbors, kept, kept)
+    right_n = _filter_csr(features.right_neighbor_offsets, features.right_neighbors, kept, kept)
+    # Neighbour boundaries are a CSR over the neighbour rows (left rows, then right rows).
+    neighbour_kept = np.concatenate([left_n[2], right_n[2]])
+    nb_b = _filter_csr(
+        features.neighbor_boundary_offsets, features.neighbor_boundaries, neighbour_kept, kept, 2
+    )
     cropped = MapFeatures(
         ids=features.ids[kept],
         kinds=features.kinds[kept],
@@ -319,15 +340,15 @@ def crop_map(
         exit_lane_ids=exit_[1],
         stop_sign_offsets=stop[0],
         stop_sign_lane_ids=stop[1],
-        left_boundary_offsets=zeros,
-        left_boundaries=empty4,
-        right_boundary_offsets=zeros,
-        right_boundaries=empty4,
-        left_neighbor_offsets=zeros,
-        left_neighbors=empty5,
-        right_neighbor_offsets=zeros,
-        right_neighbors=empty5,
-        neighbor_boundary_offsets=np.zeros(1, np.int64),
-        neighbor_boundaries=empty4,
+        left_boundary_offsets=left_b[0],
+        left_boundaries=left_b[1],
+        right_boundary_offsets=right_b[0],
+        right_boundaries=right_b[1],
+        left_neighbor_offsets=left_n[0],
+        left_neighbors=left_n[1],
+        right_neighbor_offsets=right_n[0],
+        right_neighbors=right_n[1],
+        neighbor_boundary_offsets=nb_b[0],
+        neighbor_boundaries=nb_b[1],
     )
     return cropped, kept

@@ -453,9 +453,11 @@ def _train(
                         "grad_norm": grad_norm,
                         "samples_per_s": samples_per_s,
                         "data_wait_fraction": wait_s / max(elapsed, 1e-9),
+                        "elapsed_s": elapsed,
+                        "data_wait_s": wait_s,
                     }
                     for key, value in record.items():
-                        if key not in ("split", "step", "epoch"):
+                        if key not in ("split", "step", "epoch", "elapsed_s", "data_wait_s"):
                             writer.add_scalar(f"train/{key}", value, step_index)
                     jsonl.write(record)
                     if bar.disable:

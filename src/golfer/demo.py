@@ -1,0 +1,311 @@
+"""The end-to-end demo on embedded default data (``golfer demo``).
+
+simulate (SUMO: training, validation and testing splits) -> preprocess -> train (the ``demo``
+experiment, i.e. ``configs/demo.yaml``) -> predict the validation split -> evaluate against the
+constant-velocity baseline in the same run -> pictures -> a challenge submission for the
+simulated testing split. Every stage calls the same public function as its command.
+
+``OUT`` receives::
+
+    data/{training,validation,testing}/   simulated WOMD-format TFRecords
+    cache/                                preprocessed training samples
+    run/                                  training run (config.yaml, checkpoints/, tb/, ...)
+    predictions/{golfer,constant_velocity,testing}.npz
+    metrics.json                          {"golfer": {...}, "constant_velocity": {...}}
+    report.md                             tables, timings, machine
+    viz/*.png                             pictures of validation scenarios
+    submission.tar.gz                     submission for the testing split
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from golfer.config import check
+from golfer.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """Sizes of the demo.
+
+    Attributes:
+        train_scenarios, val_scenarios, test_scenarios: simulated scenarios per split.
+        train_steps: optimizer steps (the ``demo`` experiment's schedule is stretched to them).
+        viz_scenarios: validation scenarios drawn.
+        seed: simulation and training seed.
+    """
+
+    train_scenarios: int = 2000
+    val_scenarios: int = 200
+    test_scenarios: int = 100
+    train_steps: int = 1500
+    viz_scenarios: int = 4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("train_scenarios", "val_scenarios", "test_scenarios", "train_steps"):
+            check(getattr(self, name) >= 1, f"demo.{name} must be >= 1")
+        check(self.viz_scenarios >= 0, "demo.viz_scenarios must be >= 0")
+
+
+FULL = DemoConfig()
+QUICK = DemoConfig(
+    train_scenarios=120, val_scenarios=24, test_scenarios=12, train_steps=40, viz_scenarios=2
+)
+
+
+@dataclass
+class DemoResult:
+    """Where everything is and what came out."""
+
+    out_dir: Path
+    metrics: dict[str, dict[str, Any]]
+    timings_s: dict[str, float] = field(default_factory=dict)
+    paths: dict[str, Path] = field(default_factory=dict)
+
+
+def _machine() -> str:
+    import torch
+
+    cpu = platform.processor() or platform.machine()
+    gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else "no GPU"
+    return (
+        f"{platform.system()} {cpu}, {os.cpu_count()} CPU cores, {gpu}; "
+        f"Python {platform.python_version()}, torch {torch.__version__}"
+    )
+
+
+_KEYS = ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate")
+
+
+def _comparison_table(metrics: dict[str, dict[str, Any]]) -> str:
+    header = "| model | " + " | ".join(_KEYS) + " |"
+    rule = "|" + "---|" * (len(_KEYS) + 1)
+    rows = [
+        f"| {name} | " + " | ".join(f"{m[k]:.4f}" for k in _KEYS) + " |"
+        for name, m in metrics.items()
+    ]
+    return "\n".join([header, rule, *rows])
+
+
+def run_demo(
+    out_dir: str | Path,
+    config: DemoConfig = FULL,
+    *,
+    workers: int = 2,
+    device: str = "auto",
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> DemoResult:
+    """Run the whole pipeline into ``out_dir`` (see the module docstring)."""
+    import torch
+
+    from golfer.data import preprocess
+    from golfer.io import expand_paths, read_scenarios
+    from golfer.metrics import evaluate_predictions
+    from golfer.predict import predict_baseline, predict_checkpoints
+    from golfer.sim import simulate
+    from golfer.submission import (
+        RequiredTargets,
+        SubmissionMetadata,
+        format_parameter_count,
+        write_submission,
+    )
+    from golfer.train import experiment_preset, load_checkpoint, train
+
+    if workers < 1:
+        raise ConfigError("workers must be >= 1")
+    out = Path(out_dir)
+    if (out / "run").exists():
+        raise ConfigError(f"{out}: holds an earlier demo run; give a new or empty --out")
+    out.mkdir(parents=True, exist_ok=True)
+    dev = ("cuda" if torch.cuda.is_available() else "cpu") if device == "auto" else device
+    timings: dict[str, float] = {}
+    paths: dict[str, Path] = {}
+    started = time.perf_counter()
+
+    def stage(name: str) -> Callable[[], None]:
+        t0 = time.perf_counter()
+        log(f"[demo] {name} ...")
+
+        def done() -> None:
+            timings[name] = time.perf_counter() - t0
+            log(f"[demo] {name}: {timings[name]:.1f} s")
+
+        return done
+
+    # 1. simulate the three splits
+    done = stage("simulate")
+    data = out / "data"
+    counts = {
+        "training": config.train_scenarios,
+        "validation": config.val_scenarios,
+        "testing": config.test_scenarios,
+    }
+    for i, (split, n) in enumerate(counts.items()):
+        simulate(
+            data / split,
+            n,
+            split=split,
+            seed=config.seed * 10 + i,
+            workers=workers,
+            progress=progress,
+        )
+    done()
+    val_glob = str(data / "validation" / "*")
+    test_glob = str(data / "testing" / "*")
+
+    # 2. preprocess the training split with the demo experiment's features
+    base = experiment_preset("demo")
+    done = stage("preprocess")
+    cache = out / "cache"
+    preprocess(
+        str(data / "training"),
+        cache,
+        base.features,
+        split="training",
+        workers=workers,
+        progress=progress,
+    )
+    done()
+
+    # 3. train
+    done = stage("train")
+    steps = config.train_steps
+    tc = replace(
+        base.train,
+        train_cache=str(cache),
+        val_data=None,
+        max_steps=steps,
+        epochs=None,
+        warmup_steps=min(base.train.warmup_steps, max(1, steps // 10)),
+        checkpoint_every=steps,
+        validate_every=0,
+        seed=config.seed,
+        num_workers=min(base.train.num_workers, workers),
+    )
+    experiment = replace(base, train=tc)
+    summary = train(experiment, out / "run", device=dev, progress=progress)
+    checkpoint = load_checkpoint(summary.last_checkpoint, device=dev)
+    paths["checkpoint"] = summary.last_checkpoint
+    done()
+
+    # 4. predict the validation split, and the baseline
+    done = stage("predict")
+    pred_dir = out / "predictions"
+    golfer_pred = predict_checkpoints(
+        [checkpoint], val_glob, device=dev, progress=progress
+    ).predictions
+    golfer_pred.save(pred_dir / "golfer.npz")
+    cv_pred = predict_baseline(val_glob).predictions
+    cv_pred.save(pred_dir / "constant_velocity.npz")
+    paths["predictions"] = pred_dir / "golfer.npz"
+    done()
+
+    # 5. evaluate both on the validation split
+    done = stage("evaluate")
+    results = {
+        "golfer": evaluate_predictions(golfer_pred.sorted_by_score(6), read_scenarios(val_glob)),
+        "constant_velocity": evaluate_predictions(cv_pred, read_scenarios(val_glob)),
+    }
+    metrics = {name: r.summary.to_dict() for name, r in results.items()}
+    tmp = out / ".metrics.json.tmp"
+    tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+    tmp.replace(out / "metrics.json")
+    paths["metrics"] = out / "metrics.json"
+    done()
+
+    # 6. pictures
+    done = stage("viz")
+    from golfer.viz import render_scenarios
+
+    viz_dir = out / "viz"
+    if config.viz_scenarios:
+        render_scenarios(
+            read_scenarios(val_glob), viz_dir, golfer_pred, max_scenarios=config.viz_scenarios
+        )
+    paths["viz"] = viz_dir
+    done()
+
+    # 7. submission for the testing split
+    done = stage("submit")
+    test_pred = predict_checkpoints(
+        [checkpoint], test_glob, device=dev, progress=progress
+    ).predictions
+    test_pred.save(pred_dir / "testing.npz")
+    n_params = sum(p.numel() for p in checkpoint.model.parameters())
+    sub = write_submission(
+        out / "submission.tar.gz",
+        test_pred,
+        SubmissionMetadata(
+            account_name="demo@example.com",
+            unique_method_name="golfer-demo",
+            authors=("golfer demo",),
+            affiliation="golfer",
+            description="golfer demo on SUMO-simulated WOMD-format data (not WOMD)",
+            num_model_parameters=format_parameter_count(n_params),
+        ),
+        required=RequiredTargets.from_scenarios(read_scenarios(test_glob)),
+    )
+    paths["submission"] = sub.path
+    done()
+    timings["total"] = time.perf_counter() - started
+
+    g, c = metrics["golfer"], metrics["constant_velocity"]
+    ratio = g["min_ade"] / c["min_ade"] if c["min_ade"] > 0 else float("nan")
+    n_files = len(expand_paths(val_glob))
+    report = "\n".join(
+        [
+            "# golfer demo report",
+            "",
+            f"Machine: {_machine()}.",
+            "",
+            f"Data: SUMO-simulated WOMD-format scenarios, {config.train_scenarios} training, "
+            f"{config.val_scenarios} validation ({n_files} file(s)), {config.test_scenarios} testing "
+            f"(seed {config.seed}). Model: the `demo` experiment (configs/demo.yaml), "
+            f"{n_params:,} parameters, {summary.step} steps on {dev}, final training loss "
+            f"{summary.final_loss:.3f}.",
+            "",
+            "## Validation split: golfer against the constant-velocity baseline",
+            "",
+            _comparison_table(metrics),
+            "",
+            f"golfer minADE / baseline minADE = {ratio:.3f}; soft mAP {g['soft_map']:.4f} vs "
+            f"{c['soft_map']:.4f}.",
+            "",
+            "## golfer, per object type and horizon",
+            "",
+            "```",
+            results["golfer"].format_table(),
+            "```",
+            "",
+            "## constant velocity, per object type and horizon",
+            "",
+            "```",
+            results["constant_velocity"].format_table(),
+            "```",
+            "",
+            "## Timings",
+            "",
+            "| stage | seconds |",
+            "|---|---|",
+            *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
+            "",
+            f"Submission: {sub.path.name}, {sub.num_scenarios} scenarios, {sub.num_objects} objects, "
+            f"{sub.num_shards} shard(s).",
+            "",
+        ]
+    )
+    tmp = out / ".report.md.tmp"
+    tmp.write_text(report)
+    tmp.replace(out / "report.md")
+    paths["report"] = out / "report.md"
+    return DemoResult(out, metrics, timings, paths)

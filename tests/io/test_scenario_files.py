@@ -1,0 +1,144 @@
+"""Reading and writing Scenario files: globs, GZIP, shards, bad records."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from golfer.errors import DataError, RecordError
+from golfer.io import (
+    ReadStats,
+    current_shard,
+    iter_records,
+    iter_scenario_records,
+    read_scenarios,
+    scenario_from_proto,
+    write_records,
+    write_scenarios,
+)
+
+from .conftest import assert_same, full_proto
+
+REAL_IDS = ["637f20cafde22ff8", "ee519cf571686d19"]
+
+
+def test_read_real_files_by_glob_list_and_directory(
+    womd_dir: Path, one_scenario_path: Path, scenario_input_path: Path
+) -> None:
+    by_glob = [s.scenario_id for s in read_scenarios(str(womd_dir / "*_scenario*.tfrecord"))]
+    assert by_glob == REAL_IDS
+    by_list = [s.scenario_id for s in read_scenarios([one_scenario_path, scenario_input_path])]
+    assert by_list == REAL_IDS
+
+
+@pytest.mark.parametrize("compression", [None, "gzip"])
+def test_write_read_round_trip(
+    tmp_path: Path, one_scenario_path: Path, scenario_input_path: Path, compression: str | None
+) -> None:
+    scenarios = list(read_scenarios([one_scenario_path, scenario_input_path]))
+    scenarios.append(scenario_from_proto(full_proto()))
+    path = tmp_path / "out.tfrecord"
+    assert write_scenarios(path, scenarios, compression=compression) == 3  # type: ignore[arg-type]
+    back = list(read_scenarios(path))
+    assert len(back) == 3
+    for a, b in zip(scenarios, back):
+        assert_same(a, b)
+
+
+def test_not_a_scenario_record(womd_dir: Path, one_scenario_path: Path, tmp_path: Path) -> None:
+    example = womd_dir / "motion_data_one_example.tfrecord"  # a tf.Example, not a Scenario
+    with pytest.raises(RecordError, match="record 0: not a Scenario") as info:
+        list(read_scenarios(example))
+    assert info.value.path == str(example) and info.value.index == 0
+    mixed = tmp_path / "mixed.tfrecord"
+    records = [next(iter_records(one_scenario_path)), next(iter_records(example))]
+    write_records(mixed, [records[1], records[0], b"\x08\x01"])
+    with pytest.raises(RecordError, match="record 0"):
+        list(read_scenarios(mixed))
+    stats = ReadStats()
+    got = list(read_scenarios(mixed, skip_corrupt=True, stats=stats))
+    assert [s.scenario_id for s in got] == [REAL_IDS[0]]
+    assert (stats.records, stats.skipped) == (1, 2)
+    assert "record 0" in stats.messages[0] and "record 2" in stats.messages[1]
+
+
+def test_bad_inputs(tmp_path: Path) -> None:
+    with pytest.raises(DataError, match="no files match"):
+        list(read_scenarios(str(tmp_path / "*.tfrecord")))
+    with pytest.raises(RecordError, match="no such file"):
+        list(read_scenarios(tmp_path / "missing.tfrecord"))
+    (tmp_path / "empty.tfrecord").write_bytes(b"")
+    with pytest.raises(RecordError, match="empty file"):
+        list(read_scenarios(tmp_path))
+    stats = ReadStats()
+    assert list(read_scenarios(tmp_path, skip_corrupt=True, stats=stats)) == []
+    assert stats.skipped == 1
+
+
+def test_shards_split_scenarios_across_files(tmp_path: Path) -> None:
+    base = full_proto()
+    for f in range(3):
+        scenarios = []
+        for k in range(f + 1):
+            msg = type(base)()
+            msg.CopyFrom(base)
+            msg.scenario_id = f"f{f}-{k}"
+            scenarios.append(scenario_from_proto(msg))
+        write_scenarios(tmp_path / f"s{f}.tfrecord", scenarios)
+    every = [s.scenario_id for s in read_scenarios(tmp_path)]
+    assert len(every) == 6
+    shards = [
+        [s.scenario_id for s in read_scenarios(tmp_path, shard_index=k, num_shards=4)]
+        for k in range(4)
+    ]
+    assert sorted(i for shard in shards for i in shard) == sorted(every)
+    assert [len(s) for s in shards] == [2, 2, 1, 1]
+    located = [(p.name, i) for p, i, _ in iter_scenario_records(tmp_path)]
+    assert located == [("s0.tfrecord", 0), ("s1.tfrecord", 0), ("s1.tfrecord", 1)] + [
+        ("s2.tfrecord", k) for k in range(3)
+    ]
+
+
+def test_current_shard_without_workers() -> None:
+    assert current_shard() == (0, 1)
+    assert current_shard(rank=2, world_size=4) == (2, 4)
+    with pytest.raises(DataError):
+        current_shard(rank=4, world_size=4)
+
+
+def test_dataloader_workers_read_each_scenario_once(tmp_path: Path) -> None:
+    pytest.importorskip("torch")
+    from torch.utils.data import DataLoader, IterableDataset
+
+    base = full_proto()
+    scenarios = []
+    for k in range(5):
+        base.scenario_id = f"s{k}"
+        scenarios.append(scenario_from_proto(base))
+    write_scenarios(tmp_path / "a.tfrecord", scenarios)
+
+    class Scenarios(IterableDataset):  # type: ignore[type-arg]
+        def __iter__(self):  # type: ignore[no-untyped-def]
+            index, count = current_shard(rank=1, world_size=2)
+            for s in read_scenarios(tmp_path, shard_index=index, num_shards=count):
+                yield s.scenario_id, index, count
+
+    got = list(DataLoader(Scenarios(), num_workers=2, batch_size=None))
+    # Rank 1 of 2 with 2 workers: shards 2 and 3 of 4, i.e. records 2 and 3.
+    assert sorted((i, k, n) for i, k, n in got) == [("s2", 2, 4), ("s3", 3, 4)]
+
+
+def test_write_scenarios_is_atomic(tmp_path: Path, one_scenario_path: Path) -> None:
+    path = tmp_path / "out.tfrecord"
+    shutil.copy(one_scenario_path, path)
+
+    def broken():  # type: ignore[no-untyped-def]
+        yield scenario_from_proto(full_proto())
+        raise RuntimeError("simulator crashed")
+
+    with pytest.raises(RuntimeError):
+        write_scenarios(path, broken())
+    assert [s.scenario_id for s in read_scenarios(path)] == [REAL_IDS[0]]
+    assert [p.name for p in tmp_path.iterdir()] == ["out.tfrecord"]

@@ -1,0 +1,187 @@
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from golfer.cli.main import main
+from golfer.constants import CURRENT_TIME_INDEX, NUM_STEPS, MapFeatureKind, ObjectType
+from golfer.errors import DataError, MissingDependencyError
+from golfer.scenario import Scenario
+from golfer.sim import SimulationError, SimulationSummary, runner, simulate
+
+from .conftest import needs_sumo
+
+
+def _check_schema(s: Scenario, steps: int) -> None:
+    assert s.num_steps == steps and s.tracks.num_steps == steps
+    assert s.current_time_index == CURRENT_TIME_INDEX
+    np.testing.assert_allclose(s.timestamps_seconds, np.arange(steps) * 0.1)
+    t = s.tracks
+    assert t.valid[s.sdc_track_index].all()
+    assert t.object_types[s.sdc_track_index] == ObjectType.VEHICLE
+    assert 1 <= len(s.tracks_to_predict) <= 8
+    assert len(set(s.tracks_to_predict.tolist())) == len(s.tracks_to_predict)
+    assert t.valid[s.tracks_to_predict, CURRENT_TIME_INDEX].all()
+    if steps == NUM_STEPS:
+        assert t.valid[s.tracks_to_predict, CURRENT_TIME_INDEX + 1 :].sum(axis=1).min() >= 40
+    assert set(s.objects_of_interest.tolist()) <= set(t.ids.tolist())
+    assert np.all(np.abs(t.heading[t.valid]) <= np.pi + 1e-6)
+    m = s.map
+    lane_ids = set(m.ids[m.kinds == MapFeatureKind.LANE].tolist())
+    assert set(m.entry_lane_ids.tolist()) <= lane_ids
+    assert set(m.exit_lane_ids.tolist()) <= lane_ids
+    assert set(m.stop_sign_lane_ids.tolist()) <= lane_ids
+    assert set(s.signals.lane_ids[s.signals.valid].tolist()) <= lane_ids
+    assert set(m.left_neighbors[:, 0].tolist()) | set(m.right_neighbors[:, 0].tolist()) <= lane_ids
+    bounds = np.concatenate([m.left_boundaries, m.right_boundaries, m.neighbor_boundaries])
+    assert set(bounds[:, 2].tolist()) <= set(m.ids.tolist())
+    assert s.signals.num_steps == steps
+
+
+@needs_sumo
+def test_every_scenario_reads_back_and_passes_schema(
+    simulated: tuple[SimulationSummary, list[Scenario]],
+) -> None:
+    summary, scenarios = simulated
+    assert summary.num_scenarios == len(scenarios) == 24
+    assert [p.name for p in summary.paths] == [
+        "training.tfrecord-00000-of-00002",
+        "training.tfrecord-00001-of-00002",
+    ]
+    assert len({s.scenario_id for s in scenarios}) == 24
+    for s in scenarios:
+        _check_schema(s, NUM_STEPS)
+
+
+@needs_sumo
+def test_small_run_has_all_agent_types_and_junction_types(
+    simulated: tuple[SimulationSummary, list[Scenario]],
+) -> None:
+    summary, scenarios = simulated
+    target_types = {int(s.tracks.object_types[i]) for s in scenarios for i in s.tracks_to_predict}
+    assert target_types == {ObjectType.VEHICLE, ObjectType.PEDESTRIAN, ObjectType.CYCLIST}
+    assert len(summary.junction_types) >= 3
+    assert 0 < summary.targets_turning < summary.targets
+    assert 0 < summary.targets_changing_lane < summary.targets
+    kinds = {int(k) for s in scenarios for k in np.unique(s.map.kinds)}
+    assert {
+        int(k)
+        for k in MapFeatureKind
+        if k.name in ("LANE", "ROAD_LINE", "ROAD_EDGE", "STOP_SIGN", "CROSSWALK")
+    } <= kinds
+    assert any(s.signals.valid.any() for s in scenarios)
+    assert "targets:" in summary.format()
+
+
+@needs_sumo
+def test_same_seed_same_bytes_for_any_worker_count(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(runner, "WINDOWS_PER_NETWORK", 3)
+    one = simulate(tmp_path / "a", 5, seed=4, workers=1, progress=False)
+    two = simulate(tmp_path / "b", 5, seed=4, workers=2, progress=False)
+    assert len(one.paths) == len(two.paths) == 2
+    for a, b in zip(one.paths, two.paths):
+        assert a.read_bytes() == b.read_bytes()
+    from golfer.io import read_scenarios
+
+    other = simulate(tmp_path / "c", 1, seed=5, workers=1, progress=False)
+    first = next(iter(read_scenarios(str(one.paths[0]))))
+    different = next(iter(read_scenarios(str(other.paths[0]))))
+    assert first.tracks.xy().shape != different.tracks.xy().shape or not np.array_equal(
+        first.tracks.xy(), different.tracks.xy()
+    )
+
+
+@needs_sumo
+def test_testing_split_keeps_the_history_only(tmp_path: Path) -> None:
+    from golfer.io import read_scenarios
+
+    summary = simulate(tmp_path, 4, split="testing", seed=2, progress=False)
+    scenarios = list(read_scenarios([str(p) for p in summary.paths]))
+    assert len(scenarios) == 4
+    for s in scenarios:
+        _check_schema(s, 11)
+
+
+@needs_sumo
+def test_unusable_windows_draw_another_network(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import golfer.sim.windows as windows
+
+    real = windows.cut_window
+    calls = {"n": 0}
+
+    def first_network_fails(*args: object, **kwargs: object) -> object:
+        calls["n"] += 1
+        return None if calls["n"] <= 6 else real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(windows, "cut_window", first_network_fails)
+    summary = simulate(tmp_path, 3, seed=0, progress=False)
+    assert summary.retries == 1 and summary.num_scenarios == 3
+
+    monkeypatch.setattr(windows, "cut_window", lambda *a, **k: None)
+    monkeypatch.setattr(runner, "MAX_ATTEMPTS", 2)
+    with pytest.raises(SimulationError, match="no usable simulation"):
+        simulate(tmp_path / "never", 3, seed=0, progress=False)
+    assert not list((tmp_path / "never").iterdir())
+
+
+@pytest.mark.parametrize("count", [0, -3])
+def test_bad_count_is_a_data_error(tmp_path: Path, count: int) -> None:
+    with pytest.raises(DataError, match="positive integer"):
+        simulate(tmp_path, count)
+
+
+def test_bad_split_and_workers(tmp_path: Path) -> None:
+    with pytest.raises(DataError, match="split"):
+        simulate(tmp_path, 1, split="train")
+    with pytest.raises(DataError, match="workers"):
+        simulate(tmp_path, 1, workers=0)
+
+
+def test_unwritable_out_dir(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(DataError, match="cannot create output directory"):
+        simulate(blocker / "out", 1)
+
+
+def test_missing_sumo_is_one_clear_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from golfer.sim import _sumo
+
+    monkeypatch.setitem(sys.modules, "sumo", None)
+    monkeypatch.setitem(sys.modules, "libsumo", None)
+    monkeypatch.delenv("SUMO_HOME", raising=False)
+    _sumo.sumo_home.cache_clear()
+    _sumo.binary.cache_clear()
+    try:
+        with pytest.raises(MissingDependencyError, match=r"pip install 'golfer\[sim\]'"):
+            simulate(tmp_path, 1)
+        assert main(["simulate", "--out", str(tmp_path), "--scenarios", "1"]) == 2
+    finally:
+        _sumo.sumo_home.cache_clear()
+        _sumo.binary.cache_clear()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'golfer[sim]'" in err[0]
+
+
+def test_cli_rejects_non_positive_count(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", "--out", "/tmp/unused", "--scenarios", "0"])
+    assert exc.value.code == 2
+    assert "positive integer" in capsys.readouterr().err
+
+
+@needs_sumo
+def test_cli_writes_and_summarises(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--out", str(tmp_path), "--scenarios", "2", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "scenarios: 2" in out and "training.tfrecord-00000-of-00001" in out
+    assert (tmp_path / "training.tfrecord-00000-of-00001").stat().st_size > 0

@@ -1,0 +1,141 @@
+from __future__ import annotations
+
+import numpy as np
+
+from golfer.constants import NUM_STEPS, Difficulty, MapFeatureKind, ObjectType
+from golfer.scenario import MapFeatures
+from golfer.sim.engine import Recording
+from golfer.sim.network import RoadMap
+from golfer.sim.traffic import KIND_INDEX
+from golfer.sim.windows import crop_map, cut_window
+
+
+def _lanes_map(centres_x: list[float]) -> MapFeatures:
+    """Short eastward lanes starting at each x; lane i exits into lane i + 1."""
+    base = MapFeatures.empty()
+    n = len(centres_x)
+    pts = np.array([[x, 0.0, 0.0] for c in centres_x for x in (c, c + 1.0)])
+    exits = [[i + 1] if i + 1 < n else [] for i in range(n)]
+    entries = [[i - 1] if i > 0 else [] for i in range(n)]
+
+    def csr(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
+        off = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+        return off, np.array([v for r in rows for v in r], dtype=np.int64)
+
+    kw = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    kw.update(
+        ids=np.arange(n, dtype=np.int64),
+        kinds=np.full(n, MapFeatureKind.LANE, np.int8),
+        types=np.full(n, 2, np.int8),
+        point_offsets=np.arange(0, 2 * n + 1, 2, dtype=np.int64),
+        points_xyz=pts,
+        speed_limit_mph=np.full(n, 25.0, np.float32),
+        interpolating=np.zeros(n, np.bool_),
+        stop_sign_offsets=np.zeros(n + 1, np.int64),
+        left_boundary_offsets=np.zeros(n + 1, np.int64),
+        right_boundary_offsets=np.zeros(n + 1, np.int64),
+        left_neighbor_offsets=np.zeros(n + 1, np.int64),
+        right_neighbor_offsets=np.zeros(n + 1, np.int64),
+    )
+    kw["entry_offsets"], kw["entry_lane_ids"] = csr(entries)
+    kw["exit_offsets"], kw["exit_lane_ids"] = csr(exits)
+    return MapFeatures(**kw)
+
+
+def test_crop_map_keeps_near_features_and_only_their_ids() -> None:
+    m = _lanes_map([0.0, 10.0, 100.0])
+    cropped, kept = crop_map(m, np.array([[5.0, 0.0]]), 6.0)
+    np.testing.assert_array_equal(kept, [True, True, False])
+    np.testing.assert_array_equal(cropped.ids, [0, 1])
+    # Lane 1 exited into the dropped lane 2: that id is gone from its list.
+    np.testing.assert_array_equal(cropped.exit_offsets, [0, 1, 1])
+    np.testing.assert_array_equal(cropped.exit_lane_ids, [1])
+    np.testing.assert_array_equal(cropped.entry_lane_ids, [0])
+    assert cropped.points_xyz.shape == (4, 3)
+
+
+def _recording(steps: int) -> Recording:
+    """A car driving east at 10 m/s (the only SDC candidate) and a car turning left."""
+    t = np.arange(steps) * 0.1
+    # Object 0: straight east. Object 1: east then north along a quarter circle of radius 10 m.
+    theta = np.clip((t - 2.0) / 4.0, 0.0, 1.0) * (np.pi / 2)
+    x1 = 20.0 + 10.0 * np.sin(theta)
+    y1 = 10.0 - 10.0 * np.cos(theta)
+    rows = 2 * steps
+    obj = np.tile([0, 1], steps)
+    return Recording(
+        step_offsets=np.arange(0, rows + 1, 2, dtype=np.int64),
+        obj=obj.astype(np.int64),
+        x=np.stack([10.0 * t, x1], 1).ravel(),
+        y=np.stack([np.zeros(steps), y1], 1).ravel(),
+        heading=np.stack([np.zeros(steps), theta], 1).ravel().astype(np.float32),
+        speed=np.full(rows, 10.0, np.float32),
+        lane=np.full(rows, -1, np.int64),
+        edge=np.full(rows, -1, np.int64),
+        kind=np.array([KIND_INDEX["car"], KIND_INDEX["bike"]], dtype=np.int64),
+        signals=np.zeros((steps, 0), np.int8),
+    )
+
+
+def _empty_road() -> RoadMap:
+    return RoadMap(
+        map=MapFeatures.empty(),
+        lane_ids={},
+        lane_edge={},
+        tls_ids=(),
+        link_tls=np.zeros(0, np.int64),
+        link_index=np.zeros(0, np.int64),
+        link_lane_id=np.zeros(0, np.int64),
+        link_stop_xyz=np.zeros((0, 3)),
+        junction_types=(),
+        vehicle_edges=(),
+        bike_edges=(),
+        walk_edges=(),
+    )
+
+
+def test_cut_window_picks_sdc_and_turning_target() -> None:
+    rec = _recording(NUM_STEPS)
+    cut = cut_window(
+        rec, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=False
+    )
+    assert cut is not None
+    scenario, stats = cut
+    assert scenario.num_steps == NUM_STEPS and scenario.current_time_index == 10
+    assert scenario.sdc_track_id == 0
+    assert scenario.tracks.ids[scenario.tracks_to_predict].tolist() == [1]
+    assert scenario.tracks_to_predict_difficulty.tolist() == [Difficulty.LEVEL_2]
+    assert scenario.tracks.object_types.tolist() == [ObjectType.VEHICLE, ObjectType.CYCLIST]
+    assert stats.targets_turning == 1 and stats.targets == 1
+    # Velocity follows the heading: north-bound at the end of the turn.
+    i = scenario.track_index(1)
+    np.testing.assert_allclose(scenario.tracks.velocity_y[i, -1], 10.0, atol=1e-4)
+    np.testing.assert_allclose(scenario.tracks.velocity_x[i, -1], 0.0, atol=1e-4)
+
+
+def test_cut_window_testing_split_keeps_history_only() -> None:
+    rec = _recording(NUM_STEPS)
+    cut = cut_window(
+        rec, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=True
+    )
+    assert cut is not None
+    scenario, _ = cut
+    assert scenario.num_steps == 11 and scenario.tracks.valid.shape == (2, 11)
+    assert len(scenario.tracks_to_predict) == 1
+
+
+def test_cut_window_without_sdc_or_past_the_end_is_unusable() -> None:
+    rec = _recording(NUM_STEPS)
+    assert (
+        cut_window(
+            rec, _empty_road(), 1, np.random.default_rng(0), scenario_id="s", history_only=False
+        )
+        is None
+    )
+    short = _recording(NUM_STEPS - 1)
+    assert (
+        cut_window(
+            short, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=False
+        )
+        is None
+    )
