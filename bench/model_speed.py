@@ -3,12 +3,17 @@
 For scenes of 64 agents and 256 / 512 / 1024 polylines, measures forward+backward samples/s and the
 peak memory of one training step of GolferModel with the preset (Mix = max-pool) and with its
 ``*_attention`` twin (Mix = attention, same width and depth), and the inference latency of one
-scenario of 8 targets. Every measurement runs in a fresh process, so that peak memory is that
-measurement's own: ``torch.cuda.max_memory_allocated`` on GPU, the growth of the peak resident set
-size (``resource.getrusage``) on CPU.
+scenario of 8 targets. The floating-point operations of a training step
+(``torch.utils.flop_counter``) come with the timings as a load-independent figure.
 
-    python bench/model_speed.py --quick          # < 1 min on 2 CPU cores
-    python bench/model_speed.py --device cuda    # base preset, bigger batches
+The two models are timed in alternation (step of one, step of the other, ...) and each keeps its
+best step, so that load from other processes on a shared machine hits both alike. Peak memory of a
+training step is ``torch.cuda.max_memory_allocated`` above the step's starting point on GPU; on CPU
+(whose allocator keeps no peak statistic) it is the bytes of the tensors autograd saves for the
+backward pass (each storage once), the part that grows with the scene.
+
+    python bench/model_speed.py --quick          # small preset, about a minute on 2 CPU cores
+    python bench/model_speed.py                  # base preset; device auto (CUDA if available)
 
 The last line of the output is one JSON object with ``speedup_vs_attention_P{256,512,1024}``
 (MnM-pool samples/s over attention samples/s), ``latency_ms_8_targets`` and the memory figures.
@@ -19,215 +24,185 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import resource
-import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
-from multiprocessing import get_context
+from collections.abc import Callable
 from typing import Any
+
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from golfer.data.batch import Batch
+from golfer.model import GolferModel, count_parameters, golfer_loss, model_preset
+from golfer.model.synthetic import random_batch
 
 POLYLINES = (256, 512, 1024)
 NUM_AGENTS = 64
 LATENCY_TARGETS = 8
+LATENCY_POLYLINES = 512
 
 
-@dataclass(frozen=True)
-class Job:
-    preset: str
-    mode: str  # "train" (forward + backward) or "infer"
-    batch_size: int
-    num_agents: int
-    num_polylines: int
-    num_points: int
-    warmup: int
-    repeats: int
-    device: str
-    threads: int
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
 
 
-def _sync(device: str) -> None:
-    import torch
+class Runner:
+    """One model and one batch; ``step()`` runs a training step (or an inference pass)."""
 
-    if device.startswith("cuda"):
-        torch.cuda.synchronize()
+    def __init__(self, preset: str, batch: Batch, device: torch.device, *, train: bool) -> None:
+        torch.manual_seed(0)
+        self.model = GolferModel(model_preset(preset, goal_enabled=False)).to(device)
+        self.model.train(train)
+        self.batch = batch
+        self.device = device
+        self.train = train
+        self.optimiser = torch.optim.SGD(self.model.parameters(), lr=1e-6)
+        self.saved: dict[int, int] = {}
+        self.best_s = float("inf")
+        self.peak_bytes = 0
 
+    def _pack(self, t: torch.Tensor) -> torch.Tensor:
+        storage = t.untyped_storage()
+        self.saved[storage.data_ptr()] = storage.nbytes()
+        return t
 
-def _rss_bytes() -> int:
-    # ru_maxrss is in KiB on Linux and in bytes on macOS.
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return int(peak if sys.platform == "darwin" else peak * 1024)
-
-
-def measure(job: Job) -> dict[str, Any]:
-    """Run one measurement (in a child process) and return its figures."""
-    import torch
-
-    from golfer.model import GolferModel, count_parameters, golfer_loss, model_preset
-    from golfer.model.synthetic import random_batch
-
-    if job.threads > 0:
-        torch.set_num_threads(job.threads)
-    torch.manual_seed(0)
-    device = torch.device(job.device)
-    config = model_preset(job.preset, goal_enabled=False)
-    model = GolferModel(config).to(device)
-    batch = random_batch(
-        job.batch_size,
-        job.num_agents,
-        job.num_polylines,
-        job.num_points,
-        generator=torch.Generator().manual_seed(1),
-        device=device,
-        full=True,
-    )
-    optimiser = torch.optim.SGD(model.parameters(), lr=1e-6)
-
-    def step() -> None:
-        if job.mode == "train":
-            optimiser.zero_grad(set_to_none=True)
-            golfer_loss(model(batch), batch).total.backward()
-            optimiser.step()
-        else:
+    def _run(self) -> None:
+        if not self.train:
             with torch.inference_mode():
-                model(batch)
+                self.model(self.batch)
+            return
+        self.optimiser.zero_grad(set_to_none=True)
+        with torch.autograd.graph.saved_tensors_hooks(self._pack, lambda t: t):
+            loss = golfer_loss(self.model(self.batch), self.batch).total
+        loss.backward()
+        self.optimiser.step()
 
-    model.train(job.mode == "train")
-    for _ in range(job.warmup):
-        step()
-    _sync(job.device)
-    if device.type == "cuda":
-        torch.cuda.reset_peak_memory_stats(device)
-        base_bytes = torch.cuda.memory_allocated(device)
-    else:
-        base_bytes = _rss_bytes()
-    times = []
-    for _ in range(job.repeats):
+    def flops(self) -> int:
+        """Floating-point operations of one step (matmuls and attention; load-independent)."""
+        with FlopCounterMode(display=False) as counter:
+            self._run()
+        return int(counter.get_total_flops())
+
+    def step(self, *, timed: bool = True) -> None:
+        self.saved.clear()
+        _sync(self.device)
+        if self.device.type == "cuda":
+            torch.cuda.reset_peak_memory_stats(self.device)
+            base = torch.cuda.memory_allocated(self.device)
         start = time.perf_counter()
-        step()
-        _sync(job.device)
-        times.append(time.perf_counter() - start)
-    if device.type == "cuda":
-        peak = torch.cuda.max_memory_allocated(device) - base_bytes
-    else:
-        # Without warm-up the first step's growth is what counts; with it, the allocator has
-        # already grown and the figure is a lower bound, so the CPU path keeps the larger one.
-        peak = _rss_bytes() - base_bytes
-    seconds = statistics.median(times)
-    return {
-        "seconds": seconds,
-        "samples_per_s": job.batch_size / seconds,
-        "peak_mem_mb": peak / 2**20,
-        "params": count_parameters(model),
-    }
+        self._run()
+        _sync(self.device)
+        elapsed = time.perf_counter() - start
+        if not timed:
+            return
+        self.best_s = min(self.best_s, elapsed)
+        if self.device.type == "cuda":
+            peak = torch.cuda.max_memory_allocated(self.device) - base
+        else:
+            peak = sum(self.saved.values())
+        self.peak_bytes = max(self.peak_bytes, peak)
 
 
-def _run(job: Job) -> dict[str, Any]:
-    # A fresh process per measurement: peak memory and allocator caches are its own.
-    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn")) as pool:
-        return pool.submit(measure, job).result()
+def _alternate(runners: list[Runner], warmup: int, repeats: int) -> None:
+    for _ in range(warmup):
+        for runner in runners:
+            runner.step(timed=False)
+    for _ in range(repeats):
+        for runner in runners:
+            runner.step()
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
+    parser.add_argument("--quick", action="store_true", help="small preset, small batches")
+    parser.add_argument("--device", default="auto", help="auto (CUDA if available), cpu, cuda[:i]")
     parser.add_argument(
-        "--quick", action="store_true", help="small preset and batches (< 1 min on CPU)"
-    )
-    parser.add_argument(
-        "--device", default="auto", help="auto (cuda if available), cpu or cuda[:i]"
-    )
-    parser.add_argument(
-        "--preset", default=None, help="MnM preset (default: small with --quick, else base)"
+        "--preset", default=None, help="MnM preset (default: small if --quick, else base)"
     )
     parser.add_argument("--batch-size", type=int, default=None, help="training samples per step")
     parser.add_argument("--points", type=int, default=None, help="points per polyline (V)")
-    parser.add_argument("--repeats", type=int, default=None, help="timed steps per measurement")
+    parser.add_argument("--repeats", type=int, default=None, help="timed steps per model")
     parser.add_argument(
-        "--threads", type=int, default=0, help="torch CPU threads (0: torch default)"
+        "--threads",
+        type=int,
+        default=None,
+        help="torch CPU threads (default: 1 on CPU, where other processes' load makes more threads "
+        "wait on each other; torch's default on GPU)",
     )
     args = parser.parse_args(argv)
 
-    import torch
-
-    device = args.device
-    if device == "auto":
-        device = "cuda" if torch.cuda.is_available() else "cpu"
-    on_gpu = device.startswith("cuda")
+    device = torch.device(
+        ("cuda" if torch.cuda.is_available() else "cpu") if args.device == "auto" else args.device
+    )
+    on_gpu = device.type == "cuda"
+    threads = args.threads if args.threads is not None else (0 if on_gpu else 1)
+    if threads > 0:
+        torch.set_num_threads(threads)
     preset = args.preset or ("small" if args.quick else "base")
-    attention_preset = f"{preset}_attention"
+    baseline = f"{preset}_attention"
     batch_size = args.batch_size or (2 if args.quick else (32 if on_gpu else 4))
     points = args.points or (10 if args.quick else 20)
     repeats = args.repeats or (2 if args.quick else (20 if on_gpu else 3))
-    warmup = 1 if args.quick else (5 if on_gpu else 1)
+    warmup = 1 if args.quick or not on_gpu else 3
 
     result: dict[str, Any] = {
         "bench": "model_speed",
         "device": torch.cuda.get_device_name(device)
         if on_gpu
-        else f"cpu ({platform.processor() or platform.machine()})",
+        else f"cpu x{torch.get_num_threads()} threads ({platform.machine()})",
         "torch": torch.__version__,
         "preset": preset,
-        "baseline": attention_preset,
+        "baseline": baseline,
         "batch_size": batch_size,
         "agents": NUM_AGENTS,
         "points_per_polyline": points,
         "repeats": repeats,
         "quick": args.quick,
+        "memory_kind": "cuda_max_allocated" if on_gpu else "cpu_saved_activations",
     }
-    for num_polylines in POLYLINES:
-        figures = {}
-        for name, which in (("mnm", preset), ("attention", attention_preset)):
-            job = Job(
-                which,
-                "train",
-                batch_size,
-                NUM_AGENTS,
-                num_polylines,
-                points,
-                warmup,
-                repeats,
-                device,
-                args.threads,
+
+    def make_batch(b: int, p: int) -> Batch:
+        gen = torch.Generator().manual_seed(p)
+        return random_batch(b, NUM_AGENTS, p, points, generator=gen, device=device, full=True)
+
+    log: Callable[[str], None] = lambda text: print(text, file=sys.stderr)  # noqa: E731
+    for p in POLYLINES:
+        batch = make_batch(batch_size, p)
+        mnm, attention = (Runner(name, batch, device, train=True) for name in (preset, baseline))
+        _alternate([mnm, attention], warmup, repeats)
+        for name, runner in (("mnm", mnm), ("attention", attention)):
+            result[f"samples_per_s_{name}_P{p}"] = batch_size / runner.best_s
+            result[f"peak_mem_mb_{name}_P{p}"] = runner.peak_bytes / 2**20
+            log(
+                f"P={p:5d} {name:9s} {batch_size / runner.best_s:9.2f} samples/s "
+                f"peak {runner.peak_bytes / 2**20:9.1f} MiB"
             )
-            figures[name] = _run(job)
-            print(
-                f"P={num_polylines:5d} {name:9s} {figures[name]['samples_per_s']:9.2f} samples/s "
-                f"peak {figures[name]['peak_mem_mb']:9.1f} MiB",
-                file=sys.stderr,
-            )
-        mnm, attention = figures["mnm"], figures["attention"]
-        result[f"samples_per_s_mnm_P{num_polylines}"] = mnm["samples_per_s"]
-        result[f"samples_per_s_attention_P{num_polylines}"] = attention["samples_per_s"]
-        result[f"speedup_vs_attention_P{num_polylines}"] = (
-            mnm["samples_per_s"] / attention["samples_per_s"]
+        result[f"speedup_vs_attention_P{p}"] = attention.best_s / mnm.best_s
+        flops = {name: r.flops() for name, r in (("mnm", mnm), ("attention", attention))}
+        result[f"gflop_per_step_mnm_P{p}"] = flops["mnm"] / 1e9
+        result[f"gflop_per_step_attention_P{p}"] = flops["attention"] / 1e9
+        result[f"flop_ratio_attention_over_mnm_P{p}"] = flops["attention"] / max(flops["mnm"], 1)
+        result[f"memory_ratio_attention_over_mnm_P{p}"] = attention.peak_bytes / max(
+            mnm.peak_bytes, 1
         )
-        result[f"peak_mem_mb_mnm_P{num_polylines}"] = mnm["peak_mem_mb"]
-        result[f"peak_mem_mb_attention_P{num_polylines}"] = attention["peak_mem_mb"]
-        if mnm["peak_mem_mb"] > 0:
-            result[f"memory_ratio_attention_over_mnm_P{num_polylines}"] = (
-                attention["peak_mem_mb"] / mnm["peak_mem_mb"]
-            )
-        result["params_mnm"] = mnm["params"]
-        result["params_attention"] = attention["params"]
-    latency_polylines = 512
-    for name, which in (("", preset), ("_attention", attention_preset)):
-        job = Job(
-            which,
-            "infer",
-            LATENCY_TARGETS,
-            NUM_AGENTS,
-            latency_polylines,
-            points,
-            warmup + 1,
-            max(repeats, 5),
-            device,
-            args.threads,
-        )
-        result[f"latency_ms_8_targets{name}"] = 1000.0 * _run(job)["seconds"]
-    result["latency_polylines"] = latency_polylines
+        result["params_mnm"] = count_parameters(mnm.model)
+        result["params_attention"] = count_parameters(attention.model)
+        del mnm, attention, batch
+        if on_gpu:
+            torch.cuda.empty_cache()
+
+    batch = make_batch(LATENCY_TARGETS, LATENCY_POLYLINES)
+    mnm, attention = (Runner(name, batch, device, train=False) for name in (preset, baseline))
+    _alternate([mnm, attention], warmup + 1, max(repeats, 5))
+    result["latency_ms_8_targets"] = 1000.0 * mnm.best_s
+    result["latency_ms_8_targets_attention"] = 1000.0 * attention.best_s
+    result["latency_polylines"] = LATENCY_POLYLINES
+    log(
+        f"latency 8 targets, P={LATENCY_POLYLINES}: mnm {1000 * mnm.best_s:.1f} ms, attention {1000 * attention.best_s:.1f} ms"
+    )
     print(json.dumps(result))
     return 0
 

@@ -45,7 +45,9 @@ def _steady(run: Path, warmup: int) -> dict[str, float]:
     return {"steps_timed": steps, "seconds": dt, "wait_s": wait, "final_loss": last["loss"]}
 
 
-def bench_loop(cache: Path, device: str, steps: int, warmup: int, workers: int | None) -> dict[str, Any]:
+def bench_loop(
+    cache: Path, device: str, steps: int, warmup: int, workers: int | None
+) -> dict[str, Any]:
     from golfer.train import load_experiment_config, train
 
     overrides = [
@@ -73,8 +75,14 @@ def bench_loop(cache: Path, device: str, steps: int, warmup: int, workers: int |
     }
 
 
-def bench_recipe_model(cache: Path, device: str, steps: int) -> dict[str, Any]:
-    """Step time, FLOPs and saved activation bytes of the womd_8gpu model at its per-GPU batch."""
+def bench_recipe_model(
+    cache: Path, device: str, steps: int, batch_size: int | None
+) -> dict[str, Any]:
+    """Step time, FLOPs and saved activation bytes per sample of the womd_8gpu model.
+
+    Scenes are padded to the recipe's full sizes (64 agents, 256 polylines), the worst case.
+    On a CPU the batch is smaller than the recipe's per-GPU batch (both scale linearly per sample).
+    """
     from torch.utils.flop_counter import FlopCounterMode
 
     from golfer.data import CacheDataset, collate
@@ -85,8 +93,9 @@ def bench_recipe_model(cache: Path, device: str, steps: int) -> dict[str, Any]:
 
     config = experiment_preset("womd_8gpu")
     per_gpu = config.train.batch_size // 8
+    timed_batch = batch_size or per_gpu
     dataset = CacheDataset(cache)  # demo-size features; the recipe's own sizes are padded below
-    samples = [dataset[i % len(dataset)] for i in range(per_gpu)]
+    samples = [dataset[i % len(dataset)] for i in range(timed_batch)]
     f = config.features
     batch = collate(samples, num_agents=f.max_agents, num_polylines=f.max_polylines).to(device)
     torch.manual_seed(0)
@@ -125,20 +134,23 @@ def bench_recipe_model(cache: Path, device: str, steps: int) -> dict[str, Any]:
     params = count_parameters(model)
     return {
         "model": "base",
-        "per_gpu_batch": per_gpu,
+        "recipe_per_gpu_batch": per_gpu,
+        "timed_batch": timed_batch,
         "padded_agents": f.max_agents,
         "padded_polylines": f.max_polylines,
         "points_per_polyline": batch.road_tokens.shape[2],
         "step_s_this_machine": dt,
-        "samples_per_s_this_machine": per_gpu / dt,
-        "train_flops_per_sample": flops / per_gpu,
-        "saved_activation_bytes_per_sample_fp32": saved[0] / per_gpu,
+        "samples_per_s_this_machine": timed_batch / dt,
+        "train_flops_per_sample": flops / timed_batch,
+        "saved_activation_bytes_per_sample_fp32": saved[0] / timed_batch,
         "parameters": params,
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="fewer steps (under a minute)")
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     parser.add_argument("--steps", type=int, default=None, help="timed steps per loop run")
@@ -152,10 +164,13 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="golfer-bench-cache-"))
     try:
         cache = work / "cache"
-        preprocess(FILES, cache, experiment_preset("demo").features, all_agents=True, progress=False)
+        preprocess(
+            FILES, cache, experiment_preset("demo").features, all_agents=True, progress=False
+        )
         default = bench_loop(cache, args.device, steps, warmup, None)
         baseline = bench_loop(cache, args.device, steps, warmup, 0)
-        recipe = bench_recipe_model(cache, args.device, 2 if args.quick else 5)
+        small_batch = None if args.device == "cuda" else (4 if args.quick else 16)
+        recipe = bench_recipe_model(cache, args.device, 2 if args.quick else 4, small_batch)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     result = {
@@ -168,7 +183,8 @@ def main() -> None:
         "data_wait_fraction": default["data_wait_fraction"],
         "default_workers": default,
         "baseline_num_workers_0": baseline,
-        "speedup_vs_num_workers_0": default["train_samples_per_s"] / baseline["train_samples_per_s"],
+        "speedup_vs_num_workers_0": default["train_samples_per_s"]
+        / baseline["train_samples_per_s"],
         "womd_8gpu_model": recipe,
     }
     print(json.dumps(result))

@@ -25,6 +25,8 @@ def test_json_matches_expected(
     assert capsys.readouterr().out.splitlines() == expected[:1]
     assert main(["inspect", str(scenario_input_path), "--json"]) == 0
     assert capsys.readouterr().out.splitlines() == expected[1:]
+    assert main(["inspect", str(one_scenario_path), str(scenario_input_path), "--json"]) == 0
+    assert capsys.readouterr().out.splitlines() == expected
     assert main(["inspect", str(womd_dir / "*_scenario*.tfrecord"), "--json"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert [json.loads(line) for line in out] == [json.loads(line) for line in expected]

@@ -148,6 +148,13 @@ def test_bad_messages_are_data_errors() -> None:
         parse_scenario(view.SerializeToString())
 
 
+def test_values_outside_the_schema_are_data_errors() -> None:
+    sc = scenario_from_proto(full_proto())
+    sc.tracks.object_types[0] = 9
+    with pytest.raises(DataError, match="scenario hand-made: cannot encode"):
+        scenario_to_bytes(sc)
+
+
 def test_empty_scenario_round_trip() -> None:
     msg = scenario_pb2.Scenario(scenario_id="empty")
     sc = parse_scenario(msg.SerializeToString())

@@ -93,12 +93,13 @@ def _reference_pool_block(
     outs = []
     for h in range(heads):
         vh, ch = v[..., h * e : (h + 1) * e], context[:, None, h * e : (h + 1) * e]
+        qh = ch @ m.query_weight[h] + m.query_bias[h]
         if m.kind == "concat":
-            assert m.weight_context is not None
-            w = torch.cat([m.weight_value[h], m.weight_context[h]], dim=0)
-            outs.append(torch.cat([vh, ch.expand_as(vh)], dim=-1) @ w + m.bias[h])
+            # a linear map of [V, Q] whose V block is the identity (W_v already maps V)
+            w = torch.cat([torch.eye(e), torch.eye(e)], dim=0)
+            outs.append(torch.cat([vh, qh.expand_as(vh)], dim=-1) @ w)
         else:
-            outs.append((vh * ch) @ m.weight_value[h] + m.bias[h])
+            outs.append(vh * qh)
     s = m.out(torch.cat(outs, dim=-1)) + x
     out = block.mlp.fc2(torch.relu(block.mlp.fc1(ln2(s)))) + s
     return torch.where(mask.unsqueeze(-1), out, 0.0)

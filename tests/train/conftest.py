@@ -39,7 +39,10 @@ def tiny_experiment(*overrides: str, **train: object) -> ExperimentConfig:
 
 @pytest.fixture(scope="session")
 def womd_files(womd_dir: Path) -> list[Path]:
-    return [womd_dir / "motion_data_one_scenario.tfrecord", womd_dir / "womd_scenario_input.tfrecord"]
+    return [
+        womd_dir / "motion_data_one_scenario.tfrecord",
+        womd_dir / "womd_scenario_input.tfrecord",
+    ]
 
 
 @pytest.fixture(scope="session")

@@ -1,3 +1,4 @@
+# ruff: noqa: NPY002  (the legacy global numpy generator is what checkpoints must restore)
 from __future__ import annotations
 
 import random

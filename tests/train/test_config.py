@@ -60,9 +60,9 @@ def test_errors_name_the_key_and_file(tmp_path: Path, text: str, key: str) -> No
 
 
 def test_override_errors_name_the_key() -> None:
-    with pytest.raises(ConfigError, match="train.nope"):
+    with pytest.raises(ConfigError, match=r"train\.nope"):
         load_experiment_config("demo", ["train.nope=1"])
-    with pytest.raises(ConfigError, match="train.lr"):
+    with pytest.raises(ConfigError, match=r"train\.lr"):
         load_experiment_config("demo", ["train.lr=fast"])
 
 

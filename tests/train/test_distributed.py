@@ -44,7 +44,9 @@ def _run(nproc: int, config: Path, out: Path) -> dict[str, object]:
 
 
 @pytest.mark.slow
-def test_two_ranks_give_the_metrics_of_one(tmp_path: Path, train_cache: Path, val_glob: str) -> None:
+def test_two_ranks_give_the_metrics_of_one(
+    tmp_path: Path, train_cache: Path, val_glob: str
+) -> None:
     # lr 0 keeps the weights at their (seeded) initialisation, so both runs validate the same
     # model: sharding validation over ranks and gathering must not change the metrics; the
     # training loss (mean over the global batch, goal masking off) must not change either.

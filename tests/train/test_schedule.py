@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -16,7 +17,7 @@ def test_warmup_then_cosine_to_min() -> None:
     assert factors[4] == pytest.approx(1.0)
     # halfway through the decay the cosine is at the midpoint of 1 and the floor
     assert factors[9] == pytest.approx(0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * 0.5)))
-    assert all(a >= b for a, b in zip(factors[4:], factors[5:]))
+    assert all(a >= b for a, b in itertools.pairwise(factors[4:]))
     assert lr_factor(14, config, 14) == pytest.approx(0.1)
 
 

@@ -57,8 +57,12 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     assert summary["step"] == 7 and summary["stop_reason"] == "finished"
 
 
-def test_an_existing_run_is_never_overwritten(tmp_path: Path, train_cache: Path, capsys: Any) -> None:
-    path = write_config(tmp_path / "t.yaml", tiny_experiment(f"train.train_cache={train_cache}", max_steps=1))
+def test_an_existing_run_is_never_overwritten(
+    tmp_path: Path, train_cache: Path, capsys: Any
+) -> None:
+    path = write_config(
+        tmp_path / "t.yaml", tiny_experiment(f"train.train_cache={train_cache}", max_steps=1)
+    )
     assert _cli("--config", path, "--out", tmp_path / "r") == 0
     assert _cli("--config", path, "--out", tmp_path / "r") == 2
     assert "--resume" in capsys.readouterr().err
@@ -66,12 +70,26 @@ def test_an_existing_run_is_never_overwritten(tmp_path: Path, train_cache: Path,
 
 def test_sigint_writes_a_checkpoint_then_exits(tmp_path: Path, train_cache: Path) -> None:
     config = tiny_experiment(
-        f"train.train_cache={train_cache}", max_steps=100_000, checkpoint_every=100_000, num_workers=1
+        f"train.train_cache={train_cache}",
+        max_steps=100_000,
+        checkpoint_every=100_000,
+        num_workers=1,
     )
     path = write_config(tmp_path / "t.yaml", config)
     run = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
-    cmd = [sys.executable, "-m", "golfer", "train", "--config", path, "--out", run, "--device", "cpu"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "golfer",
+        "train",
+        "--config",
+        path,
+        "--out",
+        run,
+        "--device",
+        "cpu",
+    ]
     proc = subprocess.Popen(list(map(str, cmd)), env=env, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -117,8 +135,22 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
 
     base = tiny_experiment(f"train.train_cache={train_cache}", max_steps=2)
     good = write_config(tmp_path / "good.yaml", base)
-    fails("no cache there", "--config", good, "train.train_cache=/no/such/cache", "--out", tmp_path / "x")
-    fails("train.train_cache is not set", "--config", good, "train.train_cache=", "--out", tmp_path / "x")
+    fails(
+        "no cache there",
+        "--config",
+        good,
+        "train.train_cache=/no/such/cache",
+        "--out",
+        tmp_path / "x",
+    )
+    fails(
+        "train.train_cache is not set",
+        "--config",
+        good,
+        "train.train_cache=",
+        "--out",
+        tmp_path / "x",
+    )
     fails("max_agents", "--config", good, "features.max_agents=9", "--out", tmp_path / "x")
     from golfer.data import CacheMeta
     from golfer.data.cache import open_cache_for_writing
@@ -126,6 +158,7 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
     empty = tmp_path / "empty_cache"
     open_cache_for_writing(empty, CacheMeta(base.features, all_agents=True, split="training"))
     fails("no samples", "--config", good, f"train.train_cache={empty}", "--out", tmp_path / "x")
+    fails("train.val_data", "--config", good, "train.val_data=/no/*.tfrecord", "--out", tmp_path / "x")
     fails("unknown config key train.lrr", "--config", good, "train.lrr=1", "--out", tmp_path / "x")
     fails("to resume", "--resume", tmp_path / "x")
 
@@ -136,7 +169,9 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
     fails("cannot read checkpoint", "--resume", tmp_path / "run")
 
 
-def test_tiny_model_overfits_a_handful_of_samples(tmp_path: Path, train_samples: list[Sample]) -> None:
+def test_tiny_model_overfits_a_handful_of_samples(
+    tmp_path: Path, train_samples: list[Sample]
+) -> None:
     few = train_samples[:8]
     config = tiny_experiment(
         "model.goal_enabled=false",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -14,7 +15,8 @@ HELP = "summarise the scenarios of WOMD Scenario TFRecord files"
 DESCRIPTION = """\
 Print a summary of every scenario in FILE_OR_GLOB (a TFRecord file, plain or GZIP, a directory
 or a glob pattern; quote globs): tracks by type, tracks to predict, SDC, steps, map features,
-map points and dynamic map states.
+map points and dynamic map states. Several FILE_OR_GLOB arguments are read in order, so an
+unquoted glob that the shell expands works too.
 
 With --json, print one JSON object per scenario per line with the keys scenario_id, num_tracks,
 tracks_by_type, tracks_to_predict, sdc_track_id, num_steps, current_time_index,
@@ -30,7 +32,12 @@ _KIND_NAMES = ("lane", "road_line", "road_edge", "stop_sign", "crosswalk", "spee
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("path", metavar="FILE_OR_GLOB", help="TFRecord file, directory or glob")
+    parser.add_argument(
+        "paths",
+        nargs="+",
+        metavar="FILE_OR_GLOB",
+        help="TFRecord file, directory or glob (several may be given)",
+    )
     parser.add_argument("--json", action="store_true", help="one JSON object per scenario per line")
     parser.add_argument(
         "--skip-corrupt",
@@ -118,25 +125,30 @@ def run(args: argparse.Namespace) -> int:
     stats = ReadStats()
     out = sys.stdout
     count = 0
-    for path, index, scenario in iter_scenario_records(
-        args.path, skip_corrupt=args.skip_corrupt, stats=stats
-    ):
-        summary = summarize(scenario)
-        if args.json:
-            out.write(json.dumps(summary) + "\n")
-        else:
-            if count:
-                out.write("\n")
-            out.write(format_summary(summary, f"{path}, record {index}") + "\n")
-        count += 1
-    out.flush()
+    try:
+        for path, index, scenario in iter_scenario_records(
+            args.paths, skip_corrupt=args.skip_corrupt, stats=stats
+        ):
+            summary = summarize(scenario)
+            if args.json:
+                out.write(json.dumps(summary) + "\n")
+            else:
+                if count:
+                    out.write("\n")
+                out.write(format_summary(summary, f"{path}, record {index}") + "\n")
+            count += 1
+        out.flush()
+    except BrokenPipeError:
+        # The reader went away (`golfer inspect ... | head`): stop quietly, as Unix tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     if stats.skipped:
         print(
             f"golfer inspect: skipped {stats.skipped} corrupt record(s); read {count} scenario(s)",
             file=sys.stderr,
         )
     if count == 0:
-        raise DataError(f"{args.path}: no readable scenarios")
+        raise DataError(f"{' '.join(args.paths)}: no readable scenarios")
     if not args.json:
         print(f"{count} scenario(s)", file=sys.stderr)
     return 0

@@ -211,27 +211,24 @@ class ShardWriter:
             return
         self.scenario_ids.append(samples[0].scenario_id)
         scenario_index = len(self.scenario_ids) - 1
-        for s in samples:
+        parts: dict[str, list[np.ndarray]] = {name: [] for name in _ARRAYS}
+        for s in samples:  # per sample: slicing into lists, one write per array below
             states = s.agent_tokens[s.agent_token_mask][:, _STATE_CHANNELS]
             points = s.road_tokens[s.road_token_mask]
-            self._write("agent_token_mask", s.agent_token_mask)
-            self._write("agent_types", s.agent_types)
-            self._write("agent_is_sdc", s.agent_is_sdc)
-            self._write("agent_states", states)
-            self._write("road_point_count", s.road_token_mask.sum(axis=1))
-            self._write("road_kinds", s.road_kinds)
-            self._write("road_types", s.road_types)
-            self._write("road_signal_states", s.road_signal_states)
-            self._write("road_speed_limit_mps", s.road_speed_limit_mps)
-            self._write("road_xy", points[:, [ROAD_X, ROAD_Y]])
-            self._write("road_dir", np.rint(points[:, [ROAD_DIR_X, ROAD_DIR_Y]] * _DIR_SCALE))
-            self._write("future_xy", s.future_xy[None])
-            self._write("future_mask", s.future_mask[None])
-            self._write("origin_xy", s.origin_xy[None])
-            self._write("heading", np.array([s.heading]))
-            self._write("track_id", np.array([s.track_id]))
-            self._write("object_type", np.array([s.object_type]))
-            self._write("scenario_index", np.array([scenario_index]))
+            parts["agent_token_mask"].append(s.agent_token_mask)
+            parts["agent_types"].append(s.agent_types)
+            parts["agent_is_sdc"].append(s.agent_is_sdc)
+            parts["agent_states"].append(states)
+            parts["road_point_count"].append(s.road_token_mask.sum(axis=1))
+            parts["road_kinds"].append(s.road_kinds)
+            parts["road_types"].append(s.road_types)
+            parts["road_signal_states"].append(s.road_signal_states)
+            parts["road_speed_limit_mps"].append(s.road_speed_limit_mps)
+            parts["road_xy"].append(points[:, [ROAD_X, ROAD_Y]])
+            parts["road_dir"].append(np.rint(points[:, [ROAD_DIR_X, ROAD_DIR_Y]] * _DIR_SCALE))
+            parts["future_xy"].append(s.future_xy[None])
+            parts["future_mask"].append(s.future_mask[None])
+            parts["origin_xy"].append(s.origin_xy[None])
             for kind, n in (
                 ("agent", s.num_agents),
                 ("state", len(states)),
@@ -239,7 +236,13 @@ class ShardWriter:
                 ("point", len(points)),
             ):
                 self._counts[kind] += n
-                self._write(f"{kind}_offsets", np.array([self._counts[kind]]))
+                parts[f"{kind}_offsets"].append(np.array([self._counts[kind]]))
+        parts["heading"] = [np.array([s.heading for s in samples])]
+        parts["track_id"] = [np.array([s.track_id for s in samples])]
+        parts["object_type"] = [np.array([s.object_type for s in samples])]
+        parts["scenario_index"] = [np.full(len(samples), scenario_index)]
+        for name, arrays in parts.items():
+            self._write(name, np.concatenate(arrays))
 
     def abort(self) -> None:
         for f in self._files.values():

@@ -98,6 +98,19 @@ def shard_name(path: Path) -> str:
 _progress: Any = None  # worker-side queue for per-scenario progress
 
 
+class _InlineProgress:
+    """Scenario counts shown on the bar when shards are built in this process."""
+
+    def __init__(self, bar: Any) -> None:
+        self.bar = bar
+        self.scenarios = 0
+
+    def put(self, n: int) -> None:
+        self.scenarios += n
+        if self.scenarios % 20 == 0:
+            self.bar.set_postfix(scenarios=self.scenarios)
+
+
 def _init_worker(progress: Any) -> None:
     global _progress
     _progress = progress
@@ -199,10 +212,14 @@ def preprocess(
     results: list[ShardStats] = []
     try:
         if workers == 1 or len(todo) <= 1:
-            for p, name in todo:
-                results.append(_process_file(p, cache, name, config, all_agents))
-                bar.update(1)
-                bar.set_postfix(samples=sum(r.samples for r in results))
+            inline = _InlineProgress(bar)
+            _init_worker(inline)
+            try:
+                for p, name in todo:
+                    results.append(_process_file(p, cache, name, config, all_agents))
+                    bar.update(1)
+            finally:
+                _init_worker(None)
         else:
             ctx = mp.get_context()
             with ctx.Manager() as manager:

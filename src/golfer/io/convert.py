@@ -1,9 +1,13 @@
 """Conversion between the ``Scenario`` protobuf and golfer's typed :class:`~golfer.scenario.Scenario`.
 
 Both directions run per track and per map feature in Python (protobuf messages give no bulk
-access), but never per point or per state: repeated sub-messages are gathered with one list
-comprehension each and turned into arrays at once; writing encodes whole point and state blocks
-with numpy and hands them to protobuf as bytes.
+access), but never per point or per state. Reading parses the record with the "view" messages of
+``scenario_view.proto``, which hand over each ObjectState and MapPoint as its encoded bytes; all
+states (A * T) and all points (N) are then decoded at once with numpy record views of their wire
+layout (the layouts WOMD writes, in field order or reversed), and only messages in any other
+layout go through protobuf one by one. Writing encodes whole state and point blocks with numpy and
+gives them to protobuf as bytes. ``bench/read_speed.py`` measures this against the plain
+accessor-based conversion (about 2.6x faster) and against the bare protobuf parse.
 
 Invalid states keep the values stored in the file (WOMD has zeros or stale values there), and
 headings are kept as stored, so a read -> write -> read round trip gives equal arrays.
@@ -15,7 +19,6 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from itertools import chain
 from operator import attrgetter
-from typing import Any
 
 import numpy as np
 from google.protobuf.message import DecodeError
@@ -68,6 +71,12 @@ _get_lane_state = attrgetter("lane", "state")
 # as a numpy record; anything else (other field order, missing fields) goes through protobuf.
 
 
+def _offset(dtype: np.dtype, name: str) -> int:
+    """Byte offset of field ``name`` in a structured dtype."""
+    assert dtype.fields is not None
+    return int(dtype.fields[name][1])
+
+
 @dataclass(frozen=True, eq=False)
 class _Layout:
     """A message whose fields are all present once, in a fixed order, each with a one-byte tag.
@@ -96,14 +105,13 @@ def _layout(fields: tuple[tuple[int, str, str], ...]) -> _Layout:
         parts.append((name, kind))
         tags[f"tag_{name}"] = (number << 3) | wire[kind]
     dtype = np.dtype(parts)
-    offsets: dict[str, tuple[Any, ...]] = dict(dtype.fields or {})
     return _Layout(
         dtype=dtype,
         tags=tags,
-        tag_offsets=np.array([offsets[t][1] for t in tags], np.int64),
+        tag_offsets=np.array([_offset(dtype, t) for t in tags], np.int64),
         tag_values=np.array(list(tags.values()), np.uint8),
         varint_offsets=np.array(
-            [offsets[name][1] for _, name, kind in fields if kind == "u1"], np.int64
+            [_offset(dtype, name) for _, name, kind in fields if kind == "u1"], np.int64
         ),
     )
 
@@ -151,13 +159,22 @@ def _match(
         rows = buf[np.repeat(candidate, lengths)].reshape(-1, size)
     free = np.ones(rows.shape[0], np.bool_)
     for layout in layouts:
+        if not free.any():
+            yield np.zeros_like(candidate), np.zeros(0, layout.dtype)
+            continue
         ok = free & (rows[:, layout.tag_offsets] == layout.tag_values).all(axis=1)
         if layout.varint_offsets.size:
             ok &= (rows[:, layout.varint_offsets] < 0x80).all(axis=1)
         free &= ~ok
-        mask = candidate.copy()
-        mask[candidate] = ok
-        matched = rows if ok.all() else rows[ok]
+        if ok.all():
+            matched = rows
+        else:
+            matched = rows[ok]
+        if candidate.all():
+            mask = ok
+        else:
+            mask = candidate.copy()
+            mask[candidate] = ok
         yield mask, np.ascontiguousarray(matched).view(layout.dtype).reshape(-1)
 
 
@@ -341,12 +358,10 @@ def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
         else:
             speed.append(0.0)
             interp.append(False)
-            if kind == MapFeatureKind.ROAD_LINE:
-                pts = feat.road_line.polyline
-                types.append(feat.road_line.type)
-            elif kind == MapFeatureKind.ROAD_EDGE:
-                pts = feat.road_edge.polyline
-                types.append(feat.road_edge.type)
+            if kind == MapFeatureKind.ROAD_LINE or kind == MapFeatureKind.ROAD_EDGE:
+                line = feat.road_line if kind == MapFeatureKind.ROAD_LINE else feat.road_edge
+                pts = line.polyline
+                types.append(line.type)
             elif kind == MapFeatureKind.STOP_SIGN:
                 sign = feat.stop_sign
                 types.append(0)
@@ -355,7 +370,8 @@ def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
                     stop.extend(sign.lane)
                     n_stop = len(sign.lane)
             else:
-                pts = getattr(feat, which).polygon
+                polygon = getattr(feat, which)
+                pts = polygon.polygon
                 types.append(0)
         point_counts.append(len(pts))
         point_blocks.append(pts)
@@ -499,14 +515,17 @@ def _encode_points(m: MapFeatures) -> tuple[bytes, int]:
 
 
 def _short_state_bytes() -> np.ndarray:
-    """(bytes of a framed full state,) bool: which of them a short (center_z, valid) state keeps."""
+    """(61,) bool over the bytes of a framed full state: those a short state keeps.
+
+    A short state holds only center_z and valid (see :data:`_STATE_SHORT`).
+    """
     dtype = _framed(3, _STATE_FULL)
     keep = np.zeros(dtype.itemsize, np.bool_)
-    keep[:2] = True
-    base = dtype.fields["m"][1] if dtype.fields else 2
+    keep[:2] = True  # tag and length
+    base = _offset(dtype, "m")
     full = _STATE_FULL.dtype
     for name in ("tag_center_z", "center_z", "tag_valid", "valid"):
-        offset = base + full.fields[name][1] if full.fields else 0
+        offset = base + _offset(full, name)
         keep[offset : offset + full[name].itemsize] = True
     assert int(keep.sum()) == 2 + _STATE_SHORT.dtype.itemsize
     return keep
@@ -546,7 +565,20 @@ def _encode_tracks(tracks: Tracks) -> list[bytes]:
 
 
 def scenario_to_proto(scenario: Scenario) -> scenario_pb2.Scenario:
-    """The ``Scenario`` message of a typed scenario (every field golfer models)."""
+    """The ``Scenario`` message of a typed scenario (every field golfer models).
+
+    Raises:
+        DataError: a value the schema cannot hold (e.g. an object type outside the enum).
+    """
+    try:
+        return _scenario_to_proto(scenario)
+    except DataError:
+        raise
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise DataError(f"scenario {scenario.scenario_id}: cannot encode: {exc}") from None
+
+
+def _scenario_to_proto(scenario: Scenario) -> scenario_pb2.Scenario:
     msg = scenario_pb2.Scenario()
     msg.scenario_id = scenario.scenario_id
     msg.timestamps_seconds.extend(scenario.timestamps_seconds.tolist())

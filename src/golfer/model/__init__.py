@@ -2,7 +2,14 @@
 
 from golfer.model.config import PRESETS, ModelConfig, model_preset
 from golfer.model.decoder import ModelOutput
-from golfer.model.goal import GoalConditioning, no_goal, sample_goal_conditioning
+from golfer.model.export import export_model, run_exported
+from golfer.model.goal import (
+    GoalConditioning,
+    GoalTokens,
+    build_goal_tokens,
+    no_goal,
+    sample_goal_conditioning,
+)
 from golfer.model.golfer import GolferModel, count_parameters, parameter_breakdown
 from golfer.model.loss import LossTerms, closest_mode, gaussian_nll, golfer_loss
 from golfer.model.mnm import MnMBlock, MnMContextBlock
@@ -10,18 +17,22 @@ from golfer.model.mnm import MnMBlock, MnMContextBlock
 __all__ = [
     "PRESETS",
     "GoalConditioning",
+    "GoalTokens",
     "GolferModel",
     "LossTerms",
     "MnMBlock",
     "MnMContextBlock",
     "ModelConfig",
     "ModelOutput",
+    "build_goal_tokens",
     "closest_mode",
     "count_parameters",
+    "export_model",
     "gaussian_nll",
     "golfer_loss",
     "model_preset",
     "no_goal",
     "parameter_breakdown",
+    "run_exported",
     "sample_goal_conditioning",
 ]

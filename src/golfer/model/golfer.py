@@ -19,7 +19,7 @@ from golfer.data.batch import (
 from golfer.model.config import ModelConfig
 from golfer.model.decoder import GMMDecoder, ModelOutput
 from golfer.model.encoder import SceneEncoder
-from golfer.model.goal import GoalConditioning, build_goal_tokens
+from golfer.model.goal import GoalConditioning, GoalTokens, build_goal_tokens
 
 
 class GolferModel(nn.Module):
@@ -54,7 +54,9 @@ class GolferModel(nn.Module):
             batch.road_token_mask,
             batch.road_context,
             batch.road_mask,
-            goal=None if goal is None else (batch, goal),
+            goal_tokens=None
+            if goal is None
+            else build_goal_tokens(batch, goal, self.config.goal_max_visible),
         )
 
     def forward_tensors(
@@ -67,9 +69,13 @@ class GolferModel(nn.Module):
         road_token_mask: torch.Tensor,
         road_context: torch.Tensor,
         road_mask: torch.Tensor,
-        goal: tuple[Batch, GoalConditioning] | None = None,
+        goal_tokens: GoalTokens | None = None,
     ) -> ModelOutput:
-        """The forward pass on the batch's tensors (shapes as in :class:`~golfer.data.batch.Batch`)."""
+        """The forward pass on the batch's tensors (shapes as in :class:`~golfer.data.batch.Batch`).
+
+        ``goal_tokens`` (from :func:`~golfer.model.goal.build_goal_tokens`) are encoded by the same
+        feature extractors and join the agent and road sets as one more slot each.
+        """
         enc = self.encoder
         agent_latent, agent_valid = enc.agent_encoder(
             agent_tokens, agent_token_mask, agent_context, agent_mask
@@ -77,9 +83,8 @@ class GolferModel(nn.Module):
         road_latent, road_valid = enc.road_encoder(
             road_tokens, road_token_mask, road_context, road_mask
         )
-        if goal is not None:
-            batch, conditioning = goal
-            tokens = build_goal_tokens(batch, conditioning, self.config.goal_max_visible)
+        if goal_tokens is not None:
+            tokens = goal_tokens
             goal_agent, goal_agent_valid = enc.agent_encoder(
                 tokens.agent_tokens,
                 tokens.agent_token_mask,

@@ -85,9 +85,15 @@ def golfer_loss(
     step; a batch with none gives zeros (still connected to the graph, with zero gradients). The NLL
     can be negative (small scales on a good fit).
     """
-    target = batch.target_future_xy.to(output.means.dtype)
+    # float32 whatever autocast did upstream: squared normalised errors overflow half precision.
+    means, scales, correlation = (
+        output.means.float(),
+        output.scales.float(),
+        output.correlation.float(),
+    )
+    target = batch.target_future_xy.float()
     mask = batch.target_future_mask
-    b, _, t, _ = output.means.shape
+    b, _, t, _ = means.shape
     if tuple(mask.shape) != (b, t):
         raise DataError(
             f"loss: batch future mask has shape {tuple(mask.shape)}, the output needs {(b, t)}"
@@ -95,17 +101,17 @@ def golfer_loss(
     if goal is not None:
         mask = mask & ~goal.visible_mask
     target = torch.where(mask.unsqueeze(-1), target, torch.zeros_like(target))
-    best = closest_mode(output.means, target, mask)  # (B,)
-    index = best.view(-1, 1, 1, 1)
-    means = output.means.gather(1, index.expand(-1, 1, *output.means.shape[2:])).squeeze(1)
-    scales = output.scales.gather(1, index.expand(-1, 1, *output.scales.shape[2:])).squeeze(1)
-    corr = output.correlation.gather(1, best.view(-1, 1, 1).expand(-1, 1, mask.shape[1]))
-    step_nll = gaussian_nll(means, scales, corr.squeeze(1), target)  # (B, T)
+    best = closest_mode(means, target, mask)  # (B,)
+    index = best.view(-1, 1, 1, 1).expand(-1, 1, t, 2)
+    best_means = means.gather(1, index).squeeze(1)
+    best_scales = scales.gather(1, index).squeeze(1)
+    best_corr = correlation.gather(1, best.view(-1, 1, 1).expand(-1, 1, t)).squeeze(1)
+    step_nll = gaussian_nll(best_means, best_scales, best_corr, target)  # (B, T)
     step_nll = torch.where(mask, step_nll, torch.zeros_like(step_nll))
     count = mask.sum(dim=1)
     has = count > 0
     sample_nll = step_nll.sum(dim=1) / count.clamp(min=1).to(step_nll.dtype)
-    sample_ce = F.cross_entropy(output.logits, best, reduction="none")
+    sample_ce = F.cross_entropy(output.logits.float(), best, reduction="none")
     weight = has.to(step_nll.dtype)
     n = weight.sum()
     denom = n.clamp(min=1.0)

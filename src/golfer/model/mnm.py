@@ -11,9 +11,9 @@ Variant with a given query/context vector ``X, C <- MnM(X, C, M)``::
     S = Match(Norm(C), Norm(X)) + X;  C = Mix(Norm(S), M)
     X = act(Norm(S) W1) W2 + S;       C = act(Norm(C) W3) W4 + C
 
-Mix is a masked max- or mean-pool of a linear projection (one context vector per set and head),
-Match combines that context with every token, per head, by concatenation or element-wise product
-followed by a linear map, then an output projection. Self-attention is the special case
+Mix is a masked max- or mean-pool of a linear projection (one context vector per set; each head
+pools its own channel slice), Match combines each head of that context with every token by
+concatenation or element-wise product followed by a linear map, then an output projection. Self-attention is the special case
 Mix = softmax(QK^T / sqrt(E)), Match = matmul with the values: with ``mix="attention"`` the
 token-only block *is* a pre-norm transformer block, and the context variant treats C as one more
 token of the set (a CLS-style query), so both baselines keep the width and depth of the MnM network.
@@ -69,9 +69,11 @@ class PoolMix(nn.Module):
 class PoolMatch(nn.Module):
     """Multi-head Match of one context vector per set with every token of the set.
 
-    ``concat``: per head h, ``[V_h, C_h] W_h + b_h``; ``product``: ``(V_h * C_h) W_h + b_h``; with
-    ``V = X W_v`` and an output projection over the concatenated heads. The concat's context half is
-    computed once per set, not once per token.
+    With ``V = X W_v`` and, per head h, ``Q_h = C_h W_h + b_h`` (head h of the context informs only
+    head h of the tokens): ``concat`` gives ``[V, Q] -> V + Q`` (a linear map of the concatenation),
+    ``product`` gives ``V * Q``; an output projection over the heads follows. Per-head maps on the
+    token side would compose with ``W_v`` and the output projection into one linear map, so the
+    per-token cost stays two D x D products, as for attention's values and output.
     """
 
     def __init__(self, dim: int, num_heads: int, kind: MatchKind) -> None:
@@ -82,30 +84,23 @@ class PoolMatch(nn.Module):
         self.num_heads = num_heads
         e = dim // num_heads
         self.value = nn.Linear(dim, dim)
-        fan_in = 2 * e if kind == "concat" else e
-        bound = 1.0 / math.sqrt(fan_in)
-        self.weight_value = nn.Parameter(torch.empty(num_heads, e, e).uniform_(-bound, bound))
-        self.weight_context = (
-            nn.Parameter(torch.empty(num_heads, e, e).uniform_(-bound, bound))
-            if kind == "concat"
-            else None
-        )
-        self.bias = nn.Parameter(torch.empty(num_heads, e).uniform_(-bound, bound))
+        bound = 1.0 / math.sqrt(e)
+        self.query_weight = nn.Parameter(torch.empty(num_heads, e, e).uniform_(-bound, bound))
+        self.query_bias = nn.Parameter(torch.empty(num_heads, e).uniform_(-bound, bound))
         self.out = nn.Linear(dim, dim)
+
+    def query(self, context: torch.Tensor) -> torch.Tensor:
+        """Per-head context map: context (N, D) -> (N, D)."""
+        n_sets, dim = context.shape
+        c = context.view(n_sets, self.num_heads, dim // self.num_heads)
+        q = torch.einsum("nhe,hef->nhf", c, self.query_weight) + self.query_bias
+        return q.reshape(n_sets, dim)
 
     def forward(self, context: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """context (N, D), x (N, n, D) -> (N, n, D)."""
-        n_sets, n_tokens, dim = x.shape
-        h = self.num_heads
-        v = self.value(x).view(n_sets, n_tokens, h, dim // h)
-        c = context.view(n_sets, 1, h, dim // h)
-        if self.weight_context is not None:
-            y = torch.einsum("bnhe,hef->bnhf", v, self.weight_value)
-            y = y + torch.einsum("bnhe,hef->bnhf", c, self.weight_context)
-        else:
-            y = torch.einsum("bnhe,hef->bnhf", v * c, self.weight_value)
-        y = y + self.bias
-        return self.out(y.reshape(n_sets, n_tokens, dim))
+        v = self.value(x)
+        q = self.query(context).unsqueeze(1)
+        return self.out(v + q if self.kind == "concat" else v * q)
 
 
 class MultiHeadAttention(nn.Module):
@@ -130,8 +125,9 @@ class MultiHeadAttention(nn.Module):
         # A set without valid tokens attends over its padding, which keeps the (unused) outputs
         # and their gradients finite.
         key_mask = mask | ~mask.any(dim=-1, keepdim=True)
-        bias = torch.zeros(n_sets, 1, 1, n_tokens, dtype=x.dtype, device=x.device)
-        bias = bias.masked_fill(~key_mask.view(n_sets, 1, 1, n_tokens), torch.finfo(x.dtype).min)
+        # The mask follows q's dtype, which autocast may have lowered.
+        bias = torch.zeros(n_sets, 1, 1, n_tokens, dtype=q.dtype, device=x.device)
+        bias = bias.masked_fill(~key_mask.view(n_sets, 1, 1, n_tokens), torch.finfo(q.dtype).min)
         y = F.scaled_dot_product_attention(q, k, v, attn_mask=bias)
         return self.out(y.transpose(1, 2).reshape(n_sets, n_tokens, dim))
 

@@ -19,17 +19,12 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from golfer.constants import NUM_STEPS
 from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
-
-if TYPE_CHECKING:
-    from golfer.scenario import Scenario
-    from golfer.sim.windows import WindowStats
 
 log = logging.getLogger(__name__)
 
@@ -150,8 +145,13 @@ def scenario_id(seed: int, split: str, job: int, window: int) -> str:
 
 
 def _demand_rates(total_lane_m: float) -> tuple[float, float]:
+    """(vehicle, pedestrian) trips per second for a network with this much lane length.
+
+    Tuned so that a scenario holds ~35 tracks with traffic still flowing (denser demand jams
+    all-way stops); the clips keep tiny and large networks in range.
+    """
     km = total_lane_m / 1000.0
-    return float(np.clip(0.15 * km, 0.4, 1.6)), float(np.clip(0.035 * km, 0.1, 0.4))
+    return float(np.clip(0.2 * km, 0.4, 2.0)), float(np.clip(0.045 * km, 0.1, 0.5))
 
 
 def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -> float:
@@ -173,72 +173,83 @@ def _run_job(job: _Job) -> _JobResult:
     history_only = job.split == "testing"
     starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
     record_s = (NUM_STEPS + (starts_needed - 1) * WINDOW_STRIDE_STEPS) / 10.0
+    last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
         net_seed = _derive("network", job.seed, job.split, job.index, attempt)
+        spec = draw_spec(net_seed)
         with tempfile.TemporaryDirectory(prefix="golfer-sim-") as tmp:
             workdir = Path(tmp)
-            spec = draw_spec(net_seed)
             try:
                 net = build_network(spec, workdir)
-            except NetworkBuildError:
+                road = read_road_map(net)
+                m = road.map
+                lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
+                veh_rate, ped_rate = _demand_rates(
+                    _lane_length_m(m.points_xyz, m.point_offsets, lanes)
+                )
+                routes = workdir / "demand.rou.xml"
+                write_demand(
+                    routes,
+                    seed=net_seed,
+                    duration_s=WARMUP_S + record_s,
+                    vehicle_edges=road.vehicle_edges,
+                    bike_edges=road.bike_edges,
+                    walk_edges=road.walk_edges,
+                    vehicles_per_s=veh_rate,
+                    pedestrians_per_s=ped_rate,
+                )
+                rec = simulate_network(
+                    net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
+                )
+            except (NetworkBuildError, DataError, RuntimeError) as exc:
+                # libsumo's TraCIException is a RuntimeError; either way draw another network.
+                log.debug("network %d of job %d failed: %s", attempt, job.index, exc)
+                last_error = exc
                 continue
-            road = read_road_map(net)
-            m = road.map
-            lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
-            veh_rate, ped_rate = _demand_rates(_lane_length_m(m.points_xyz, m.point_offsets, lanes))
-            routes = workdir / "demand.rou.xml"
-            write_demand(
-                routes,
-                seed=net_seed,
-                duration_s=WARMUP_S + record_s,
-                vehicle_edges=road.vehicle_edges,
-                bike_edges=road.bike_edges,
-                walk_edges=road.walk_edges,
-                vehicles_per_s=veh_rate,
-                pedestrians_per_s=ped_rate,
-            )
-            rec = simulate_network(
-                net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
-            )
-        rng = np.random.default_rng(_derive("windows", net_seed))
-        windows: list[tuple[Scenario, WindowStats]] = []
-        for k in range(starts_needed):
-            if len(windows) == job.num_windows:
-                break
-            cut = cut_window(
-                rec,
-                road,
-                k * WINDOW_STRIDE_STEPS,
-                rng,
-                scenario_id=scenario_id(job.seed, job.split, job.index, len(windows)),
-                history_only=history_only,
-            )
-            if cut is not None:
-                windows.append(cut)
-        if len(windows) < job.num_windows:
-            continue
         result = _JobResult(
             path=job.path,
-            num_scenarios=len(windows),
+            num_scenarios=0,
             attempts=attempt + 1,
             layout=spec.layout,
             junction_types=Counter(road.junction_types),
             tracks_by_type=Counter(),
             targets_by_type=Counter(),
         )
+        rng = np.random.default_rng(_derive("windows", net_seed))
+        # Windows are written as they are cut (a shard's scenarios never sit in memory together);
+        # a short shard is aborted, so the file only ever appears complete.
         with TFRecordWriter(job.path) as writer:
-            for scenario, stats in windows:
+            for k in range(starts_needed):
+                if result.num_scenarios == job.num_windows:
+                    break
+                cut = cut_window(
+                    rec,
+                    road,
+                    k * WINDOW_STRIDE_STEPS,
+                    rng,
+                    scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
+                    history_only=history_only,
+                )
+                if cut is None:
+                    continue
+                scenario, stats = cut
                 scenario.metadata["network_seed"] = str(net_seed)
+                scenario.metadata["network_layout"] = spec.layout
                 writer.write(scenario_to_bytes(scenario))
+                result.num_scenarios += 1
                 result.tracks_by_type.update(stats.tracks_by_type)
                 result.targets_by_type.update(stats.targets_by_type)
                 result.targets += stats.targets
                 result.targets_turning += stats.targets_turning
                 result.targets_changing_lane += stats.targets_changing_lane
+            if result.num_scenarios < job.num_windows:
+                writer.abort()
+                continue
         return result
     raise SimulationError(
         f"network job {job.index} of seed {job.seed}: no usable simulation after "
         f"{MAX_ATTEMPTS} networks"
+        + (f" (last error: {last_error})" if last_error is not None else "")
     )
 
 
@@ -314,7 +325,10 @@ def simulate(
         num_scenarios: scenarios to write (> 0).
         split: ``training``/``validation`` (91 steps) or ``testing`` (11 history steps).
         seed: same seed, split and count give identical files, whatever ``workers`` is.
-        workers: processes running SUMO in parallel.
+        workers: processes running SUMO in parallel (one network per task; runs of up to
+            :data:`WINDOWS_PER_NETWORK` scenarios use one process). Worker processes are
+            spawned, so a script calling this with ``workers > 1`` needs the usual
+            ``if __name__ == "__main__":`` guard.
         progress: show a tqdm progress bar on stderr.
 
     Returns:

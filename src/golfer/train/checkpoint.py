@@ -81,7 +81,9 @@ def resolve_checkpoint_path(path: str | Path) -> Path:
             for candidate in (checkpoint_dir(p) / name, p / name):
                 if candidate.is_file():
                     return candidate
-        raise CheckpointError(f"{p}: no checkpoint in this directory (expected checkpoints/{LAST_NAME})")
+        raise CheckpointError(
+            f"{p}: no checkpoint in this directory (expected checkpoints/{LAST_NAME})"
+        )
     if not p.is_file():
         raise CheckpointError(f"{p}: checkpoint not found")
     return p
@@ -92,15 +94,16 @@ def resolve_checkpoint_path(path: str | Path) -> Path:
 
 def capture_rng_state() -> dict[str, Any]:
     """Generator states of torch, numpy, python and CUDA, as tensors / ints (weights_only-safe)."""
-    np_state = np.random.get_state()
+    # The legacy global generator is the one third-party code draws from; it is what to restore.
+    np_state: dict[str, Any] = np.random.get_state(legacy=False)  # noqa: NPY002
     version, py_state, gauss = random.getstate()
     state: dict[str, Any] = {
         "torch": torch.get_rng_state(),
         "numpy": {
-            "keys": torch.from_numpy(np.asarray(np_state[1], dtype=np.int64)),
-            "pos": int(np_state[2]),
-            "has_gauss": int(np_state[3]),
-            "cached_gaussian": float(np_state[4]),
+            "keys": torch.from_numpy(np.asarray(np_state["state"]["key"], dtype=np.int64)),
+            "pos": int(np_state["state"]["pos"]),
+            "has_gauss": int(np_state["has_gauss"]),
+            "cached_gaussian": float(np_state["gauss"]),
         },
         "python": {"version": int(version), "state": [int(v) for v in py_state], "gauss": gauss},
     }
@@ -113,12 +116,22 @@ def restore_rng_state(state: dict[str, Any]) -> None:
     """Inverse of :func:`capture_rng_state`."""
     torch.set_rng_state(state["torch"].cpu())
     n = state["numpy"]
-    np.random.set_state(
-        ("MT19937", n["keys"].numpy().astype(np.uint32), n["pos"], n["has_gauss"], n["cached_gaussian"])
+    np.random.set_state(  # noqa: NPY002
+        (
+            "MT19937",
+            n["keys"].numpy().astype(np.uint32),
+            n["pos"],
+            n["has_gauss"],
+            n["cached_gaussian"],
+        )
     )
     p = state["python"]
     random.setstate((p["version"], tuple(p["state"]), p["gauss"]))
-    if "cuda" in state and torch.cuda.is_available() and len(state["cuda"]) == torch.cuda.device_count():
+    if (
+        "cuda" in state
+        and torch.cuda.is_available()
+        and len(state["cuda"]) == torch.cuda.device_count()
+    ):
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
@@ -148,7 +161,14 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     p = resolve_checkpoint_path(path)
     try:
         state = torch.load(p, map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
+    except (
+        pickle.UnpicklingError,
+        RuntimeError,
+        EOFError,
+        zipfile.BadZipFile,
+        ValueError,
+        OSError,
+    ) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise CheckpointError(
             f"{p}: cannot read checkpoint (corrupted, truncated or not a golfer checkpoint): {reason}"
@@ -171,7 +191,9 @@ def config_of(state: dict[str, Any]) -> ExperimentConfig:
     try:
         return from_dict(ExperimentConfig, state["config"])
     except ConfigError as exc:
-        raise CheckpointError(f"{state.get('path', 'checkpoint')}: stored config is invalid: {exc}") from None
+        raise CheckpointError(
+            f"{state.get('path', 'checkpoint')}: stored config is invalid: {exc}"
+        ) from None
 
 
 def load_model_weights(model: torch.nn.Module, state: dict[str, Any]) -> None:

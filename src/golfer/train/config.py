@@ -111,7 +111,9 @@ class ExperimentConfig:
 
 def _demo() -> ExperimentConfig:
     return ExperimentConfig(
-        features=FeatureConfig(max_agents=16, max_polylines=64, agent_radius_m=60.0, road_radius_m=60.0),
+        features=FeatureConfig(
+            max_agents=16, max_polylines=64, agent_radius_m=60.0, road_radius_m=60.0
+        ),
         model=model_preset("small"),
         train=TrainConfig(
             batch_size=32,

@@ -31,7 +31,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from golfer.config import dump_yaml, to_dict
 from golfer.data import Batch, collate
-from golfer.errors import CheckpointError, ConfigError, GolferError
+from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
 from golfer.model import GolferModel
 from golfer.train.checkpoint import (
     BEST_NAME,
@@ -46,7 +46,13 @@ from golfer.train.checkpoint import (
 )
 from golfer.train.config import ExperimentConfig, TrainConfig, changed_keys
 from golfer.train.data import open_train_dataset
-from golfer.train.distributed import DistContext, all_reduce_sum, barrier, init_distributed, shutdown
+from golfer.train.distributed import (
+    DistContext,
+    all_reduce_sum,
+    barrier,
+    init_distributed,
+    shutdown,
+)
 from golfer.train.sampler import EpochBatchSampler
 from golfer.train.schedule import make_scheduler
 from golfer.train.step import step
@@ -109,7 +115,10 @@ class _StopRequest:
         if self.requested and signum == signal.SIGINT:
             raise KeyboardInterrupt
         self.requested = True
-        log.warning("%s: finishing this step, writing a checkpoint, then exiting", signal.Signals(signum).name)
+        log.warning(
+            "%s: finishing this step, writing a checkpoint, then exiting",
+            signal.Signals(signum).name,
+        )
 
     def __enter__(self) -> _StopRequest:
         if _in_main_thread():
@@ -154,7 +163,8 @@ def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.A
         {"params": decay, "weight_decay": config.weight_decay},
         {"params": no_decay, "weight_decay": 0.0},
     ]
-    return torch.optim.AdamW(groups, lr=config.lr, betas=config.betas)
+    beta1, beta2 = config.betas
+    return torch.optim.AdamW(groups, lr=config.lr, betas=(beta1, beta2))
 
 
 def total_steps_of(config: TrainConfig, batches_per_epoch: int) -> int:
@@ -270,6 +280,13 @@ def _train(
     # --- data ------------------------------------------------------------------------------
     if dataset is None:
         dataset = open_train_dataset(config)
+    if tc.val_data:
+        from golfer.io import expand_paths
+
+        try:
+            expand_paths(tc.val_data)  # fail now, not after the first hours of training
+        except GolferError as exc:
+            raise DataError(f"train.val_data: {exc}") from None
     num_samples = len(dataset)  # type: ignore[arg-type]
     sampler = EpochBatchSampler(
         num_samples, tc.batch_size, seed=tc.seed, rank=ctx.rank, world_size=ctx.world_size
@@ -280,7 +297,7 @@ def _train(
 
     # --- model, optimizer, schedule --------------------------------------------------------
     torch.manual_seed(tc.seed)
-    np.random.seed(tc.seed % 2**32)
+    np.random.seed(tc.seed % 2**32)  # noqa: NPY002 (the global generator other code may use)
     import random
 
     random.seed(tc.seed)
@@ -442,7 +459,7 @@ def _train(
                 bar.update(1)
                 bar.set_postfix(loss=f"{mean_loss:.3f}", samples_s=f"{samples_per_s:.0f}")
                 if ctx.is_main and (step_index % tc.log_every == 0 or step_index == total_steps):
-                    record = {
+                    record: dict[str, Any] = {
                         "split": "train",
                         "step": step_index,
                         "epoch": epoch,

@@ -21,7 +21,12 @@ from golfer.inference import output_to_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 from golfer.train.config import ExperimentConfig
-from golfer.train.distributed import DistContext, all_reduce_sum, broadcast_from_main, gather_to_main
+from golfer.train.distributed import (
+    DistContext,
+    all_reduce_sum,
+    broadcast_from_main,
+    gather_to_main,
+)
 from golfer.train.step import step
 
 

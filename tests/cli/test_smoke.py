@@ -1,0 +1,286 @@
+"""End-to-end smoke test through the real CLI (``golfer.cli.main.main``) on tiny simulated data.
+
+One ``golfer demo --quick`` run (simulate -> preprocess -> train -> predict -> evaluate -> viz
+-> submit) provides data and a checkpoint; the other commands are then driven on it: a second
+tiny training run, predict with one and with two checkpoints (the ensemble), the baseline,
+evaluate (table, JSON, missing predictions), submit (parsed back and validated), viz, and the
+errors for a corrupted checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from golfer.cli.main import main
+from golfer.predictions import Predictions
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo") / "out"
+    assert main(["demo", "--quick", "--out", str(out), "--workers", "1"]) == 0
+    return out
+
+
+def test_demo_outputs(demo_dir: Path) -> None:
+    metrics = json.loads((demo_dir / "metrics.json").read_text())
+    assert set(metrics) == {"golfer", "constant_velocity"}
+    for summary in metrics.values():
+        for key in ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate"):
+            assert np.isfinite(summary[key])
+        assert summary["min_ade"] > 0
+    report = (demo_dir / "report.md").read_text()
+    assert "constant_velocity" in report and "Machine:" in report and "| train |" in report
+    pngs = sorted((demo_dir / "viz").glob("*.png"))
+    assert len(pngs) == 2 and all(p.stat().st_size > 10_000 for p in pngs)
+    from golfer.io import read_scenarios
+    from golfer.submission import RequiredTargets, read_submission, validate_submission
+
+    required = RequiredTargets.from_scenarios(read_scenarios(demo_dir / "data" / "testing"))
+    validate_submission(read_submission(demo_dir / "submission.tar.gz"), required)
+
+
+def test_commands_on_demo_data(
+    demo_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    val = str(demo_dir / "data" / "validation" / "*")
+    test = str(demo_dir / "data" / "testing" / "*")
+    run_a = demo_dir / "run"
+    run_b = tmp_path / "run_b"
+    overrides = [
+        f"train.train_cache={demo_dir / 'cache'}",
+        "train.max_steps=3",
+        "train.warmup_steps=1",
+        "train.seed=1",
+        "train.val_data=null",
+        "train.num_workers=0",
+    ]
+    assert (
+        main(
+            [
+                "train",
+                "--config",
+                "demo",
+                *overrides,
+                "--out",
+                str(run_b),
+                "--no-progress",
+                "--device",
+                "cpu",
+            ]
+        )
+        == 0
+    )
+
+    one = tmp_path / "one.npz"
+    ens = tmp_path / "ens.npz"
+    cv = tmp_path / "cv.npz"
+    assert (
+        main(
+            [
+                "predict",
+                "--checkpoint",
+                str(run_a),
+                "--data",
+                val,
+                "--out",
+                str(one),
+                "--device",
+                "cpu",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "predict",
+                "--checkpoint",
+                str(run_a),
+                "--checkpoint",
+                str(run_b),
+                "--data",
+                val,
+                "--out",
+                str(ens),
+                "--ensemble",
+                "kmeans",
+                "--batch-size",
+                "7",
+                "--device",
+                "cpu",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(["predict", "--baseline", "constant-velocity", "--data", val, "--out", str(cv)]) == 0
+    )
+    p_one, p_ens, p_cv = Predictions.load(one), Predictions.load(ens), Predictions.load(cv)
+    assert p_ens.num_modes == 6 and p_cv.num_modes == 1
+    assert p_ens.num_targets == p_one.num_targets == p_cv.num_targets
+    np.testing.assert_allclose(p_ens.scores.sum(axis=1), 1.0, rtol=1e-5)
+    assert (np.diff(p_ens.scores, axis=1) <= 1e-7).all()  # sorted by score
+    # The demo's own predictions of the same checkpoint are the same numbers.
+    demo_pred = Predictions.load(demo_dir / "predictions" / "golfer.npz")
+    order = np.lexsort((demo_pred.track_ids, demo_pred.scenario_ids))
+    mine = np.lexsort((p_one.track_ids, p_one.scenario_ids))
+    np.testing.assert_allclose(
+        demo_pred.trajectories_xy[order], p_one.trajectories_xy[mine], atol=1e-3
+    )
+
+    capsys.readouterr()
+    assert main(["evaluate", "--predictions", str(ens), "--data", val]) == 0
+    table = capsys.readouterr().out
+    assert "Soft mAP" in table and "TYPE_VEHICLE_5" in table and "Average" in table
+    assert main(["evaluate", "--predictions", str(cv), "--data", val, "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    want = json.loads((demo_dir / "metrics.json").read_text())["constant_velocity"]
+    assert got["summary"]["min_ade"] == pytest.approx(want["min_ade"])
+
+    # Predictions that do not cover the data: evaluate names the missing pairs.
+    partial = tmp_path / "partial.npz"
+    p_cv.select(np.arange(p_cv.num_targets) > 0).save(partial)
+    assert main(["evaluate", "--predictions", str(partial), "--data", val]) == 2
+    err = capsys.readouterr().err
+    assert f"({p_cv.scenario_ids[0]}, {p_cv.track_ids[0]})" in err
+
+    test_pred = tmp_path / "test.npz"
+    assert (
+        main(
+            [
+                "predict",
+                "--checkpoint",
+                str(run_a),
+                "--checkpoint",
+                str(run_b),
+                "--data",
+                test,
+                "--out",
+                str(test_pred),
+            ]
+        )
+        == 0
+    )
+    sub = tmp_path / "sub.tar.gz"
+    assert (
+        main(
+            [
+                "submit",
+                "--predictions",
+                str(test_pred),
+                "--data",
+                test,
+                "--out",
+                str(sub),
+                "--account-name",
+                "me@example.com",
+                "--method-name",
+                "smoke",
+                "--authors",
+                "A",
+                "--authors",
+                "B",
+                "--affiliation",
+                "X",
+                "--description",
+                "smoke test",
+                "--uses-lidar-data",
+                "false",
+                "--uses-camera-data",
+                "false",
+                "--uses-public-model-pretraining",
+                "false",
+                "--num-model-parameters",
+                "123456",
+                "--max-scenarios-per-shard",
+                "5",
+            ]
+        )
+        == 0
+    )
+    from golfer.io import read_scenarios
+    from golfer.submission import RequiredTargets, read_submission, validate_submission
+
+    shards = read_submission(sub)
+    validate_submission(shards, RequiredTargets.from_scenarios(read_scenarios(test)))
+    assert len(shards) >= 2 and list(shards[0].authors) == ["A", "B"]
+    assert shards[0].num_model_parameters == "123K" and shards[0].HasField("uses_lidar_data")
+    # A submission missing a required target is refused and nothing is written.
+    bad = tmp_path / "bad.tar.gz"
+    Predictions.load(test_pred).select(np.arange(Predictions.load(test_pred).num_targets) > 0).save(
+        partial
+    )
+    assert (
+        main(
+            [
+                "submit",
+                "--predictions",
+                str(partial),
+                "--data",
+                test,
+                "--out",
+                str(bad),
+                "--account-name",
+                "a",
+                "--method-name",
+                "m",
+                "--num-model-parameters",
+                "1K",
+            ]
+        )
+        == 2
+    )
+    assert "required targets have no prediction" in capsys.readouterr().err and not bad.exists()
+
+    viz = tmp_path / "viz"
+    assert (
+        main(
+            [
+                "viz",
+                "--data",
+                val,
+                "--predictions",
+                str(ens),
+                "--out",
+                str(viz),
+                "--max-scenarios",
+                "1",
+            ]
+        )
+        == 0
+    )
+    from PIL import Image
+
+    (png,) = viz.glob("*.png")
+    with Image.open(png) as im:
+        assert np.asarray(im.convert("L")).std() > 10
+
+    # A corrupted checkpoint is a clear error, not a traceback.
+    broken = tmp_path / "broken.pt"
+    shutil.copy(run_a / "checkpoints" / "last.pt", broken)
+    broken.write_bytes(broken.read_bytes()[:1000])
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "predict",
+                "--checkpoint",
+                str(broken),
+                "--data",
+                val,
+                "--out",
+                str(tmp_path / "x.npz"),
+            ]
+        )
+        == 2
+    )
+    assert "broken.pt" in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()
