@@ -1,4 +1,4 @@
-"""MnM-pool against the attention baseline at equal width and depth: training speed, memory, latency.
+"""MnM-pool against the attention baseline at equal width and depth: speed, memory, latency.
 
 For scenes of 64 agents and 256 / 512 / 1024 polylines, measures forward+backward samples/s and the
 peak memory of one training step of GolferModel with the preset (Mix = max-pool) and with its

@@ -43,10 +43,10 @@ class DemoConfig:
         seed: simulation and training seed.
     """
 
-    train_scenarios: int = 2000
-    val_scenarios: int = 200
-    test_scenarios: int = 100
-    train_steps: int = 1500
+    train_scenarios: int = 600
+    val_scenarios: int = 100
+    test_scenarios: int = 50
+    train_steps: int = 600
     viz_scenarios: int = 4
     seed: int = 0
 
@@ -58,7 +58,7 @@ class DemoConfig:
 
 FULL = DemoConfig()
 QUICK = DemoConfig(
-    train_scenarios=120, val_scenarios=24, test_scenarios=12, train_steps=40, viz_scenarios=2
+    train_scenarios=80, val_scenarios=16, test_scenarios=8, train_steps=8, viz_scenarios=2
 )
 
 
@@ -167,11 +167,13 @@ def run_demo(
     base = experiment_preset("demo")
     done = stage("preprocess")
     cache = out / "cache"
+    # Every agent with enough future is a training sample, not only the tracks_to_predict.
     preprocess(
         str(data / "training"),
         cache,
         base.features,
         split="training",
+        all_agents=True,
         workers=workers,
         progress=progress,
     )

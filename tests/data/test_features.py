@@ -230,3 +230,12 @@ def test_no_tracks_scenario_is_not_a_crash(scenario: Scenario) -> None:
         map=MapFeatures.empty(),
     )
     assert build_samples(s, CONFIG).skipped == {SKIP_NO_TARGETS: 1}
+
+
+def test_short_history_is_padded_in_front(scenario: Scenario) -> None:
+    early = dataclasses.replace(scenario, current_time_index=4)
+    sample = build_samples(early, CONFIG).samples[0]
+    assert sample.agent_token_mask[0].tolist() == [False] * 6 + [True] * 5
+    np.testing.assert_allclose(sample.agent_tokens[0, -1, [AGENT_X, AGENT_Y]], 0.0, atol=1e-5)
+    np.testing.assert_allclose(sample.origin_xy, [10.0, 5.0 - 8 * 0.6])
+    assert sample.future_mask.all()  # steps 5..84 exist in a 91-step scenario

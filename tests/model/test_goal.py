@@ -131,3 +131,16 @@ def test_goal_conditioning_validates_shapes() -> None:
         GoalConditioning(torch.zeros(2, 80), torch.zeros(2, dtype=torch.bool))
     with pytest.raises(DataError, match="join_agents"):
         GoalConditioning(torch.zeros(2, 80, dtype=torch.bool), torch.zeros(3, dtype=torch.bool))
+
+
+def test_more_goal_tokens_than_history_steps(
+    tiny_config: ModelConfig, generator: torch.Generator
+) -> None:
+    config = dataclasses.replace(tiny_config, goal_max_visible=20)
+    model = GolferModel(config)
+    batch = random_batch(3, 4, 5, 3, generator=generator)  # T = 11 and V = 3 < 20
+    goal = sample_goal_conditioning(batch, config, generator)
+    assert (goal.visible_mask.sum(dim=1) > 11).any()
+    out = model(batch, goal)
+    assert out.means.shape == (3, config.num_modes, 80, 2)
+    assert torch.isfinite(out.means).all()

@@ -77,29 +77,63 @@ class GolferModel(nn.Module):
         feature extractors and join the agent and road sets as one more slot each.
         """
         enc = self.encoder
+        if goal_tokens is not None:
+            # One extractor call over scene and goal sets: BatchNorm sees all valid tokens at once.
+            agent_tokens, agent_token_mask, agent_context, agent_mask = _append_set(
+                (agent_tokens, agent_token_mask, agent_context, agent_mask),
+                (
+                    goal_tokens.agent_tokens,
+                    goal_tokens.agent_token_mask,
+                    goal_tokens.agent_context,
+                    goal_tokens.agent_mask,
+                ),
+            )
+            road_tokens, road_token_mask, road_context, road_mask = _append_set(
+                (road_tokens, road_token_mask, road_context, road_mask),
+                (
+                    goal_tokens.road_tokens,
+                    goal_tokens.road_token_mask,
+                    goal_tokens.road_context,
+                    goal_tokens.road_mask,
+                ),
+            )
         agent_latent, agent_valid = enc.agent_encoder(
             agent_tokens, agent_token_mask, agent_context, agent_mask
         )
         road_latent, road_valid = enc.road_encoder(
             road_tokens, road_token_mask, road_context, road_mask
         )
-        if goal_tokens is not None:
-            tokens = goal_tokens
-            goal_agent, goal_agent_valid = enc.agent_encoder(
-                tokens.agent_tokens,
-                tokens.agent_token_mask,
-                tokens.agent_context,
-                tokens.agent_mask,
-            )
-            goal_road, goal_road_valid = enc.road_encoder(
-                tokens.road_tokens, tokens.road_token_mask, tokens.road_context, tokens.road_mask
-            )
-            agent_latent = torch.cat([agent_latent, goal_agent], dim=1)
-            agent_valid = torch.cat([agent_valid, goal_agent_valid], dim=1)
-            road_latent = torch.cat([road_latent, goal_road], dim=1)
-            road_valid = torch.cat([road_valid, goal_road_valid], dim=1)
         f_enc = enc(agent_latent, agent_valid, road_latent, road_valid)
         return self.decoder(f_enc)
+
+
+_SetTensors = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
+
+
+def _append_set(scene: _SetTensors, extra: _SetTensors) -> _SetTensors:
+    """Concatenate two groups of sets (tokens, token mask, context, set mask) along S.
+
+    The group with fewer tokens per set is padded with masked tokens.
+    """
+    n = max(scene[0].shape[2], extra[0].shape[2])
+
+    def pad(tokens: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        missing = n - tokens.shape[2]
+        if missing == 0:
+            return tokens, mask
+        return (
+            torch.nn.functional.pad(tokens, (0, 0, 0, missing)),
+            torch.nn.functional.pad(mask, (0, missing), value=False),
+        )
+
+    scene_tokens, scene_mask = pad(scene[0], scene[1])
+    extra_tokens, extra_mask = pad(extra[0], extra[1])
+    return (
+        torch.cat([scene_tokens, extra_tokens], dim=1),
+        torch.cat([scene_mask, extra_mask], dim=1),
+        torch.cat([scene[2], extra[2]], dim=1),
+        torch.cat([scene[3], extra[3]], dim=1),
+    )
 
 
 def count_parameters(model: nn.Module, *, trainable_only: bool = True) -> int:

@@ -13,10 +13,11 @@ Variant with a given query/context vector ``X, C <- MnM(X, C, M)``::
 
 Mix is a masked max- or mean-pool of a linear projection (one context vector per set; each head
 pools its own channel slice), Match combines each head of that context with every token by
-concatenation or element-wise product followed by a linear map, then an output projection. Self-attention is the special case
-Mix = softmax(QK^T / sqrt(E)), Match = matmul with the values: with ``mix="attention"`` the
-token-only block *is* a pre-norm transformer block, and the context variant treats C as one more
-token of the set (a CLS-style query), so both baselines keep the width and depth of the MnM network.
+concatenation or element-wise product followed by a linear map, then an output projection.
+Self-attention is the special case Mix = softmax(QK^T / sqrt(E)), Match = matmul with the values:
+with ``mix="attention"`` the token-only block *is* a pre-norm transformer block, and the context
+variant treats C as one more token of the set (a CLS-style query), so the attention baseline keeps
+the width and depth of the MnM network.
 """
 
 from __future__ import annotations

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
@@ -122,14 +123,10 @@ def simulate_network(
         ls.close()
 
 
-def _record(ls: object, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
-    lib = ls  # libsumo module; typed loosely since it has no stubs
-    veh = lib.vehicle  # type: ignore[attr-defined]
-    per = lib.person  # type: ignore[attr-defined]
-    sim = lib.simulation  # type: ignore[attr-defined]
-    tl = lib.trafficlight  # type: ignore[attr-defined]
-    var_pos, var_angle = lib.VAR_POSITION, lib.VAR_ANGLE  # type: ignore[attr-defined]
-    var_speed, var_lane = lib.VAR_SPEED, lib.VAR_LANE_ID  # type: ignore[attr-defined]
+def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
+    veh, per, sim, tl = lib.vehicle, lib.person, lib.simulation, lib.trafficlight
+    var_pos, var_angle = lib.VAR_POSITION, lib.VAR_ANGLE
+    var_speed, var_lane = lib.VAR_SPEED, lib.VAR_LANE_ID
     veh_vars = [var_pos, var_angle, var_speed, var_lane]
     per_vars = [var_pos, var_angle, var_speed]
     lane_ids, lane_edge = road.lane_ids, road.lane_edge

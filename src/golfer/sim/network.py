@@ -240,13 +240,22 @@ class _FeatureSink:
         self.interpolating: list[bool] = []
         self.stop_lanes: list[list[int]] = []
 
-    def add(self, kind: MapFeatureKind, type_: int, shape: np.ndarray, **extra: object) -> int:
+    def add(
+        self,
+        kind: MapFeatureKind,
+        type_: int,
+        shape: np.ndarray,
+        *,
+        speed_mph: float = 0.0,
+        interpolating: bool = False,
+        stop_lanes: tuple[int, ...] = (),
+    ) -> int:
         self.kinds.append(int(kind))
         self.types.append(int(type_))
         self.shapes.append(shape)
-        self.speed_mph.append(float(extra.get("speed_mph", 0.0)))  # type: ignore[arg-type]
-        self.interpolating.append(bool(extra.get("interpolating", False)))
-        self.stop_lanes.append(list(extra.get("stop_lanes", [])))  # type: ignore[call-overload]
+        self.speed_mph.append(speed_mph)
+        self.interpolating.append(interpolating)
+        self.stop_lanes.append(list(stop_lanes))
         return len(self.kinds) - 1
 
 
@@ -410,7 +419,7 @@ def read_road_map(net_path: Path) -> RoadMap:
             stop_lanes[src] = a
     for _, feature in sorted(stop_lanes.items()):
         end = sink.shapes[feature][-1:]
-        sink.add(MapFeatureKind.STOP_SIGN, 0, end, stop_lanes=[feature])
+        sink.add(MapFeatureKind.STOP_SIGN, 0, end, stop_lanes=(feature,))
 
     # Resample polylines (lanes, lines, edges); polygons and stop signs keep their points.
     kinds = np.array(sink.kinds, dtype=np.int8)
