@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -90,3 +92,24 @@ def test_many_scenarios_and_errors() -> None:
     object.__setattr__(empty, "tracks_to_predict_difficulty", np.zeros(0, np.int8))
     with pytest.raises(DataError, match="no tracks_to_predict"):
         constant_velocity([empty])
+
+
+def test_real_scenario_matches_the_official_constant_speed_rollout(
+    one_scenario_path: Path, womd_dir: Path
+) -> None:
+    """The reference submission's first mode per object is a constant-speed rollout; for the
+    pedestrian (heading along its velocity) our baseline gives the same official metrics."""
+    import json
+
+    from golfer.io import read_scenarios
+    from golfer.metrics import evaluate_predictions
+
+    scenarios = list(read_scenarios(one_scenario_path))
+    result = evaluate_predictions(constant_velocity(scenarios), scenarios)
+    official = json.loads((womd_dir / "example_submission.json").read_text())
+    official = official["official_metrics_for_this_submission"]
+    names = list(result.breakdown_names)
+    for name in ("TYPE_PEDESTRIAN_5", "TYPE_PEDESTRIAN_9", "TYPE_PEDESTRIAN_15"):
+        i = names.index(name)
+        assert result.min_ade[i] == pytest.approx(official["min_ade"][i], abs=2e-3)
+        assert result.miss_rate[i] == official["miss_rate"][i]

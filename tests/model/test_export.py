@@ -3,6 +3,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import pytest
 import torch
 
 from golfer.model import GolferModel, ModelConfig
@@ -10,6 +11,7 @@ from golfer.model.export import export_model, run_exported
 from golfer.model.synthetic import random_batch
 
 
+@pytest.mark.slow  # tracing the whole network takes 5-10 s on 2 cores
 def test_exported_program_equals_eager(tiny_config: ModelConfig, tmp_path: Path) -> None:
     config = dataclasses.replace(tiny_config, norm="batch")
     model = GolferModel(config)

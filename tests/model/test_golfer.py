@@ -190,5 +190,5 @@ def test_tiny_model_overfits_a_handful_of_samples(tiny_config: ModelConfig) -> N
         optimiser.step()
         losses.append(terms.total.item())
     error_after = _closest_error_m(model, batch)
-    assert sum(losses[-10:]) / 10 < 0.3 * losses[0], losses
-    assert error_after < 0.3 * error_before, (error_before, error_after)
+    assert sum(losses[-10:]) / 10 < 0.01 * losses[0], losses
+    assert error_after < 0.1 * error_before, (error_before, error_after)  # ~27 m -> < 1 m

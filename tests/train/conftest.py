@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import torch
 
 from golfer.config import to_dict
 from golfer.data import FeatureConfig, Sample, build_samples
@@ -30,11 +32,21 @@ def tiny_experiment(*overrides: str, **train: object) -> ExperimentConfig:
             checkpoint_every=3,
             log_every=1,
             amp="off",
+            cpu_threads=1,
         ),
     )
     data = to_dict(base)
     data["train"].update(train)
     return experiment_from_dict(data, overrides)
+
+
+@pytest.fixture(autouse=True)
+def one_cpu_thread() -> Iterator[None]:
+    """Tiny models run several times faster on one thread than on two busy cores."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
 
 
 @pytest.fixture(scope="session")

@@ -8,8 +8,11 @@ import socket
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
+
+from golfer.train import train
 
 from .conftest import tiny_experiment, write_config
 
@@ -22,7 +25,7 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _run(nproc: int, config: Path, out: Path) -> dict[str, object]:
+def _run(nproc: int, config: Path, out: Path) -> dict[str, Any]:
     env = {**os.environ, "PYTHONPATH": str(REPO / "src"), "OMP_NUM_THREADS": "1"}
     launcher = [
         sys.executable,
@@ -39,7 +42,7 @@ def _run(nproc: int, config: Path, out: Path) -> dict[str, object]:
     assert proc.returncode == 0, proc.stderr[-3000:]
     lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
     assert len(lines) == 1, proc.stdout  # only rank 0 reports
-    result: dict[str, object] = json.loads(lines[0])
+    result: dict[str, Any] = json.loads(lines[0])
     return result
 
 
@@ -60,13 +63,12 @@ def test_two_ranks_give_the_metrics_of_one(
         val_batch_size=4,
     )
     path = write_config(tmp_path / "c.yaml", config)
-    one = _run(1, path, tmp_path / "one")
+    one = train(config, tmp_path / "one", device="cpu", progress=False)
     two = _run(2, path, tmp_path / "two")
-    v1, v2 = one["validation"], two["validation"]
-    assert isinstance(v1, dict) and isinstance(v2, dict)
+    v1, v2 = one.validation, two["validation"]
     assert v1["num_targets"] == v2["num_targets"] > 0
     for key in ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate", "loss"):
         assert v2[key] == pytest.approx(v1[key], rel=1e-5, abs=1e-6), key
-    assert two["final_loss"] == pytest.approx(one["final_loss"], rel=1e-4)
+    assert two["final_loss"] == pytest.approx(one.final_loss, rel=1e-4)
     assert (tmp_path / "two" / "checkpoints" / "last.pt").is_file()
     assert not list((tmp_path / "two").glob("**/*.tmp"))

@@ -34,16 +34,16 @@ def _records(run: Path, split: str) -> list[dict[str, Any]]:
 
 
 def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
-    config = tiny_experiment(f"train.train_cache={train_cache}", num_workers=1, max_steps=7)
+    config = tiny_experiment(f"train.train_cache={train_cache}", num_workers=1, max_steps=5)
     path = write_config(tmp_path / "tiny.yaml", config)
     assert _cli("--config", path, "--out", tmp_path / "a") == 0
-    # "killed" after step 4 (mid-epoch: 13 batches per epoch), then resumed
-    assert _cli("--config", path, "--out", tmp_path / "b", "--stop-after-step", 4) == 0
-    assert read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")["step"] == 4
+    # "killed" after step 2 (mid-epoch: 13 batches per epoch), then resumed
+    assert _cli("--config", path, "--out", tmp_path / "b", "--stop-after-step", 2) == 0
+    assert read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")["step"] == 2
     assert _cli("--resume", tmp_path / "b") == 0
     a = read_checkpoint(tmp_path / "a" / "checkpoints" / "last.pt")
     b = read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")
-    assert a["step"] == b["step"] == 7
+    assert a["step"] == b["step"] == 5
     assert a["model"].keys() == b["model"].keys()
     for key, value in a["model"].items():
         assert torch.equal(value, b["model"][key]), key
@@ -54,7 +54,7 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     ]
     assert (tmp_path / "b" / "config.yaml").is_file()
     summary = json.loads((tmp_path / "b" / "summary.json").read_text())
-    assert summary["step"] == 7 and summary["stop_reason"] == "finished"
+    assert summary["step"] == 5 and summary["stop_reason"] == "finished"
 
 
 def test_an_existing_run_is_never_overwritten(
@@ -158,7 +158,9 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
     empty = tmp_path / "empty_cache"
     open_cache_for_writing(empty, CacheMeta(base.features, all_agents=True, split="training"))
     fails("no samples", "--config", good, f"train.train_cache={empty}", "--out", tmp_path / "x")
-    fails("train.val_data", "--config", good, "train.val_data=/no/*.tfrecord", "--out", tmp_path / "x")
+    fails(
+        "train.val_data", "--config", good, "train.val_data=/no/*.tfrecord", "--out", tmp_path / "x"
+    )
     fails("unknown config key train.lrr", "--config", good, "train.lrr=1", "--out", tmp_path / "x")
     fails("to resume", "--resume", tmp_path / "x")
 
@@ -175,9 +177,9 @@ def test_tiny_model_overfits_a_handful_of_samples(
     few = train_samples[:8]
     config = tiny_experiment(
         "model.goal_enabled=false",
-        max_steps=150,
-        lr=3e-3,
-        warmup_steps=10,
+        max_steps=30,
+        lr=1e-2,
+        warmup_steps=5,
         checkpoint_every=1000,
         log_every=1,
         grad_clip_norm=5.0,
@@ -185,5 +187,5 @@ def test_tiny_model_overfits_a_handful_of_samples(
     summary = train(config, tmp_path / "r", dataset=few, progress=False, device="cpu")
     losses = [r["loss"] for r in _records(tmp_path / "r", "train")]
     first, last = sum(losses[:5]) / 5, sum(losses[-5:]) / 5
-    assert summary.step == 150
-    assert last < first - 0.5 * abs(first), (first, last)
+    assert summary.step == 30
+    assert last < 0.1 * first, (first, last)

@@ -49,6 +49,8 @@ class TrainConfig:
             use float32.
         seed: seeds model initialisation, data order (by seed and epoch) and goal masking.
         num_workers: DataLoader worker processes per rank.
+        cpu_threads: intra-op CPU threads of each rank (``torch.set_num_threads``); 0 keeps
+            torch's default (all cores). Small models on few shared cores run faster with 1.
         checkpoint_every: write ``checkpoints/last.pt`` every this many steps (and at the end).
         validate_every: validate every this many steps (0: only at the end).
         log_every: log loss, learning rate and throughput every this many steps.
@@ -71,6 +73,7 @@ class TrainConfig:
     amp: Amp = "bf16"
     seed: int = 0
     num_workers: int = 2
+    cpu_threads: int = 0
     checkpoint_every: int = 500
     validate_every: int = 0
     log_every: int = 10
@@ -95,6 +98,7 @@ class TrainConfig:
         check(self.epochs is None or self.epochs > 0, "epochs must be > 0")
         check(self.grad_clip_norm >= 0, "grad_clip_norm must be >= 0 (0 disables clipping)")
         check(self.num_workers >= 0, "num_workers must be >= 0")
+        check(self.cpu_threads >= 0, "cpu_threads must be >= 0 (0: torch's default)")
         check(self.checkpoint_every >= 1, "checkpoint_every must be >= 1")
         check(self.validate_every >= 0, "validate_every must be >= 0")
         check(self.log_every >= 1, "log_every must be >= 1")

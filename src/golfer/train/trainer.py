@@ -277,6 +277,9 @@ def _train(
             "or choose another --out"
         )
 
+    if tc.cpu_threads:
+        torch.set_num_threads(tc.cpu_threads)
+
     # --- data ------------------------------------------------------------------------------
     if dataset is None:
         dataset = open_train_dataset(config)
