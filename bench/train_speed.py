@@ -5,6 +5,8 @@ Trains the demo experiment on a cache of the real WOMD test scenarios (every age
 workers and once with ``num_workers=0`` (the baseline: batches built in the training process),
 and reports steady-state samples/s (after warm-up steps) and the data-wait fraction of each.
 
+A third run uses torch's default CPU threads instead of the demo's ``cpu_threads=1``.
+
 It also times training steps of the ``womd_8gpu`` recipe's model (``base``) at its per-GPU batch
 on this machine, counts its FLOPs per sample (torch's FlopCounterMode) and the bytes autograd
 saves per sample, which ``configs/womd_8gpu.md`` projects to 8 GPUs.
@@ -46,7 +48,12 @@ def _steady(run: Path, warmup: int) -> dict[str, float]:
 
 
 def bench_loop(
-    cache: Path, device: str, steps: int, warmup: int, workers: int | None
+    cache: Path,
+    device: str,
+    steps: int,
+    warmup: int,
+    workers: int | None,
+    threads: int | None = None,
 ) -> dict[str, Any]:
     from golfer.train import load_experiment_config, train
 
@@ -58,6 +65,8 @@ def bench_loop(
     ]
     if workers is not None:
         overrides.append(f"train.num_workers={workers}")
+    if threads is not None:
+        overrides.append(f"train.cpu_threads={threads}")
     config = load_experiment_config("demo", overrides)
     run = Path(tempfile.mkdtemp(prefix="golfer-bench-run-"))
     try:
@@ -68,6 +77,7 @@ def bench_loop(
     batch = config.train.batch_size
     return {
         "num_workers": config.train.num_workers,
+        "cpu_threads": config.train.cpu_threads,
         "batch_size": batch,
         "train_samples_per_s": s["steps_timed"] * batch / s["seconds"],
         "data_wait_fraction": s["wait_s"] / s["seconds"],
@@ -169,6 +179,8 @@ def main() -> None:
         )
         default = bench_loop(cache, args.device, steps, warmup, None)
         baseline = bench_loop(cache, args.device, steps, warmup, 0)
+        all_threads = bench_loop(cache, args.device, steps, warmup, None, 0)
+        torch.set_num_threads(os.cpu_count() or 1)
         small_batch = None if args.device == "cuda" else (4 if args.quick else 16)
         recipe = bench_recipe_model(cache, args.device, 2 if args.quick else 4, small_batch)
     finally:
@@ -185,6 +197,7 @@ def main() -> None:
         "baseline_num_workers_0": baseline,
         "speedup_vs_num_workers_0": default["train_samples_per_s"]
         / baseline["train_samples_per_s"],
+        "torch_default_threads": all_threads,
         "womd_8gpu_model": recipe,
     }
     print(json.dumps(result))

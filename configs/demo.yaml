@@ -27,6 +27,7 @@ model:
   num_modes: 6
   num_future_steps: 80
   decoder_hidden_dim: 64
+  step_unit_m: 0.5
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
@@ -54,6 +55,7 @@ train:
   amp: 'off'
   seed: 0
   num_workers: 1
+  cpu_threads: 1
   checkpoint_every: 200
   validate_every: 0
   log_every: 20

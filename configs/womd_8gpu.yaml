@@ -28,6 +28,7 @@ model:
   num_modes: 6
   num_future_steps: 80
   decoder_hidden_dim: 256
+  step_unit_m: 0.5
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
@@ -55,6 +56,7 @@ train:
   amp: bf16
   seed: 0
   num_workers: 6
+  cpu_threads: 0
   checkpoint_every: 1000
   validate_every: 5000
   log_every: 50

@@ -40,6 +40,9 @@ def test_batched_equals_one_by_one_and_world_offsets() -> None:
     modes = rng.normal(size=(7, 12, 80, 2)).cumsum(axis=2)
     w = rng.random((7, 12))
     batched = weighted_kmeans(modes + 5000.0, w, 4)
+    chunked = weighted_kmeans(modes + 5000.0, w, 4, chunk_size=3)
+    np.testing.assert_array_equal(chunked.assignment, batched.assignment)
+    np.testing.assert_allclose(chunked.trajectories_xy, batched.trajectories_xy)
     for n in range(7):
         one = weighted_kmeans(modes[n : n + 1], w[n : n + 1], 4)
         np.testing.assert_array_equal(one.assignment[0], batched.assignment[n])

@@ -182,3 +182,25 @@ def test_metadata_checks() -> None:
     assert format_parameter_count(1_234_567) == "1M"
     assert format_parameter_count(480_000) == "480K"
     assert format_parameter_count(2_600_000_000) == "3B"
+
+
+def test_interrupted_write_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    preds = Predictions(
+        scenario_ids=np.array(["a"]),
+        track_ids=np.array([1], np.int64),
+        object_types=np.ones(1, np.int8),
+        trajectories_xy=np.zeros((1, 1, 80, 2), np.float32),
+        scores=np.ones((1, 1), np.float32),
+    )
+    out = tmp_path / "s.tar.gz"
+    write_submission(out, preds, METADATA)
+    before = out.read_bytes()
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tarfile.TarFile, "addfile", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_submission(out, preds, SubmissionMetadata(account_name="b", unique_method_name="c"))
+    assert out.read_bytes() == before  # the earlier file is untouched
+    assert [p.name for p in tmp_path.iterdir()] == ["s.tar.gz"]  # no temporary left

@@ -77,6 +77,7 @@ def weighted_kmeans(
     num_clusters: int = MAX_TRAJECTORIES,
     *,
     max_iterations: int = 50,
+    chunk_size: int = 512,
 ) -> EnsembleResult:
     """Weighted k-means of the modes of each target, batched over targets.
 
@@ -87,6 +88,7 @@ def weighted_kmeans(
         weights: (N, M) non-negative mode weights (e.g. probabilities).
         num_clusters: C; at most M.
         max_iterations: Lloyd iterations at most; stops earlier once no assignment changes.
+        chunk_size: targets clustered together in one set of batched array operations.
 
     Returns:
         The :class:`EnsembleResult`. A cluster that loses all members keeps its previous centre
@@ -101,6 +103,8 @@ def weighted_kmeans(
         raise DataError(f"ensemble: weights must be {(n, m)}, got {w.shape}")
     if not 1 <= num_clusters <= m:
         raise DataError(f"ensemble: num_clusters must be in [1, {m}], got {num_clusters}")
+    if chunk_size < 1:
+        raise DataError(f"ensemble: chunk_size must be >= 1, got {chunk_size}")
     if not (np.isfinite(traj).all() and np.isfinite(w).all()) or (w < 0).any():
         raise DataError("ensemble: trajectories and weights must be finite, weights >= 0")
     if n == 0:
@@ -113,7 +117,25 @@ def weighted_kmeans(
     # Targets whose weights are all zero are clustered with equal weights instead.
     total = w.sum(axis=1, keepdims=True)
     w = np.where(total > 0, w / np.where(total > 0, total, 1.0), 1.0 / m)
+    # Chunks of targets keep the (chunk, M, D) working set in cache; the loop is over chunks,
+    # each fully vectorised.
+    parts = [
+        _kmeans_chunk(traj[a : a + chunk_size], w[a : a + chunk_size], num_clusters, max_iterations)
+        for a in range(0, n, chunk_size)
+    ]
+    return EnsembleResult(
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
+        max(p[3] for p in parts),
+    )
 
+
+def _kmeans_chunk(
+    traj: np.ndarray, w: np.ndarray, num_clusters: int, max_iterations: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Lloyd's algorithm on (N, M, T, 2) modes with normalised (N, M) weights."""
+    n, m, t, _ = traj.shape
     offset = traj.mean(axis=1, keepdims=True)
     x = (traj - offset).reshape(n, m, t * 2)
     rows = np.arange(n)
@@ -139,7 +161,7 @@ def weighted_kmeans(
     scores = np.einsum("nmc,nm->nc", one_hot, w)
     scores /= scores.sum(axis=1, keepdims=True)
     out = centres.reshape(n, num_clusters, t, 2) + offset
-    return EnsembleResult(out, scores, assignment, iterations)
+    return out, scores, assignment, iterations
 
 
 def align_predictions(parts: Sequence[Predictions]) -> list[Predictions]:

@@ -361,7 +361,7 @@ def _draw_predictions(ax: Any, predictions: Predictions | None) -> list[Any]:
     from matplotlib import colormaps
     from matplotlib.cm import ScalarMappable
     from matplotlib.collections import LineCollection
-    from matplotlib.colors import Normalize
+    from matplotlib.colors import ListedColormap, Normalize
     from matplotlib.lines import Line2D
 
     if predictions is None or not predictions.num_targets:
@@ -372,9 +372,10 @@ def _draw_predictions(ax: Any, predictions: Predictions | None) -> list[Any]:
     order = np.argsort(p.ravel())  # most likely drawn last (on top)
     segs = traj.reshape(-1, traj.shape[2], 2)[order]
     prob = p.ravel()[order]
-    cmap = colormaps["plasma_r"]
+    # plasma_r without its palest quarter, so that unlikely modes stay visible on white.
+    cmap = ListedColormap(colormaps["plasma_r"](np.linspace(0.3, 1.0, 256)))
     rgba = cmap(prob)
-    rgba[:, 3] = 0.25 + 0.75 * prob
+    rgba[:, 3] = 0.45 + 0.55 * prob
     ax.add_collection(
         LineCollection(list(segs), colors=rgba, linewidths=1.0 + 2.0 * prob, zorder=10)
     )

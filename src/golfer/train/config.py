@@ -125,6 +125,7 @@ def _demo() -> ExperimentConfig:
             warmup_steps=50,
             max_steps=600,
             num_workers=1,
+            cpu_threads=1,
             checkpoint_every=200,
             validate_every=0,
             log_every=20,

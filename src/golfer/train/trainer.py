@@ -16,7 +16,9 @@ import json
 import logging
 import math
 import os
+import random
 import signal
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, nullcontext
@@ -132,8 +134,6 @@ class _StopRequest:
 
 
 def _in_main_thread() -> bool:
-    import threading
-
     return threading.current_thread() is threading.main_thread()
 
 
@@ -244,9 +244,11 @@ def train(
     benchmarks.
     """
     ctx = init_distributed(device)
+    threads = torch.get_num_threads()
     try:
         return _train(config, Path(run_dir), ctx, resume, stop_after_step, progress, dataset)
     finally:
+        torch.set_num_threads(threads)
         shutdown(ctx)
 
 
@@ -301,8 +303,6 @@ def _train(
     # --- model, optimizer, schedule --------------------------------------------------------
     torch.manual_seed(tc.seed)
     np.random.seed(tc.seed % 2**32)  # noqa: NPY002 (the global generator other code may use)
-    import random
-
     random.seed(tc.seed)
     model = GolferModel(config.model).to(dev)
     optimizer = make_optimizer(model, tc)

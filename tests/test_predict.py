@@ -1,0 +1,38 @@
+"""Filling targets the feature pipeline skipped with the constant-velocity baseline."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from golfer.baseline import constant_velocity
+from golfer.io import read_scenarios
+from golfer.predict import fill_missing_targets, predict_baseline
+from golfer.predictions import Predictions
+
+
+def test_fill_missing_targets(one_scenario_path: Path) -> None:
+    cv = constant_velocity(read_scenarios(one_scenario_path))
+    k = 6
+    model_like = Predictions(
+        scenario_ids=cv.scenario_ids[:1],
+        track_ids=cv.track_ids[:1],
+        object_types=cv.object_types[:1],
+        trajectories_xy=np.repeat(cv.trajectories_xy[:1], k, axis=1) + 1.0,
+        scores=np.full((1, k), 1 / k, np.float32),
+    )
+    filled, count = fill_missing_targets(model_like, one_scenario_path)
+    assert count == 2 and filled.num_targets == 3 and filled.num_modes == k
+    assert sorted(filled.track_ids.tolist()) == sorted(cv.track_ids.tolist())
+    np.testing.assert_array_equal(filled.trajectories_xy[0], model_like.trajectories_xy[0])
+    # Filled targets: the rollout first with score 1, copies with score 0.
+    np.testing.assert_array_equal(filled.scores[1:], [[1, 0, 0, 0, 0, 0]] * 2)
+    np.testing.assert_array_equal(filled.trajectories_xy[1:, 0], cv.trajectories_xy[1:, 0])
+    again, none = fill_missing_targets(filled, one_scenario_path)
+    assert none == 0 and again is filled
+
+
+def test_predict_baseline_covers_every_target(one_scenario_path: Path) -> None:
+    result = predict_baseline(one_scenario_path)
+    assert result.num_models == 0 and result.predictions.num_targets == 3
