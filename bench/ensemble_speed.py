@@ -2,7 +2,7 @@
 
 Five models x six modes per target (M = 30 modes of 80 steps) are clustered into six. The
 baseline, in the same run, is scikit-learn's ``KMeans(n_clusters=6, n_init=1)`` with
-``sample_weight`` on one target at a time (what a straightforward implementation does). Both
+``sample_weight`` on one target at a time (limited to one thread, its faster setting here) (what a straightforward implementation does). Both
 see the same random-walk trajectories; the JSON also holds the mean within-cluster weighted
 squared distance of both, so that speed is not bought with worse clusters.
 
@@ -66,9 +66,13 @@ def main() -> None:
     ours_tps = n / ours_s
 
     from sklearn.cluster import KMeans
+    from threadpoolctl import threadpool_limits
 
     sk_centres = np.zeros((n_sk, NUM_CLUSTERS, STEPS, 2))
     sk_assign = np.zeros((n_sk, NUM_MODELS * NUM_MODES), np.int64)
+    # One thread: on 30 points per fit, OpenMP start-up costs more than it saves, and the
+    # timing stays stable on a shared machine. This is the baseline's faster setting.
+    limiter = threadpool_limits(limits=1)
     t0 = time.perf_counter()
     for i in range(n_sk):
         x = modes[i].reshape(NUM_MODELS * NUM_MODES, -1)
@@ -76,6 +80,7 @@ def main() -> None:
         sk_centres[i] = km.cluster_centers_.reshape(NUM_CLUSTERS, STEPS, 2)
         sk_assign[i] = km.labels_
     sk_s = time.perf_counter() - t0
+    limiter.restore_original_limits()
     sk_tps = n_sk / sk_s
 
     print(

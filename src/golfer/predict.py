@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,7 +51,7 @@ class PredictResult:
     num_filled: int = 0
 
 
-def _scenarios(data: DataSpec) -> list[Scenario] | Any:
+def _scenarios(data: DataSpec) -> Iterator[Scenario]:
     from golfer.io import read_scenarios
 
     return read_scenarios(data)

@@ -38,3 +38,11 @@ def test_scheduler_state_is_plain_numbers() -> None:
     assert state["last_epoch"] == 1
     assert opt.param_groups[0]["lr"] == pytest.approx(0.1)
     assert all(fn is None for fn in state["lr_lambdas"])
+
+
+def test_epochs_give_the_number_of_steps() -> None:
+    from golfer.train.trainer import total_steps_of
+
+    assert total_steps_of(TrainConfig(max_steps=None, epochs=2.5), 10) == 25
+    assert total_steps_of(TrainConfig(max_steps=7), 10) == 7
+    assert total_steps_of(TrainConfig(max_steps=None, epochs=0.01), 10) == 1

@@ -16,10 +16,12 @@ key                    content
 ``scaler``             fp16 gradient scaler ``state_dict``
 ``rng``                torch / numpy / python / CUDA generator states as tensors and ints
 ``metrics``            latest validation summary (``soft_map``, ...) and ``best_soft_map``
+``data``               data-order position: seed, epoch, batch in epoch, batches per epoch,
+                       samples (a check on resume; the position itself follows from ``step``)
 =====================  =========================================================================
 
-The data order needs no state: the sampler's permutation is a function of (seed, epoch) and the
-position in the epoch follows from ``step``.
+The data order needs no generator state: the sampler's permutation is a function of (seed, epoch)
+and the position in the epoch follows from ``step``.
 """
 
 from __future__ import annotations

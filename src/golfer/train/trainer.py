@@ -323,6 +323,14 @@ def _train(
         metrics = state.get("metrics") or {}
         best_soft_map = float(metrics.get("best_soft_map", -math.inf))
         last_val = {k: float(v) for k, v in metrics.items() if k != "best_soft_map"}
+        saved_data = state.get("data") or {}
+        if saved_data.get("num_samples", num_samples) != num_samples:
+            log.warning(
+                "the training data changed since the checkpoint (%s samples, now %d): "
+                "the run continues, but not in the order an uninterrupted run would have seen",
+                saved_data["num_samples"],
+                num_samples,
+            )
         log.info("resuming %s at step %d of %d", run_dir, step_index, total_steps)
     train_model: torch.nn.Module = model
     if ctx.distributed:
@@ -359,6 +367,14 @@ def _train(
             "rng": capture_rng_state(),
             "metrics": {**last_val, "best_soft_map": best_soft_map},
             "world_size": ctx.world_size,
+            # Implied by step and seed; stored to check that the data did not change on resume.
+            "data": {
+                "seed": tc.seed,
+                "epoch": step_index // batches_per_epoch,
+                "batch_in_epoch": step_index % batches_per_epoch,
+                "batches_per_epoch": batches_per_epoch,
+                "num_samples": num_samples,
+            },
         }
 
     def write_checkpoint(path: Path) -> None:
