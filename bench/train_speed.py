@@ -165,7 +165,7 @@ def main() -> None:
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     parser.add_argument("--steps", type=int, default=None, help="timed steps per loop run")
     args = parser.parse_args()
-    steps = args.steps or (15 if args.quick else 60)
+    steps = args.steps or (10 if args.quick else 60)
     warmup = 3 if args.quick else 5
 
     from golfer.data import preprocess
@@ -181,8 +181,8 @@ def main() -> None:
         baseline = bench_loop(cache, args.device, steps, warmup, 0)
         all_threads = bench_loop(cache, args.device, steps, warmup, None, 0)
         torch.set_num_threads(os.cpu_count() or 1)
-        small_batch = None if args.device == "cuda" else (4 if args.quick else 16)
-        recipe = bench_recipe_model(cache, args.device, 2 if args.quick else 4, small_batch)
+        small_batch = None if args.device == "cuda" else (2 if args.quick else 16)
+        recipe = bench_recipe_model(cache, args.device, 1 if args.quick else 4, small_batch)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     result = {

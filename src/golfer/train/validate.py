@@ -61,15 +61,19 @@ class ValidationResult:
         return f"{shown} loss {self.loss:.4f} ({self.num_targets} targets)"
 
 
-def _scenarios(config: ExperimentConfig) -> Iterator[Scenario]:
+def _scenarios(config: ExperimentConfig, rank: int = 0, world_size: int = 1) -> Iterator[Scenario]:
+    """Validation scenarios with global index ``i % world_size == rank`` among the first
+    ``val_max_scenarios`` (records of other ranks are skipped without being parsed)."""
     from golfer.io import expand_paths, read_scenarios
 
     tc = config.train
     assert tc.val_data
     paths = expand_paths(tc.val_data)
-    scenarios: Iterator[Scenario] = iter(read_scenarios(paths))
+    scenarios: Iterator[Scenario] = iter(
+        read_scenarios(paths, shard_index=rank, num_shards=world_size)
+    )
     if tc.val_max_scenarios:
-        scenarios = itertools.islice(scenarios, tc.val_max_scenarios)
+        scenarios = itertools.islice(scenarios, len(range(rank, tc.val_max_scenarios, world_size)))
     return scenarios
 
 
@@ -96,7 +100,7 @@ def validate(
     if not tc.val_data:
         return None
     model.eval()
-    mine = (s for i, s in enumerate(_scenarios(config)) if i % ctx.world_size == ctx.rank)
+    mine = _scenarios(config, ctx.rank, ctx.world_size)
     parts: list[Predictions] = []
     loss_sum = 0.0
     loss_count = 0
@@ -121,10 +125,14 @@ def validate(
 
             raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
         predictions = Predictions.concatenate(all_parts)
-        scenarios = list(_scenarios(config))
+        # Streamed a second time rather than kept: a validation set need not fit in memory.
         # Targets the feature pipeline skips (e.g. invalid at the current step) have no prediction.
-        evaluation = evaluate_predictions(predictions, scenarios, allow_missing=True)
-        payload = (_summary_dict(evaluation.summary), len(scenarios), predictions.num_targets)
+        evaluation = evaluate_predictions(predictions, _scenarios(config), allow_missing=True)
+        payload = (
+            _summary_dict(evaluation.summary),
+            int(evaluation.num_scenarios),
+            predictions.num_targets,
+        )
     payload = broadcast_from_main(payload, ctx)
     assert payload is not None
     summary, num_scenarios, num_targets = payload
