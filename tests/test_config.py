@@ -36,6 +36,7 @@ class Outer:
     inner: Inner = field(default_factory=Inner)
     sizes: tuple[int, ...] = (1, 2)
     path: str | None = None
+    pair: tuple[float, int] = (0.5, 1)
 
 
 def test_defaults_and_nested() -> None:
@@ -60,6 +61,14 @@ def test_wrong_type_names_key() -> None:
 def test_post_init_errors_are_prefixed() -> None:
     with pytest.raises(ConfigError, match=r"inner\.width must be positive"):
         from_dict(Outer, {"inner": {"width": 0}})
+
+
+def test_fixed_length_tuple() -> None:
+    assert from_dict(Outer, {"pair": [2, 3]}).pair == (2.0, 3)
+    with pytest.raises(ConfigError, match=r"pair\[1\]: expected an integer"):
+        from_dict(Outer, {"pair": [2, 3.5]})
+    with pytest.raises(ConfigError, match="expected 2 items"):
+        from_dict(Outer, {"pair": [1]})
 
 
 def test_int_accepted_for_float_and_optional() -> None:
