@@ -2,8 +2,8 @@
 
 Five models x six modes per target (M = 30 modes of 80 steps) are clustered into six. The
 baseline, in the same run, is scikit-learn's ``KMeans(n_clusters=6, n_init=1)`` with
-``sample_weight`` on one target at a time (limited to one thread, its faster setting here) (what a straightforward implementation does). Both
-see the same random-walk trajectories; the JSON also holds the mean within-cluster weighted
+``sample_weight`` on one target at a time, as a straightforward implementation does (limited to
+one thread, its faster setting here). Both see the same random-walk trajectories; the JSON also holds the mean within-cluster weighted
 squared distance of both, so that speed is not bought with worse clusters.
 
 Usage: ``python bench/ensemble_speed.py [--quick] [--targets N]``; the last line is one JSON object.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 
@@ -107,7 +108,7 @@ def main() -> None:
             4,
         ),
         "inertia_sklearn": round(inertia(modes[:n_sk], w[:n_sk], sk_centres, sk_assign), 4),
-        "machine": f"{platform.processor() or platform.machine()}, {__import__('os').cpu_count()} CPUs",
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
     }
     print(json.dumps(figures))
 

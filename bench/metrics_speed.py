@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -34,6 +36,7 @@ NUM_TRACKS = 64
 NUM_TARGETS = 8
 NUM_MODES = 6
 T = 91
+R = TypeVar("R")
 
 
 def synthetic(num_scenarios: int, seed: int) -> tuple[list[Scenario], Predictions]:
@@ -137,13 +140,14 @@ def op_batch(scenarios: list[Scenario], preds: Predictions) -> dict[str, Any]:
     }
 
 
-def best_of(fn, repeats: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
-    best, out = float("inf"), None
-    for _ in range(repeats):
+def best_of(fn: Callable[[], R], repeats: int) -> tuple[float, R]:
+    """Fastest wall time of ``repeats`` calls (at least one) and the last call's result."""
+    times = []
+    for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        times.append(time.perf_counter() - t0)
+    return min(times), out
 
 
 def main() -> int:
@@ -167,7 +171,7 @@ def main() -> int:
     max_diff_eval = max(
         float(np.abs(getattr(core, m) - getattr(evaluated, m)).max()) for m in METRIC_NAMES
     )
-    summary = evaluated.summary  # type: ignore[attr-defined]
+    summary = evaluated.summary
     print(
         f"{n} scenarios, {groups} groups ({NUM_MODES} modes, {NUM_TRACKS} tracks each)",
         file=sys.stderr,
@@ -195,6 +199,7 @@ def main() -> int:
         "max_abs_diff_evaluate_vs_core": max_diff_eval,
         "soft_map": summary.soft_map,
         "quick": bool(args.quick),
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
         "python": platform.python_version(),
         "numpy": np.__version__,
     }

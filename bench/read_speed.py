@@ -37,15 +37,11 @@ TARGET_PER_S = 100.0
 POLYGON_FIELDS = ("crosswalk", "speed_bump", "driveway")
 
 
-def _best(fn: Callable[[], int], rounds: int) -> tuple[float, float, int]:
-    """(best wall seconds, best CPU seconds, items) of ``rounds`` calls of ``fn``."""
-    wall, cpu, items = float("inf"), float("inf"), 0
-    for _ in range(rounds):
-        w0, c0 = time.perf_counter(), time.process_time()
-        items = fn()
-        wall = min(wall, time.perf_counter() - w0)
-        cpu = min(cpu, time.process_time() - c0)
-    return wall, cpu, items
+def _timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of one call of ``fn``."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
 
 
 def main() -> None:
@@ -106,13 +102,13 @@ def main() -> None:
     rc_wall, rc_cpu, bp_wall, bp_cpu, w_wall, w_cpu, ac_cpu = (float("inf"),) * 7
     n = len(records)
     for _ in range(rounds):
-        w, c, _n = _best(read_convert, 1)
+        w, c = _timed(read_convert)
         rc_wall, rc_cpu = min(rc_wall, w), min(rc_cpu, c)
-        w, c, _n = _best(bare_parse, 1)
+        w, c = _timed(bare_parse)
         bp_wall, bp_cpu = min(bp_wall, w), min(bp_cpu, c)
-        w, c, _n = _best(write, 1)
+        w, c = _timed(write)
         w_wall, w_cpu = min(w_wall, w), min(w_cpu, c)
-        _w, c, _n = _best(accessor_convert, 1)
+        _, c = _timed(accessor_convert)
         ac_cpu = min(ac_cpu, c)
 
     result = {

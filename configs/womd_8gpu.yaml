@@ -2,7 +2,8 @@
 #   golfer preprocess --data 'WOMD/training/*' --out CACHE --workers 32
 #   torchrun --nproc-per-node 8 -m golfer train --config configs/womd_8gpu.yaml \
 #       train.train_cache=CACHE train.val_data='WOMD/validation/*' --out RUN
-# Expected memory and time per epoch: see configs/womd_8gpu.md (projected from a measured step time).
+# Expected memory and time per epoch: see configs/womd_8gpu.md (projected from CPU measurements,
+# not yet measured on a GPU).
 features:
   max_agents: 64
   agent_radius_m: 100.0

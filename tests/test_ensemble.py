@@ -75,6 +75,8 @@ def test_duplicates_and_zero_weights() -> None:
         weighted_kmeans(modes, np.ones((1, 6)), 7)
     with pytest.raises(DataError, match="finite"):
         weighted_kmeans(modes * np.nan, np.ones((1, 6)), 2)
+    with pytest.raises(DataError, match="max_iterations"):
+        weighted_kmeans(modes, np.ones((1, 6)), 2, max_iterations=0)
 
 
 def make_predictions(order: list[int], shift: float, k: int = 6) -> Predictions:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from golfer.baseline import constant_velocity
 from golfer.io import read_scenarios
@@ -36,3 +37,17 @@ def test_fill_missing_targets(one_scenario_path: Path) -> None:
 def test_predict_baseline_covers_every_target(one_scenario_path: Path) -> None:
     result = predict_baseline(one_scenario_path)
     assert result.num_models == 0 and result.predictions.num_targets == 3
+
+
+def test_cli_refuses_contradicting_flags(
+    tmp_path: Path, one_scenario_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from golfer.cli.main import main
+
+    out = tmp_path / "p.npz"
+    common = ["predict", "--data", str(one_scenario_path), "--out", str(out)]
+    assert main([*common, "--checkpoint", "c.pt", "--baseline", "constant-velocity"]) == 2
+    assert "not both" in capsys.readouterr().err
+    assert main([*common, "--checkpoint", "c.pt", "--speed-factor", "2"]) == 2
+    assert "--speed-factor needs --baseline" in capsys.readouterr().err
+    assert not out.exists()

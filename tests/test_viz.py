@@ -163,3 +163,14 @@ def test_gif_and_selection(tmp_path: Path) -> None:
         )
         == 1
     )
+
+
+def test_failed_write_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def half_written(self: object, fp: Path, *args: object, **kwargs: object) -> None:
+        Path(fp).write_bytes(b"\x89PNG half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Image.Image, "save", half_written)
+    with pytest.raises(OSError, match="disk full"):
+        save_png(make_scenario(), tmp_path / "a.png")
+    assert not list(tmp_path.iterdir())

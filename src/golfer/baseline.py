@@ -15,7 +15,7 @@ Legend: R targets of a scenario, K modes, T = 80 future steps.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,8 +102,8 @@ def constant_velocity(
     Raises:
         DataError: no scenario has a target.
     """
-    parts: Sequence[Predictions] = [constant_velocity_scenario(s, config) for s in scenarios]
+    parts = [constant_velocity_scenario(s, config) for s in scenarios]
     parts = [p for p in parts if p.num_targets]
     if not parts:
         raise DataError("constant velocity: the scenarios hold no tracks_to_predict")
-    return Predictions.concatenate(list(parts))
+    return Predictions.concatenate(parts)

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from golfer.config import check
+from golfer.constants import MAX_TRAJECTORIES
 from golfer.errors import ConfigError
 
 
@@ -94,6 +95,16 @@ def _comparison_table(metrics: dict[str, dict[str, Any]]) -> str:
         for name, m in metrics.items()
     ]
     return "\n".join([header, rule, *rows])
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def run_demo(
@@ -215,13 +226,13 @@ def run_demo(
     # 5. evaluate both on the validation split
     done = stage("evaluate")
     results = {
-        "golfer": evaluate_predictions(golfer_pred.sorted_by_score(6), read_scenarios(val_glob)),
+        "golfer": evaluate_predictions(
+            golfer_pred.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val_glob)
+        ),
         "constant_velocity": evaluate_predictions(cv_pred, read_scenarios(val_glob)),
     }
     metrics = {name: r.summary.to_dict() for name, r in results.items()}
-    tmp = out / ".metrics.json.tmp"
-    tmp.write_text(json.dumps(metrics, indent=2) + "\n")
-    tmp.replace(out / "metrics.json")
+    _write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     paths["metrics"] = out / "metrics.json"
     done()
 
@@ -306,8 +317,6 @@ def run_demo(
             "",
         ]
     )
-    tmp = out / ".report.md.tmp"
-    tmp.write_text(report)
-    tmp.replace(out / "report.md")
+    _write_text_atomic(out / "report.md", report)
     paths["report"] = out / "report.md"
     return DemoResult(out, metrics, timings, paths)

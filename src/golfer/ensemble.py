@@ -43,6 +43,12 @@ class EnsembleResult:
     iterations: int
 
 
+def _normalised_rows(w: np.ndarray) -> np.ndarray:
+    """(N, M) weights scaled to sum 1 per row; a row of zeros becomes uniform."""
+    total = w.sum(axis=1, keepdims=True)
+    return np.where(total > 0, w / np.where(total > 0, total, 1.0), 1.0 / w.shape[1])
+
+
 def _squared_distances(x: np.ndarray, x2: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """(N, M, C) squared Euclidean distances of modes x (N, M, D) to centres (N, C, D).
 
@@ -105,6 +111,8 @@ def weighted_kmeans(
         raise DataError(f"ensemble: num_clusters must be in [1, {m}], got {num_clusters}")
     if chunk_size < 1:
         raise DataError(f"ensemble: chunk_size must be >= 1, got {chunk_size}")
+    if max_iterations < 1:
+        raise DataError(f"ensemble: max_iterations must be >= 1, got {max_iterations}")
     if not (np.isfinite(traj).all() and np.isfinite(w).all()) or (w < 0).any():
         raise DataError("ensemble: trajectories and weights must be finite, weights >= 0")
     if n == 0:
@@ -115,8 +123,7 @@ def weighted_kmeans(
             0,
         )
     # Targets whose weights are all zero are clustered with equal weights instead.
-    total = w.sum(axis=1, keepdims=True)
-    w = np.where(total > 0, w / np.where(total > 0, total, 1.0), 1.0 / m)
+    w = _normalised_rows(w)
     # Chunks of targets keep the (chunk, M, D) working set in cache; the loop is over chunks,
     # each fully vectorised.
     parts = [
@@ -142,6 +149,7 @@ def _kmeans_chunk(
     x2 = np.einsum("nmd,nmd->nm", x, x)
     centres = x[rows[:, None], _greedy_init(x, w, num_clusters)]
     assignment = np.full((n, m), -1, np.int64)
+    cluster_w = np.zeros((n, num_clusters))
     iterations = 0
     for step in range(1, max_iterations + 1):
         iterations = step
@@ -157,9 +165,8 @@ def _kmeans_chunk(
         centres = np.where(
             has[:, :, None], sums / np.where(has, cluster_w, 1.0)[:, :, None], centres
         )
-    one_hot = (assignment[:, :, None] == np.arange(num_clusters)).astype(np.float64)
-    scores = np.einsum("nmc,nm->nc", one_hot, w)
-    scores /= scores.sum(axis=1, keepdims=True)
+    # cluster_w always belongs to the final assignment (a converged step changes nothing).
+    scores = cluster_w / cluster_w.sum(axis=1, keepdims=True)
     out = centres.reshape(n, num_clusters, t, 2) + offset
     return out, scores, assignment, iterations
 
@@ -179,9 +186,7 @@ def align_predictions(parts: Sequence[Predictions]) -> list[Predictions]:
         sid, tid = p.scenario_ids[order], p.track_ids[order]
         if keys0 is None:
             keys0 = (sid, tid)
-        elif sid.shape != keys0[0].shape or not (
-            np.array_equal(sid, keys0[0]) and np.array_equal(tid, keys0[1])
-        ):
+        elif not (np.array_equal(sid, keys0[0]) and np.array_equal(tid, keys0[1])):
             a = set(zip(keys0[0].tolist(), keys0[1].tolist()))
             b = set(zip(sid.tolist(), tid.tolist()))
             diff = sorted(a ^ b)[:5]
@@ -203,19 +208,17 @@ def ensemble_predictions(
 
     Each model's scores are normalised per target and divided by the number of models; all
     modes of all models are clustered per target with :func:`weighted_kmeans`. Targets come out
-    sorted by (scenario id, track id), modes by score (highest first). With a single part and ``num_clusters`` equal to its K the
-    result holds the same modes (reordered) and scores.
+    sorted by (scenario id, track id), modes by score (highest first).
+    With a single part and ``num_clusters`` equal to its K the result holds the same modes
+    (reordered) and scores.
     """
     aligned = align_predictions(parts)
     if not all(np.array_equal(p.object_types, aligned[0].object_types) for p in aligned):
         raise DataError("ensemble: predictions disagree on object types of the same targets")
-    weights = []
-    for p in aligned:
-        s = p.scores.astype(np.float64)
-        total = s.sum(axis=1, keepdims=True)
-        weights.append(np.where(total > 0, s / np.where(total > 0, total, 1.0), 1.0 / p.num_modes))
     traj = np.concatenate([p.trajectories_xy for p in aligned], axis=1)
-    w = np.concatenate(weights, axis=1) / len(aligned)
+    w = np.concatenate(
+        [_normalised_rows(p.scores.astype(np.float64)) for p in aligned], axis=1
+    ) / len(aligned)
     num_clusters = min(num_clusters, traj.shape[1])
     result = weighted_kmeans(traj, w, num_clusters, max_iterations=max_iterations)
     ref = aligned[0]

@@ -43,6 +43,7 @@ def predict_batches(
     The model is put in eval mode on ``device``. Raises :class:`~golfer.errors.DataError` when
     ``batches`` is empty.
     """
+    # Imported here: golfer.train imports this module (validation predicts with it).
     from golfer.train.step import step
 
     dev = torch.device(device)

@@ -42,7 +42,8 @@ class PredictResult:
         predictions: world-frame predictions of every required target.
         num_models: checkpoints used (0 for the baseline).
         skipped: targets the feature pipeline skipped, by reason (summed over checkpoints).
-        num_filled: targets predicted by the constant-velocity fallback.
+        num_filled: targets predicted by the constant-velocity fallback (with several
+            checkpoints, the most of any one of them).
     """
 
     predictions: Predictions

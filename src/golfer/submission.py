@@ -24,7 +24,7 @@ import re
 import tarfile
 import tempfile
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -130,7 +130,12 @@ class RequiredTargets:
 
 @dataclass(frozen=True)
 class SubmissionSummary:
-    """What :func:`write_submission` wrote."""
+    """What :func:`write_submission` wrote.
+
+    Attributes:
+        dropped_targets: predicted targets left out because they are not required.
+        truncated_modes: modes left out beyond the 6 highest-scored, summed over targets.
+    """
 
     path: Path
     num_scenarios: int
@@ -139,7 +144,7 @@ class SubmissionSummary:
     shard_names: tuple[str, ...]
     bytes_uncompressed: int
     dropped_targets: int = 0
-    truncated_modes: int = field(default=0)
+    truncated_modes: int = 0
 
 
 def _pairs(scenario_ids: np.ndarray, track_ids: np.ndarray) -> set[tuple[str, int]]:
@@ -168,8 +173,8 @@ def prepare_predictions(
         (predictions ready to submit, number of dropped targets, number of dropped modes).
 
     Raises:
-        DataError: a required target is missing, a scenario has more than 8 targets, or a value
-            is not finite.
+        DataError: a required target is missing, nothing is left to submit, a scenario has more
+            than 8 targets, a value is not finite, or a track id does not fit int32.
     """
     dropped = 0
     if required is not None:

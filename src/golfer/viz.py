@@ -8,16 +8,17 @@ lines (white/yellow, solid/broken), road edges (black; medians dashed), crosswal
 bumps (filled polygons), driveways, stop signs (red octagons), traffic-signal states at the
 current step (coloured dots at the stop points), agents at the current step as oriented boxes
 coloured by type (targets outlined in red and starred), 1.1 s of history, the ground-truth future
-(dashed) and the predicted modes of each target (colour and opacity by mode probability). Every
-layer is one LineCollection/PolyCollection, so a scene with 20,000 map points draws in well under
-a second.
+(dashed) and the predicted modes of each target (colour and opacity by mode probability). Each
+layer is drawn as a few LineCollections/PolyCollections, not one artist per feature, because
+matplotlib's cost grows with the number of artists and a WOMD map has thousands of polylines.
 
 Legend: A agents, T steps, K modes, N map points.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import os
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ import numpy as np
 
 from golfer.constants import (
     POLYGON_KINDS,
+    STEP_S,
     MapFeatureKind,
     ObjectType,
     RoadEdgeType,
@@ -76,8 +78,9 @@ _DOUBLE = {
 }
 
 
-def _require() -> tuple[Any, Any]:
-    """(matplotlib, PIL.Image), or MissingDependencyError saying how to install them."""
+def _require() -> Any:
+    """``PIL.Image`` (with matplotlib on the Agg backend), or MissingDependencyError saying how to
+    install them."""
     try:
         import matplotlib
 
@@ -87,7 +90,7 @@ def _require() -> tuple[Any, Any]:
         raise MissingDependencyError(
             f"pictures need matplotlib and Pillow ({exc.name} is missing): {INSTALL_HINT}"
         ) from None
-    return matplotlib, Image
+    return Image
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,20 @@ class VizConfig:
 def _segments(points_xy: np.ndarray, offsets: np.ndarray, features: np.ndarray) -> list[np.ndarray]:
     """The (V, 2) point arrays of the given features (views into ``points_xy``)."""
     return [points_xy[offsets[f] : offsets[f + 1]] for f in features.tolist()]
+
+
+def _add_lines(
+    ax: Any,
+    points_xy: np.ndarray,
+    offsets: np.ndarray,
+    features: np.ndarray,
+    **style: Any,
+) -> None:
+    """One LineCollection of the given features' polylines (nothing when there are none)."""
+    from matplotlib.collections import LineCollection
+
+    if len(features):
+        ax.add_collection(LineCollection(_segments(points_xy, offsets, features), **style))
 
 
 def _view(
@@ -153,30 +170,21 @@ def _boxes(
 
 
 def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
-    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.collections import PolyCollection
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     m = scenario.map
     xy = m.points_xyz[:, :2]
     kinds, types, off = m.kinds, m.types, m.point_offsets
     handles: list[Any] = []
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     lanes = np.flatnonzero(kinds == MapFeatureKind.LANE)
     for sel, style in (
         (lanes[~m.interpolating[lanes]], "solid"),
         (lanes[m.interpolating[lanes]], (0, (1, 2))),
     ):
-        if len(sel):
-            ax.add_collection(
-                LineCollection(
-                    _segments(xy, off, sel),
-                    colors="#c8c8c8",
-                    linewidths=0.8,
-                    linestyles=style,
-                    zorder=1,
-                )
-            )
+        _add_lines(ax, xy, off, sel, colors="#c8c8c8", linewidths=0.8, linestyles=style, zorder=1)
     if len(lanes):
         handles.append(Line2D([], [], color="#c8c8c8", lw=1, label="lane centre"))
     lines = np.flatnonzero(kinds == MapFeatureKind.ROAD_LINE)
@@ -187,17 +195,16 @@ def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
         double = np.isin(lt, [int(t) for t in _DOUBLE])
         for is_y in (False, True):
             for is_b in (False, True):
-                sel = lines[(yellow == is_y) & (broken == is_b)]
-                if not len(sel):
-                    continue
-                ax.add_collection(
-                    LineCollection(
-                        _segments(xy, off, sel),
-                        colors="#e0b000" if is_y else "#9a9a9a",
-                        linewidths=np.where(double[np.isin(lines, sel)], 1.8, 1.0),
-                        linestyles=(0, (4, 3)) if is_b else "solid",
-                        zorder=2,
-                    )
+                group = (yellow == is_y) & (broken == is_b)
+                _add_lines(
+                    ax,
+                    xy,
+                    off,
+                    lines[group],
+                    colors="#e0b000" if is_y else "#9a9a9a",
+                    linewidths=np.where(double[group], 1.8, 1.0),
+                    linestyles=(0, (4, 3)) if is_b else "solid",
+                    zorder=2,
                 )
         handles.append(Line2D([], [], color="#9a9a9a", lw=1, label="road line (white)"))
         if yellow.any():
@@ -206,16 +213,9 @@ def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
     if len(edges):
         median = types[edges] == RoadEdgeType.MEDIAN
         for sel, style in ((edges[~median], "solid"), (edges[median], (0, (6, 2)))):
-            if len(sel):
-                ax.add_collection(
-                    LineCollection(
-                        _segments(xy, off, sel),
-                        colors="#303030",
-                        linewidths=1.2,
-                        linestyles=style,
-                        zorder=2,
-                    )
-                )
+            _add_lines(
+                ax, xy, off, sel, colors="#303030", linewidths=1.2, linestyles=style, zorder=2
+            )
         handles.append(Line2D([], [], color="#303030", lw=1.2, label="road edge"))
     for kind, color, label in (
         (MapFeatureKind.CROSSWALK, "#b0b0ff", "crosswalk"),
@@ -313,7 +313,8 @@ def _draw_agents(
     # History of every agent valid at the current step: one polyline per agent over valid steps.
     h0 = max(0, cur - config.history_steps + 1)
     hist_tracks = np.flatnonzero(tr.valid[:, cur]) if tr.num_steps > cur else np.zeros(0, int)
-    segs = [tr.xy()[i, h0 : cur + 1][tr.valid[i, h0 : cur + 1]] for i in hist_tracks.tolist()]
+    xy = tr.xy()  # (A, T, 2), built once: Tracks.xy() stacks on every call
+    segs = [xy[i, h0 : cur + 1][tr.valid[i, h0 : cur + 1]] for i in hist_tracks.tolist()]
     segs = [s for s in segs if len(s) > 1]
     if segs:
         ax.add_collection(
@@ -322,7 +323,7 @@ def _draw_agents(
         handles.append(Line2D([], [], color="#404040", lw=1.2, label="history (1.1 s)"))
     t_idx = scenario.tracks_to_predict
     if show_future and tr.num_steps > cur + 1 and len(t_idx):
-        fut = [tr.xy()[i, cur:][tr.valid[i, cur:]] for i in t_idx.tolist()]
+        fut = [xy[i, cur:][tr.valid[i, cur:]] for i in t_idx.tolist()]
         fut = [f for f in fut if len(f) > 1]
         if fut:
             ax.add_collection(
@@ -346,13 +347,9 @@ def _draw_agents(
         handles.append(
             Line2D([], [], marker="*", color="#d62728", lw=0, markersize=10, label="target")
         )
-    for t, c in (
-        (ObjectType.VEHICLE, TYPE_COLORS[1]),
-        (ObjectType.PEDESTRIAN, TYPE_COLORS[2]),
-        (ObjectType.CYCLIST, TYPE_COLORS[3]),
-    ):
+    for t in (ObjectType.VEHICLE, ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
         if (tr.object_types == t).any():
-            handles.append(Patch(color=c, label=t.name.lower()))
+            handles.append(Patch(color=TYPE_COLORS[int(t)], label=t.name.lower()))
     handles.append(Patch(color="#ff7f0e", label="self-driving car"))
     return handles
 
@@ -415,7 +412,7 @@ def render_scenario(
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    t_s = float(scenario.timestamps_seconds[step]) if step < scenario.num_steps else step * 0.1
+    t_s = float(scenario.timestamps_seconds[step]) if step < scenario.num_steps else step * STEP_S
     ax.set_title(f"scenario {scenario.scenario_id}  t = {t_s:.1f} s", fontsize=10)
     unique = list({h.get_label(): h for h in reversed(handles)}.values())[::-1]
     ax.legend(handles=unique, loc="upper left", fontsize=7, framealpha=0.85)
@@ -431,6 +428,19 @@ def _figure_rgb(fig: Any) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
+def _write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
 def save_png(
     scenario: Scenario,
     path: str | Path,
@@ -439,15 +449,9 @@ def save_png(
     config: VizConfig = VizConfig(),
 ) -> Path:
     """Write the picture of ``scenario`` at its current step to ``path`` (PNG)."""
-    _, image = _require()
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig = render_scenario(scenario, predictions, config=config)
-    rgb = _figure_rgb(fig)
-    tmp = p.with_name(f".{p.name}.tmp")
-    image.fromarray(rgb).save(tmp, format="PNG", optimize=True)
-    tmp.replace(p)
-    return p
+    image = _require()
+    picture = image.fromarray(_figure_rgb(render_scenario(scenario, predictions, config=config)))
+    return _write_atomic(Path(path), lambda tmp: picture.save(tmp, format="PNG", optimize=True))
 
 
 def save_gif(
@@ -463,9 +467,7 @@ def save_gif(
 
     Predictions stay drawn as made at the current step; agents move with the log.
     """
-    _, image = _require()
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
+    image = _require()
     frames = []
     for step in range(0, scenario.num_steps, max(1, stride)):
         fig = render_scenario(scenario, predictions, step=step, config=config, show_future=False)
@@ -474,12 +476,12 @@ def save_gif(
         )
     if not frames:
         raise DataError(f"scenario {scenario.scenario_id}: no steps to animate")
-    tmp = p.with_name(f".{p.name}.tmp")
-    frames[0].save(
-        tmp, format="GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0
+    return _write_atomic(
+        Path(path),
+        lambda tmp: frames[0].save(
+            tmp, format="GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0
+        ),
     )
-    tmp.replace(p)
-    return p
 
 
 def _safe_name(scenario_id: str) -> str:

@@ -47,6 +47,19 @@ def test_demo_outputs(demo_dir: Path) -> None:
     validate_submission(read_submission(demo_dir / "submission.tar.gz"), required)
 
 
+def _cli(*args: str | Path) -> int:
+    return main([str(a) for a in args])
+
+
+def _predict(data: str, out: Path, *checkpoints: Path, extra: tuple[str, ...] = ()) -> int:
+    flags = [f for c in checkpoints for f in ("--checkpoint", str(c))]
+    return _cli("predict", *flags, "--data", data, "--out", out, *extra)
+
+
+def _submit(predictions: Path, data: str, out: Path, *metadata: str) -> int:
+    return _cli("submit", "--predictions", predictions, "--data", data, "--out", out, *metadata)
+
+
 def test_commands_on_demo_data(
     demo_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -62,67 +75,16 @@ def test_commands_on_demo_data(
         "train.val_data=null",
         "train.num_workers=0",
     ]
-    assert (
-        main(
-            [
-                "train",
-                "--config",
-                "demo",
-                *overrides,
-                "--out",
-                str(run_b),
-                "--no-progress",
-                "--device",
-                "cpu",
-            ]
-        )
-        == 0
-    )
+    train = ("train", "--config", "demo", *overrides, "--out", run_b)
+    assert _cli(*train, "--no-progress", "--device", "cpu") == 0
 
     one = tmp_path / "one.npz"
     ens = tmp_path / "ens.npz"
     cv = tmp_path / "cv.npz"
-    assert (
-        main(
-            [
-                "predict",
-                "--checkpoint",
-                str(run_a),
-                "--data",
-                val,
-                "--out",
-                str(one),
-                "--device",
-                "cpu",
-            ]
-        )
-        == 0
-    )
-    assert (
-        main(
-            [
-                "predict",
-                "--checkpoint",
-                str(run_a),
-                "--checkpoint",
-                str(run_b),
-                "--data",
-                val,
-                "--out",
-                str(ens),
-                "--ensemble",
-                "kmeans",
-                "--batch-size",
-                "7",
-                "--device",
-                "cpu",
-            ]
-        )
-        == 0
-    )
-    assert (
-        main(["predict", "--baseline", "constant-velocity", "--data", val, "--out", str(cv)]) == 0
-    )
+    assert _predict(val, one, run_a, extra=("--device", "cpu")) == 0
+    ens_flags = ("--ensemble", "kmeans", "--batch-size", "7", "--device", "cpu")
+    assert _predict(val, ens, run_a, run_b, extra=ens_flags) == 0
+    assert _predict(val, cv, extra=("--baseline", "constant-velocity")) == 0
     p_one, p_ens, p_cv = Predictions.load(one), Predictions.load(ens), Predictions.load(cv)
     assert p_ens.num_modes == 6 and p_cv.num_modes == 1
     assert p_ens.num_targets == p_one.num_targets == p_cv.num_targets
@@ -137,10 +99,10 @@ def test_commands_on_demo_data(
     )
 
     capsys.readouterr()
-    assert main(["evaluate", "--predictions", str(ens), "--data", val]) == 0
+    assert _cli("evaluate", "--predictions", ens, "--data", val) == 0
     table = capsys.readouterr().out
     assert "Soft mAP" in table and "TYPE_VEHICLE_5" in table and "Average" in table
-    assert main(["evaluate", "--predictions", str(cv), "--data", val, "--json"]) == 0
+    assert _cli("evaluate", "--predictions", cv, "--data", val, "--json") == 0
     got = json.loads(capsys.readouterr().out)
     want = json.loads((demo_dir / "metrics.json").read_text())["constant_velocity"]
     assert got["summary"]["min_ade"] == pytest.approx(want["min_ade"])
@@ -148,64 +110,36 @@ def test_commands_on_demo_data(
     # Predictions that do not cover the data: evaluate names the missing pairs.
     partial = tmp_path / "partial.npz"
     p_cv.select(np.arange(p_cv.num_targets) > 0).save(partial)
-    assert main(["evaluate", "--predictions", str(partial), "--data", val]) == 2
+    assert _cli("evaluate", "--predictions", partial, "--data", val) == 2
     err = capsys.readouterr().err
     assert f"({p_cv.scenario_ids[0]}, {p_cv.track_ids[0]})" in err
 
     test_pred = tmp_path / "test.npz"
-    assert (
-        main(
-            [
-                "predict",
-                "--checkpoint",
-                str(run_a),
-                "--checkpoint",
-                str(run_b),
-                "--data",
-                test,
-                "--out",
-                str(test_pred),
-            ]
-        )
-        == 0
-    )
+    assert _predict(test, test_pred, run_a, run_b) == 0
     sub = tmp_path / "sub.tar.gz"
-    assert (
-        main(
-            [
-                "submit",
-                "--predictions",
-                str(test_pred),
-                "--data",
-                test,
-                "--out",
-                str(sub),
-                "--account-name",
-                "me@example.com",
-                "--method-name",
-                "smoke",
-                "--authors",
-                "A",
-                "--authors",
-                "B",
-                "--affiliation",
-                "X",
-                "--description",
-                "smoke test",
-                "--uses-lidar-data",
-                "false",
-                "--uses-camera-data",
-                "false",
-                "--uses-public-model-pretraining",
-                "false",
-                "--num-model-parameters",
-                "123456",
-                "--max-scenarios-per-shard",
-                "5",
-            ]
-        )
-        == 0
+    metadata = (
+        "--account-name",
+        "me@example.com",
+        "--method-name",
+        "smoke",
+        "--authors",
+        "A",
+        "--authors",
+        "B",
+        "--affiliation",
+        "X",
+        "--description",
+        "smoke test",
+        "--uses-lidar-data",
+        "false",
+        "--uses-camera-data",
+        "false",
+        "--uses-public-model-pretraining",
+        "false",
+        "--num-model-parameters",
+        "123456",
     )
+    assert _submit(test_pred, test, sub, *metadata, "--max-scenarios-per-shard", "5") == 0
     from golfer.io import read_scenarios
     from golfer.submission import RequiredTargets, read_submission, validate_submission
 
@@ -215,48 +149,15 @@ def test_commands_on_demo_data(
     assert shards[0].num_model_parameters == "123K" and shards[0].HasField("uses_lidar_data")
     # A submission missing a required target is refused and nothing is written.
     bad = tmp_path / "bad.tar.gz"
-    Predictions.load(test_pred).select(np.arange(Predictions.load(test_pred).num_targets) > 0).save(
-        partial
-    )
-    assert (
-        main(
-            [
-                "submit",
-                "--predictions",
-                str(partial),
-                "--data",
-                test,
-                "--out",
-                str(bad),
-                "--account-name",
-                "a",
-                "--method-name",
-                "m",
-                "--num-model-parameters",
-                "1K",
-            ]
-        )
-        == 2
-    )
+    p_test = Predictions.load(test_pred)
+    p_test.select(np.arange(p_test.num_targets) > 0).save(partial)
+    minimal = ("--account-name", "a", "--method-name", "m", "--num-model-parameters", "1K")
+    assert _submit(partial, test, bad, *minimal) == 2
     assert "required targets have no prediction" in capsys.readouterr().err and not bad.exists()
 
     viz = tmp_path / "viz"
-    assert (
-        main(
-            [
-                "viz",
-                "--data",
-                val,
-                "--predictions",
-                str(ens),
-                "--out",
-                str(viz),
-                "--max-scenarios",
-                "1",
-            ]
-        )
-        == 0
-    )
+    viz_args = ("--data", val, "--predictions", ens, "--out", viz, "--max-scenarios", "1")
+    assert _cli("viz", *viz_args) == 0
     from PIL import Image
 
     (png,) = viz.glob("*.png")
@@ -268,19 +169,6 @@ def test_commands_on_demo_data(
     shutil.copy(run_a / "checkpoints" / "last.pt", broken)
     broken.write_bytes(broken.read_bytes()[:1000])
     capsys.readouterr()
-    assert (
-        main(
-            [
-                "predict",
-                "--checkpoint",
-                str(broken),
-                "--data",
-                val,
-                "--out",
-                str(tmp_path / "x.npz"),
-            ]
-        )
-        == 2
-    )
+    assert _predict(val, tmp_path / "x.npz", broken) == 2
     assert "broken.pt" in capsys.readouterr().err
     assert not (tmp_path / "x.npz").exists()

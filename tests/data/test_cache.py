@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import json
 import shutil
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -20,6 +24,7 @@ from golfer.data import (
     preprocess,
     set_epoch,
 )
+from golfer.data.cache import FORMAT_VERSION
 from golfer.data.sample import SKIP_CORRUPT_RECORD, SKIP_NO_TARGETS, SKIP_TARGET_INVALID
 from golfer.errors import ConfigError, DataError
 from golfer.io import write_scenarios
@@ -201,3 +206,93 @@ def test_not_a_cache_and_empty_cache(tmp_path: Path, scenario: Scenario) -> None
     preprocess(tmp_path / "e.tfrecord", tmp_path / "c", progress=False)
     with pytest.raises(DataError, match="no samples"):
         CacheDataset(tmp_path / "c")
+
+
+def _first_shard(cache: Path) -> Path:
+    return sorted((cache / "shards").iterdir())[0]
+
+
+def _edit_shard_meta(shard: Path, edit: Callable[[dict[str, Any]], None]) -> None:
+    meta = json.loads((shard / "shard.json").read_text())
+    edit(meta)
+    (shard / "shard.json").write_text(json.dumps(meta))
+
+
+def _old_layout(meta: dict[str, Any]) -> None:
+    # The first development layout: padded tokens, no per-state or per-point offsets.
+    for name in ("agent_states", "state_offsets", "road_xy", "road_dir", "point_offsets"):
+        del meta["arrays"][name]
+    meta["arrays"]["agent_tokens"] = {"dtype": "float16", "shape": [meta["samples"], 11, 11]}
+
+
+def _drop_last_road_kind(shard: Path) -> None:
+    # Array file and metadata agree with each other, but no longer with the offsets.
+    data = (shard / "road_kinds.bin").read_bytes()
+    (shard / "road_kinds.bin").write_bytes(data[:-1])
+    _edit_shard_meta(shard, lambda m: m["arrays"]["road_kinds"].update(shape=[len(data) - 1]))
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda s: _edit_shard_meta(s, _old_layout), "missing arrays agent_states, point_offsets"),
+        (lambda s: _edit_shard_meta(s, lambda m: m.pop("samples")), "no samples"),
+        (lambda s: (s / "road_xy.bin").unlink(), r"road_xy\.bin: missing shard array"),
+        (lambda s: (s / "heading.bin").write_bytes(b"\0" * 3), r"heading\.bin: 3 bytes"),
+        (_drop_last_road_kind, r"road_offsets end at (\d+), but road_kinds has (?!\1)\d+ rows"),
+        (
+            lambda s: _edit_shard_meta(s, lambda m: m["arrays"]["heading"].update(dtype="float32")),
+            "heading is float32",
+        ),
+    ],
+)
+def test_damaged_or_old_shard_is_a_data_error_naming_it(
+    tmp_path: Path,
+    scenario_files: list[Path],
+    damage: Callable[[Path], None],
+    message: str,
+) -> None:
+    cache = tmp_path / "cache"
+    preprocess(str(tmp_path / "in"), cache, CONFIG, progress=False)
+    shard = _first_shard(cache)
+    damage(shard)
+    with pytest.raises(DataError, match=message) as info:
+        CacheDataset(cache, CONFIG)
+    assert shard.name in str(info.value)
+
+
+def test_cache_of_another_format_version_is_refused(
+    tmp_path: Path, scenario_files: list[Path]
+) -> None:
+    cache = tmp_path / "cache"
+    preprocess(str(tmp_path / "in"), cache, CONFIG, progress=False)
+    meta = json.loads((cache / "cache.json").read_text())
+    meta["format_version"] = 1
+    (cache / "cache.json").write_text(json.dumps(meta))
+    for build in (lambda: CacheDataset(cache), lambda: preprocess(cache.parent / "in", cache)):
+        with pytest.raises(DataError, match=r"cache format version 1.*preprocess again"):
+            build()
+    meta["format_version"] = FORMAT_VERSION
+    del meta["split"]
+    (cache / "cache.json").write_text(json.dumps(meta))
+    with pytest.raises(DataError, match=r"cache\.json: malformed cache metadata \('split'\)"):
+        CacheDataset(cache)
+
+
+def test_a_failing_scenario_names_file_and_record(
+    tmp_path: Path, scenario_files: list[Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The package re-exports the function under the module's name: fetch the module itself.
+    preprocess_module = importlib.import_module("golfer.data.preprocess")
+    real = preprocess_module.build_samples
+
+    def fail_on_s001(scenario: Scenario, *args: Any, **kwargs: Any) -> Any:
+        if scenario.scenario_id == "s001":
+            raise DataError("inconsistent sample")
+        return real(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(preprocess_module, "build_samples", fail_on_s001)
+    cache = tmp_path / "cache"
+    with pytest.raises(DataError, match=r"a\.tfrecord, record 1 \(scenario s001\): inconsistent"):
+        preprocess(scenario_files[0], cache, CONFIG, progress=False)
+    assert not list((cache / "shards").iterdir())  # the shard was aborted, not half-written

@@ -30,6 +30,21 @@ def _point(msg: Any, x: float, y: float, z: float) -> None:
     msg.x, msg.y, msg.z = x, y, z
 
 
+def _neighbor(
+    container: Any, row: tuple[int, int, int, int, int], boundaries: list[tuple[int, ...]]
+) -> None:
+    """Add a LaneNeighbor (feature id, self start/end, neighbour start/end) and its boundaries."""
+    names = ("self_start_index", "self_end_index", "neighbor_start_index", "neighbor_end_index")
+    nb = container.add(feature_id=row[0], **dict(zip(names, row[1:])))
+    for start, end, feature_id, kind in boundaries:
+        nb.boundaries.add(
+            lane_start_index=start,
+            lane_end_index=end,
+            boundary_feature_id=feature_id,
+            boundary_type=kind,
+        )
+
+
 def full_proto() -> scenario_pb2.Scenario:
     """A small Scenario with every field golfer models, including the rarely used ones."""
     s = scenario_pb2.Scenario(scenario_id="hand-made", current_time_index=1, sdc_track_index=1)
@@ -61,29 +76,8 @@ def full_proto() -> scenario_pb2.Scenario:
     lane.right_boundaries.add(
         lane_start_index=1, lane_end_index=3, boundary_feature_id=200, boundary_type=1
     )
-    nb = lane.left_neighbors.add(
-        feature_id=101,
-        self_start_index=0,
-        self_end_index=3,
-        neighbor_start_index=1,
-        neighbor_end_index=4,
-    )
-    nb.boundaries.add(
-        lane_start_index=0, lane_end_index=2, boundary_feature_id=200, boundary_type=1
-    )
-    nb.boundaries.add(
-        lane_start_index=2, lane_end_index=3, boundary_feature_id=200, boundary_type=2
-    )
-    rn = lane.right_neighbors.add(
-        feature_id=102,
-        self_start_index=1,
-        self_end_index=2,
-        neighbor_start_index=0,
-        neighbor_end_index=1,
-    )
-    rn.boundaries.add(
-        lane_start_index=1, lane_end_index=2, boundary_feature_id=201, boundary_type=3
-    )
+    _neighbor(lane.left_neighbors, (101, 0, 3, 1, 4), [(0, 2, 200, 1), (2, 3, 200, 2)])
+    _neighbor(lane.right_neighbors, (102, 1, 2, 0, 1), [(1, 2, 201, 3)])
     lane2 = s.map_features.add(id=101).lane
     lane2.speed_limit_mph = 0.0
     lane2.type = 3

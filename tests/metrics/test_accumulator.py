@@ -152,8 +152,13 @@ def _rank_main(rank: int, world: int, init_file: str, out_dir: str) -> None:
 
 
 @pytest.mark.slow
-def test_all_reduce_across_two_gloo_ranks(tmp_path: Path, batch: dict[str, Any]) -> None:
+def test_all_reduce_across_two_gloo_ranks(
+    tmp_path: Path, batch: dict[str, Any], monkeypatch: pytest.MonkeyPatch
+) -> None:
     torch_mp = pytest.importorskip("torch.multiprocessing")
+    # Spawned ranks unpickle _rank_main by its module name (tests.metrics...) with the parent's
+    # sys.path, which lacks the repository root under plain `pytest` (import mode importlib).
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2]))
     torch_mp.spawn(_rank_main, args=(2, str(tmp_path / "init"), str(tmp_path)), nprocs=2, join=True)
     whole = motion_metrics(**batch)
     for rank in range(2):

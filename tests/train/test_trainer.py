@@ -40,6 +40,8 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     # "killed" after step 2 (mid-epoch: 13 batches per epoch), then resumed
     assert _cli("--config", path, "--out", tmp_path / "b", "--stop-after-step", 2) == 0
     assert read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")["step"] == 2
+    stopped = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert stopped["stop_reason"] == "stop_after_step" and stopped["interrupted"] is True
     assert _cli("--resume", tmp_path / "b") == 0
     a = read_checkpoint(tmp_path / "a" / "checkpoints" / "last.pt")
     b = read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")
@@ -55,6 +57,7 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     assert (tmp_path / "b" / "config.yaml").is_file()
     summary = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert summary["step"] == 5 and summary["stop_reason"] == "finished"
+    assert summary["interrupted"] is False
 
 
 def test_an_existing_run_is_never_overwritten(

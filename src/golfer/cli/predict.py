@@ -75,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
         raise DataError("give --checkpoint CKPT (repeatable) or --baseline constant-velocity")
     if args.batch_size < 1:
         raise DataError("--batch-size must be >= 1")
+    if args.speed_factor and not args.baseline:
+        raise DataError("--speed-factor needs --baseline constant-velocity")
     if args.baseline:
         from golfer.baseline import ConstantVelocityConfig
         from golfer.predict import predict_baseline

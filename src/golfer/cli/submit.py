@@ -82,9 +82,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from golfer.constants import MAX_TRAJECTORIES
     from golfer.errors import DataError
     from golfer.predictions import Predictions
     from golfer.submission import (
+        PROTOBUF_MAX_MESSAGE_BYTES,
         RequiredTargets,
         SubmissionMetadata,
         format_parameter_count,
@@ -120,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         predictions,
         metadata,
         required=required,
-        max_shard_bytes=min(int(args.max_shard_mb * 2**20), (1 << 31) - 1),
+        max_shard_bytes=min(int(args.max_shard_mb * 2**20), PROTOBUF_MAX_MESSAGE_BYTES),
         max_scenarios_per_shard=args.max_scenarios_per_shard,
     )
     print(
@@ -134,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if summary.truncated_modes:
         print(
-            f"  kept the 6 highest-scored trajectories per object ({summary.truncated_modes} dropped)"
+            f"  kept the {MAX_TRAJECTORIES} highest-scored trajectories per object "
+            f"({summary.truncated_modes} dropped)"
         )
     return 0

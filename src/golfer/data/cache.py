@@ -56,9 +56,14 @@ from golfer.data.batch import (
 )
 from golfer.data.config import FeatureConfig, config_difference
 from golfer.data.sample import Sample
-from golfer.errors import DataError
+from golfer.errors import ConfigError, DataError
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""Version of the cache layout (``cache.json``) and of the shard layout below (``shard.json``).
+
+Version 1 caches come in two shard layouts (padded fp16 tokens, then the compact one of
+:data:`_ARRAYS`); both are refused and rebuilt rather than guessed between.
+"""
 CACHE_META = "cache.json"
 SHARD_META = "shard.json"
 SHARDS_DIR = "shards"
@@ -127,17 +132,20 @@ class CacheMeta:
             raise DataError(f"{cache_dir}: not a golfer cache (no {CACHE_META})") from None
         except (OSError, ValueError) as exc:
             raise DataError(f"{path}: cannot read cache metadata: {exc}") from None
-        version = data.get("format_version")
+        version = data.get("format_version") if isinstance(data, dict) else None
         if version != FORMAT_VERSION:
             raise DataError(
                 f"{path}: cache format version {version}, this golfer reads {FORMAT_VERSION}; "
                 "preprocess again"
             )
-        return cls(
-            feature_config=from_dict(FeatureConfig, data["feature_config"]),
-            all_agents=bool(data["all_agents"]),
-            split=str(data["split"]),
-        )
+        try:
+            return cls(
+                feature_config=from_dict(FeatureConfig, data["feature_config"]),
+                all_agents=bool(data["all_agents"]),
+                split=str(data["split"]),
+            )
+        except (KeyError, TypeError, ConfigError) as exc:
+            raise DataError(f"{path}: malformed cache metadata ({exc})") from None
 
     def check_compatible(self, other: CacheMeta, where: Path) -> None:
         """:class:`DataError` naming every difference between two caches' settings."""
@@ -300,14 +308,61 @@ def _empty_tail(name: str) -> tuple[int, ...]:
 
 
 def read_shard_meta(shard_dir: Path) -> dict[str, Any] | None:
-    """The shard's metadata, or ``None`` where the shard is not complete."""
+    """The shard's metadata, checked against this version's layout; ``None`` if incomplete.
+
+    Raises:
+        DataError: naming the shard, when ``shard.json`` is unreadable or describes another
+            layout (an array missing, unknown or of another dtype, counts that disagree).
+    """
+    path = shard_dir / SHARD_META
     try:
-        data: dict[str, Any] = json.loads((shard_dir / SHARD_META).read_text())
+        data = json.loads(path.read_text())
     except FileNotFoundError:
         return None
     except (OSError, ValueError) as exc:
-        raise DataError(f"{shard_dir / SHARD_META}: unreadable shard metadata: {exc}") from None
-    return data
+        raise DataError(f"{path}: unreadable shard metadata: {exc}") from None
+    _check_shard_meta(path, data)
+    return data  # type: ignore[no-any-return]
+
+
+def _check_shard_meta(path: Path, data: Any) -> None:
+    def bad(reason: str) -> DataError:
+        return DataError(
+            f"{path}: {reason}; the shard was written by another golfer version or is damaged "
+            "(preprocess again into a fresh directory)"
+        )
+
+    if not isinstance(data, dict):
+        raise bad("shard metadata is not a JSON object")
+    missing = [k for k in ("samples", "scenario_ids", "arrays") if k not in data]
+    if missing:
+        raise bad(f"no {', '.join(missing)} in the shard metadata")
+    arrays = data["arrays"]
+    if not isinstance(arrays, dict):
+        raise bad("'arrays' is not a JSON object")
+    absent = sorted(set(_ARRAYS) - set(arrays))
+    unknown = sorted(set(arrays) - set(_ARRAYS))
+    if absent or unknown:
+        parts = [f"missing arrays {', '.join(absent)}"] if absent else []
+        parts += [f"unknown arrays {', '.join(unknown)}"] if unknown else []
+        raise bad("; ".join(parts))
+    try:
+        samples = int(data["samples"])
+        shapes = {name: [int(x) for x in spec["shape"]] for name, spec in arrays.items()}
+        dtypes = {name: str(spec["dtype"]) for name, spec in arrays.items()}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise bad(f"malformed array entry ({exc!r})") from None
+    for name, (dtype, rows) in _ARRAYS.items():
+        shape = shapes[name]
+        if dtypes[name] != dtype:
+            raise bad(f"array {name} is {dtypes[name]}, this layout stores {dtype}")
+        if not shape or min(shape) < 0:
+            raise bad(f"array {name} has shape {shape}")
+        want = samples + 1 if rows == "offsets" else samples if rows == "sample" else None
+        if want is not None and shape[0] != want:
+            raise bad(f"array {name} has {shape[0]} rows for {samples} samples")
+    if not isinstance(data["scenario_ids"], list):
+        raise bad("'scenario_ids' is not a list")
 
 
 def finished_shards(cache_dir: Path) -> list[Path]:
@@ -351,6 +406,13 @@ class ShardReader:
         self._off = {
             k: np.asarray(self._arrays[f"{k}_offsets"]) for k in ("agent", "state", "road", "point")
         }
+        # Offsets past the end of their arrays would surface as an IndexError deep in a loader.
+        for name, (_, rows) in _ARRAYS.items():
+            if rows in self._off and int(self._off[rows][-1]) != self._arrays[name].shape[0]:
+                raise DataError(
+                    f"{shard_dir}: {rows}_offsets end at {int(self._off[rows][-1])}, but {name} "
+                    f"has {self._arrays[name].shape[0]} rows (damaged shard; preprocess again)"
+                )
 
     def _span(self, kind: str, i: int) -> slice:
         off = self._off[kind]

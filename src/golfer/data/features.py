@@ -103,6 +103,14 @@ def _signal_states_at(scenario: Scenario, step: int) -> np.ndarray:
     return out
 
 
+def _runs(feat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) bool first point of each run of equal ``feat`` values, and (N,) rank in its run."""
+    n = feat.size
+    starts = np.r_[True, feat[1:] != feat[:-1]] if n else np.zeros(0, bool)
+    start_pos = np.maximum.accumulate(np.where(starts, np.arange(n), 0)) if n else np.zeros(0, int)
+    return starts, np.arange(n) - start_pos
+
+
 def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     """Cut the scenario's map into segments (shared by all targets of the scenario)."""
     m: MapFeatures = scenario.map
@@ -128,12 +136,9 @@ def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     else:
         idx = order
     feat = feature[idx]
-    n = idx.size
-    # Rank of each point within its feature, then the stride (keeping each feature's last point).
-    starts = np.r_[True, feat[1:] != feat[:-1]] if n else np.zeros(0, bool)
-    start_pos = np.maximum.accumulate(np.where(starts, np.arange(n), 0)) if n else starts
-    rank = np.arange(n) - start_pos
-    last = np.r_[feat[1:] != feat[:-1], True] if n else np.zeros(0, bool)
+    # Thin polylines to every stride-th point of their feature, keeping each feature's last point.
+    _, rank = _runs(feat)
+    last = np.r_[feat[1:] != feat[:-1], True] if feat.size else np.zeros(0, bool)
     # Polygon corners are not dense samples: only polylines are thinned.
     polygon = np.isin(m.kinds[feat], np.asarray(POLYGON_KINDS, np.int8))
     kept = (rank % config.road_point_stride == 0) | last | polygon
@@ -154,9 +159,7 @@ def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
         direction = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 1e-9)
 
     # Segments: consecutive runs of at most V points of one feature.
-    starts = np.r_[True, feat[1:] != feat[:-1]] if n else np.zeros(0, bool)
-    start_pos = np.maximum.accumulate(np.where(starts, np.arange(n), 0)) if n else starts
-    rank = np.arange(n) - start_pos
+    starts, rank = _runs(feat)
     new_segment = starts | (rank % v == 0)
     segment = np.cumsum(new_segment) - 1
     slot = rank % v

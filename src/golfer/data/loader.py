@@ -115,15 +115,14 @@ class ScenarioSampleDataset(IterableDataset[Sample]):
         self.world_size = world_size
 
     def __iter__(self) -> Iterator[Sample]:
-        from golfer.io import read_scenarios
+        from golfer.io import current_shard, read_scenarios
 
-        info = torch.utils.data.get_worker_info()
-        workers, worker = (info.num_workers, info.id) if info is not None else (1, 0)
+        shard_index, num_shards = current_shard(self.rank, self.world_size)
         for scenario in read_scenarios(
             self.paths,
             skip_corrupt=self.skip_corrupt,
-            shard_index=self.rank * workers + worker,
-            num_shards=self.world_size * workers,
+            shard_index=shard_index,
+            num_shards=num_shards,
         ):
             yield from build_samples(scenario, self.config, all_agents=self.all_agents).samples
 

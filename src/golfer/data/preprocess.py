@@ -8,7 +8,6 @@ same cache directory. ``workers`` processes share one machine's files.
 from __future__ import annotations
 
 import hashlib
-import logging
 import multiprocessing as mp
 import queue
 import shutil
@@ -20,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from golfer.data.cache import (
+    SHARD_META,
     SHARDS_DIR,
     CacheMeta,
     ShardStats,
@@ -30,10 +30,8 @@ from golfer.data.cache import (
 )
 from golfer.data.config import FeatureConfig
 from golfer.data.features import build_samples
-from golfer.data.sample import SKIP_BAD_SCENARIO, SKIP_CORRUPT_RECORD
+from golfer.data.sample import SKIP_CORRUPT_RECORD
 from golfer.errors import ConfigError, DataError
-
-log = logging.getLogger(__name__)
 
 SPLITS = ("training", "validation", "testing")
 
@@ -120,27 +118,26 @@ def _process_file(
     path: Path, cache_dir: Path, name: str, config: FeatureConfig, all_agents: bool
 ) -> ShardStats:
     """Build and write one shard (runs in a worker process or inline)."""
-    from golfer.io import ReadStats, read_scenarios
+    from golfer.io import ReadStats, iter_scenario_records
 
     start = time.perf_counter()
     stats = ShardStats(name=name, source=str(path), source_bytes=path.stat().st_size)
     writer = ShardWriter(cache_dir, name)
     read_stats = ReadStats()
     try:
-        scenarios = read_scenarios(path, skip_corrupt=True, stats=read_stats)
-        while True:
+        # Corrupt records and records that are no consistent Scenario are skipped (and logged)
+        # by the reader; both count as SKIP_CORRUPT_RECORD below.
+        for _, index, scenario in iter_scenario_records(path, skip_corrupt=True, stats=read_stats):
             try:
-                scenario = next(scenarios)
-            except StopIteration:
-                break
-            except DataError as exc:  # a record that converts to an inconsistent scenario
-                log.warning("%s: %s", path, exc)
-                stats.skipped[SKIP_BAD_SCENARIO] += 1
-                continue
-            result = build_samples(scenario, config, all_agents=all_agents)
+                result = build_samples(scenario, config, all_agents=all_agents)
+                writer.add(result.samples)
+            except DataError as exc:
+                # A plain DataError, not a RecordError: it must survive pickling out of a worker.
+                raise DataError(
+                    f"{path}, record {index} (scenario {scenario.scenario_id}): {exc}"
+                ) from exc
             stats.scenarios += 1
             stats.skipped.update(result.skipped)
-            writer.add(result.samples)
             if _progress is not None:
                 _progress.put(1)
     except BaseException:
@@ -170,7 +167,9 @@ def preprocess(
 
     Raises:
         ConfigError: bad arguments (split, shard index, workers).
-        DataError: no input files, or a cache built with other settings.
+        DataError: no input files, a cache built with other settings or another format
+            version, or a scenario whose samples cannot be built (naming file and record).
+            Corrupt records are skipped and counted, not raised.
     """
     from golfer.io import expand_paths
 
@@ -193,7 +192,7 @@ def preprocess(
     summary = PreprocessSummary(cache_dir=str(cache), input_files=len(paths))
     todo: list[tuple[Path, str]] = []
     for p, name in zip(paths, names):
-        if (cache / SHARDS_DIR / name / "shard.json").exists():
+        if (cache / SHARDS_DIR / name / SHARD_META).exists():
             summary.shards_resumed += 1
         else:
             for stale in (cache / SHARDS_DIR).glob(f".tmp-{name}-*"):

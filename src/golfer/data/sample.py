@@ -25,7 +25,7 @@ SKIP_NO_TARGETS = "no_tracks_to_predict"
 SKIP_TARGET_INVALID = "target_invalid_at_current_step"
 SKIP_NONFINITE = "target_state_not_finite"
 SKIP_CORRUPT_RECORD = "corrupt_record"
-SKIP_BAD_SCENARIO = "invalid_scenario"
+"""A record that is corrupt or no consistent Scenario (the reader cannot tell them apart)."""
 
 
 @dataclass(frozen=True, eq=False)

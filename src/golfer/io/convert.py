@@ -283,6 +283,21 @@ def _rows(rows: list[tuple[int, ...]], width: int) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(-1, width)
 
 
+def _add_neighbors(
+    neighbors: Sequence[map_pb2.LaneNeighbor],
+    rows: list[tuple[int, ...]],
+    boundaries: list[tuple[int, ...]],
+    boundary_counts: list[int],
+) -> int:
+    """Append the rows and boundary segments of one lane's neighbours; returns their count."""
+    for nb in neighbors:
+        rows.append(_get_neighbor(nb))
+        segments = nb.boundaries
+        boundaries.extend(map(_get_boundary, segments))
+        boundary_counts.append(len(segments))
+    return len(neighbors)
+
+
 def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
     ids: list[int] = []
     kinds: list[int] = []
@@ -341,20 +356,8 @@ def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
             segments = lane.right_boundaries
             if n_rb := len(segments):
                 rb.extend(map(_get_boundary, segments))
-            neighbors = lane.left_neighbors
-            if n_ln := len(neighbors):
-                for nb in neighbors:
-                    ln.append(_get_neighbor(nb))
-                    segments = nb.boundaries
-                    lnb.extend(map(_get_boundary, segments))
-                    lnb_counts.append(len(segments))
-            neighbors = lane.right_neighbors
-            if n_rn := len(neighbors):
-                for nb in neighbors:
-                    rn.append(_get_neighbor(nb))
-                    segments = nb.boundaries
-                    rnb.extend(map(_get_boundary, segments))
-                    rnb_counts.append(len(segments))
+            n_ln = _add_neighbors(lane.left_neighbors, ln, lnb, lnb_counts)
+            n_rn = _add_neighbors(lane.right_neighbors, rn, rnb, rnb_counts)
         else:
             speed.append(0.0)
             interp.append(False)
@@ -480,8 +483,8 @@ def parse_scenario(data: bytes) -> Scenario:
 # --- Scenario -> proto ----------------------------------------------------------------------
 
 
-def _framed(number: int, layout: _Layout) -> np.dtype:
-    """dtype of one entry of a repeated message field ``number`` stored in ``layout``."""
+def _framed(layout: _Layout) -> np.dtype:
+    """dtype of one entry of a repeated message field (tag, length, message in ``layout``)."""
     dtype = layout.dtype
     assert dtype.itemsize < 0x80  # the length fits in one varint byte
     return np.dtype([("tag", "u1"), ("len", "u1"), ("m", dtype)])
@@ -504,7 +507,7 @@ def _encode_points(m: MapFeatures) -> tuple[bytes, int]:
 
     Point ``i`` occupies ``[i * size, (i + 1) * size)``, tagged with its feature's field.
     """
-    block = np.empty(m.points_xyz.shape[0], dtype=_framed(0, _POINT_FULL))
+    block = np.empty(m.points_xyz.shape[0], dtype=_framed(_POINT_FULL))
     _fill(block, 0, _POINT_FULL)
     fields = _POINT_FIELD_OF_KIND[m.kinds.astype(np.intp)]
     block["tag"] = np.repeat((fields << 3) | 2, m.num_points_per_feature())
@@ -519,7 +522,7 @@ def _short_state_bytes() -> np.ndarray:
 
     A short state holds only center_z and valid (see :data:`_STATE_SHORT`).
     """
-    dtype = _framed(3, _STATE_FULL)
+    dtype = _framed(_STATE_FULL)
     keep = np.zeros(dtype.itemsize, np.bool_)
     keep[:2] = True  # tag and length
     base = _offset(dtype, "m")
@@ -542,7 +545,7 @@ def _encode_tracks(tracks: Tracks) -> list[bytes]:
     center_z and valid, as WOMD writes it; other states carry every field.
     """
     a, t = tracks.valid.shape
-    block = np.empty((a, t), dtype=_framed(3, _STATE_FULL))
+    block = np.empty((a, t), dtype=_framed(_STATE_FULL))
     _fill(block, 3, _STATE_FULL)
     m = block["m"]
     m["center_x"] = tracks.x

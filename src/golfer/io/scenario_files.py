@@ -10,9 +10,9 @@ from golfer.io.convert import parse_scenario, scenario_to_bytes
 from golfer.io.tfrecord import (
     Compression,
     ReadStats,
-    TFRecordWriter,
     expand_paths,
     iter_records_many,
+    write_records,
 )
 from golfer.scenario import Scenario
 
@@ -89,7 +89,4 @@ def write_scenarios(
     Returns:
         the number of scenarios written.
     """
-    with TFRecordWriter(path, compression=compression) as writer:
-        for scenario in scenarios:
-            writer.write(scenario_to_bytes(scenario))
-    return writer.count
+    return write_records(path, map(scenario_to_bytes, scenarios), compression=compression)

@@ -2,11 +2,12 @@
 
 minADE, minFDE, miss rate and overlap rate are means over groups, so sums and counts per
 (object type, step) suffice. mAP and soft mAP need every (confidence, true-positive) sample of a
-bucket before the precision/recall curve is computed; the accumulator keeps them all (three small
-arrays per sample, a few MB for a full validation split) and computes AP only in :meth:`result`.
-Hence the result is the same however the data is batched, ordered or split across processes
-(:meth:`merge`, :func:`golfer.metrics.distributed.all_gather_accumulator`). The official op, in
-contrast, computes AP per call, so averaging its per-batch outputs gives different numbers.
+bucket before the precision/recall curve is computed; the accumulator keeps them all (17 bytes
+per sample, at most 612 bytes per group with 6 modes, 3 steps and both kinds) and computes AP
+only in :meth:`result`. Hence the result is the same however the data is batched, ordered or
+split across processes (:meth:`merge`, :func:`golfer.metrics.distributed.all_gather_accumulator`).
+The official op, in contrast, computes AP per call, so averaging its per-batch outputs gives
+different numbers.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from golfer.constants import NUM_OBJECT_TYPES, ObjectType
+from golfer.constants import NUM_OBJECT_TYPES
 from golfer.metrics.average_precision import bucketed_average_precision
 from golfer.metrics.config import CHALLENGE_CONFIG, REPORTED_OBJECT_TYPES, MetricsConfig
 from golfer.metrics.measurements import GroupMeasurements, measure_groups, validate_op_inputs
@@ -243,14 +244,6 @@ class MotionMetricsAccumulator:
             mean_average_precision=out(maps["map"]),
             soft_mean_average_precision=out(maps["soft"]),
             breakdown_names=self.config.breakdown_names(),
-            type_names=tuple(ObjectType(int(t)).name for t in REPORTED_OBJECT_TYPES),
-            time_names=tuple(
-                _time_name(st.measurement_step, self.config)
-                for st in self.config.step_configurations
-            ),
+            type_names=self.config.type_names(),
+            time_names=self.config.time_names(),
         )
-
-
-def _time_name(measurement_step: int, config: MetricsConfig) -> str:
-    seconds = (measurement_step + 1) / config.prediction_steps_per_second
-    return f"{seconds:g}s"

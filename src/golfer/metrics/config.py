@@ -152,6 +152,17 @@ class MetricsConfig:
             for s in self.step_configurations
         )
 
+    def type_names(self) -> tuple[str, ...]:
+        """``VEHICLE``, ``PEDESTRIAN``, ``CYCLIST``: the reported types, in output order."""
+        return tuple(t.name for t in REPORTED_OBJECT_TYPES)
+
+    def time_names(self) -> tuple[str, ...]:
+        """``3s``, ``5s``, ``8s``: the horizon of each step configuration."""
+        return tuple(
+            f"{(s.measurement_step + 1) / self.prediction_steps_per_second:g}s"
+            for s in self.step_configurations
+        )
+
 
 REPORTED_OBJECT_TYPES = (ObjectType.VEHICLE, ObjectType.PEDESTRIAN, ObjectType.CYCLIST)
 """Object types with output entries, in output order (OTHER and UNSET are evaluated, not reported)."""

@@ -56,7 +56,9 @@ class OpInputs:
     object_type: np.ndarray
 
 
-def _as_array(name: str, value: Any, kind: str, ndim: int, expected: str) -> np.ndarray:
+def _as_array(name: str, value: Any, kind: str, shape: tuple[int | str, ...]) -> np.ndarray:
+    """``value`` as an array of dtype kind ``kind`` and ``shape`` (a str entry matches any size)."""
+    expected = "shape [" + ", ".join(str(d) for d in shape) + "]"
     try:
         array = np.asarray(value)
     except Exception as exc:
@@ -67,7 +69,9 @@ def _as_array(name: str, value: Any, kind: str, ndim: int, expected: str) -> np.
     if array.dtype.kind not in kinds:
         what = {"f": "a floating dtype", "i": "an integer dtype", "b": "dtype bool"}[kind]
         raise ValueError(f"{name}: expected {what}, got dtype {array.dtype}")
-    if array.ndim != ndim:
+    if array.ndim != len(shape) or any(
+        isinstance(want, int) and got != want for got, want in zip(array.shape, shape)
+    ):
         raise ValueError(f"{name}: expected {expected}, got shape {array.shape}")
     return array
 
@@ -85,68 +89,28 @@ def validate_op_inputs(
     """Check shapes, dtypes and values of the op inputs; ValueError naming the argument."""
     p_steps, t_steps = config.num_prediction_steps, config.num_track_steps
     pred = _as_array(
-        "prediction_trajectory",
-        prediction_trajectory,
-        "f",
-        6,
-        f"shape [B, M, K, N, {p_steps}, 2]",
+        "prediction_trajectory", prediction_trajectory, "f", ("B", "M", "K", "N", p_steps, 2)
     )
     b, m, k, n = pred.shape[:4]
-    if pred.shape[4:] != (p_steps, 2):
-        raise ValueError(
-            f"prediction_trajectory: expected shape [B, M, K, N, {p_steps}, 2], got {pred.shape}"
-        )
     dims = {"B": b, "M": m, "K": k, "N": n}
     empty = [name for name, size in dims.items() if size == 0]
     if empty:
         raise ValueError(
             f"prediction_trajectory: empty batch (dimension {', '.join(empty)} is 0 in {pred.shape})"
         )
-    score = _as_array("prediction_score", prediction_score, "f", 3, f"shape [{b}, {m}, {k}]")
-    if score.shape != (b, m, k):
-        raise ValueError(f"prediction_score: expected shape [{b}, {m}, {k}], got {score.shape}")
-    gt = _as_array(
-        "ground_truth_trajectory", ground_truth_trajectory, "f", 4, f"shape [{b}, A, {t_steps}, 7]"
-    )
-    if gt.shape[0] != b or gt.shape[2:] != (t_steps, 7):
-        raise ValueError(
-            f"ground_truth_trajectory: expected shape [{b}, A, {t_steps}, 7], got {gt.shape}"
-        )
+    score = _as_array("prediction_score", prediction_score, "f", (b, m, k))
+    gt = _as_array("ground_truth_trajectory", ground_truth_trajectory, "f", (b, "A", t_steps, 7))
     a = gt.shape[1]
     if a == 0:
         raise ValueError("ground_truth_trajectory: empty batch (no ground-truth agents, A = 0)")
-    valid = _as_array(
-        "ground_truth_is_valid", ground_truth_is_valid, "b", 3, f"shape [{b}, {a}, {t_steps}]"
-    )
-    if valid.shape != (b, a, t_steps):
-        raise ValueError(
-            f"ground_truth_is_valid: expected shape [{b}, {a}, {t_steps}], got {valid.shape}"
-        )
+    valid = _as_array("ground_truth_is_valid", ground_truth_is_valid, "b", (b, a, t_steps))
     idx = _as_array(
-        "prediction_ground_truth_indices",
-        prediction_ground_truth_indices,
-        "i",
-        3,
-        f"shape [{b}, {m}, {n}]",
+        "prediction_ground_truth_indices", prediction_ground_truth_indices, "i", (b, m, n)
     )
-    if idx.shape != (b, m, n):
-        raise ValueError(
-            f"prediction_ground_truth_indices: expected shape [{b}, {m}, {n}], got {idx.shape}"
-        )
     mask = _as_array(
-        "prediction_ground_truth_indices_mask",
-        prediction_ground_truth_indices_mask,
-        "b",
-        3,
-        f"shape [{b}, {m}, {n}]",
+        "prediction_ground_truth_indices_mask", prediction_ground_truth_indices_mask, "b", (b, m, n)
     )
-    if mask.shape != (b, m, n):
-        raise ValueError(
-            f"prediction_ground_truth_indices_mask: expected shape [{b}, {m}, {n}], got {mask.shape}"
-        )
-    otype = _as_array("object_type", object_type, "i", 2, f"shape [{b}, {a}]")
-    if otype.shape != (b, a):
-        raise ValueError(f"object_type: expected shape [{b}, {a}], got {otype.shape}")
+    otype = _as_array("object_type", object_type, "i", (b, a))
 
     if not np.isfinite(pred).all():
         raise ValueError("prediction_trajectory: expected finite values, found NaN or inf")

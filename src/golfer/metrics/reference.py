@@ -14,9 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from golfer.constants import ObjectType
 from golfer.metrics.config import CHALLENGE_CONFIG, REPORTED_OBJECT_TYPES, MetricsConfig
-from golfer.metrics.measurements import validate_op_inputs
+from golfer.metrics.measurements import OpInputs, validate_op_inputs
 from golfer.metrics.result import MotionMetricsResult
 
 _TYPE_PRIORITY = {0: 0, 4: 1, 1: 2, 2: 3, 3: 4}
@@ -121,7 +120,7 @@ def _ap(samples: list[tuple[float, bool]], num_positives: int) -> float:
 
 
 def _overlap_per_step(
-    x: Any,
+    x: OpInputs,
     b: int,
     m: int,
     slots: np.ndarray,
@@ -240,8 +239,7 @@ def reference_motion_metrics(
                     agent_ade: list[float | None] = []
                     agent_fde: list[float | None] = []
                     match: bool | None = True
-                    for i, a in enumerate(agents):
-                        del a
+                    for i in range(agents.size):
                         d = [
                             math.dist(pred[k, i, p], gt[i, tsteps[p], :2])
                             for p in range(s + 1)
@@ -327,8 +325,6 @@ def reference_motion_metrics(
         mean_average_precision=arr("map"),
         soft_mean_average_precision=arr("soft"),
         breakdown_names=config.breakdown_names(),
-        type_names=tuple(ObjectType(int(t)).name for t in REPORTED_OBJECT_TYPES),
-        time_names=tuple(
-            f"{(st.measurement_step + 1) / config.prediction_steps_per_second:g}s" for st in steps
-        ),
+        type_names=config.type_names(),
+        time_names=config.time_names(),
     )

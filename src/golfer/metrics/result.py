@@ -30,6 +30,8 @@ _SUMMARY_KEYS = {
     "miss_rate": "miss_rate",
     "overlap_rate": "overlap_rate",
 }
+"""Leaderboard key -> per-breakdown metric, in the column order of the tables."""
+_TABLE_HEADER = ("", "Soft mAP", "mAP", "minADE", "minFDE", "MissRate", "OverlapRate")
 
 
 def _mean_present(values: np.ndarray) -> float:
@@ -81,20 +83,13 @@ class LeaderboardSummary:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the six averages plus ``by_type`` and ``by_time``."""
-        return {
-            "soft_map": self.soft_map,
-            "map": self.map,
-            "min_ade": self.min_ade,
-            "min_fde": self.min_fde,
-            "miss_rate": self.miss_rate,
-            "overlap_rate": self.overlap_rate,
-            "by_type": {k: dict(v) for k, v in self.by_type.items()},
-            "by_time": {k: dict(v) for k, v in self.by_time.items()},
-        }
+        out: dict[str, Any] = {key: getattr(self, key) for key in _SUMMARY_KEYS}
+        out["by_type"] = {k: dict(v) for k, v in self.by_type.items()}
+        out["by_time"] = {k: dict(v) for k, v in self.by_time.items()}
+        return out
 
     def format_table(self) -> str:
         """Plain-text table: one row per object type and per time, then the average."""
-        header = ("", "Soft mAP", "mAP", "minADE", "minFDE", "MissRate", "OverlapRate")
         rows: list[tuple[str, ...]] = []
 
         def row(name: str, values: dict[str, float]) -> tuple[str, ...]:
@@ -105,7 +100,7 @@ class LeaderboardSummary:
         for name, values in self.by_time.items():
             rows.append(row(name, values))
         rows.append(row("Average", {k: getattr(self, k) for k in _SUMMARY_KEYS}))
-        return _table(header, rows)
+        return _table(_TABLE_HEADER, rows)
 
 
 def _fmt(value: float) -> str:
@@ -172,19 +167,10 @@ class MotionMetricsResult:
 
     def format_table(self) -> str:
         """Per-breakdown rows, then the leaderboard averages."""
-        header = ("", "Soft mAP", "mAP", "minADE", "minFDE", "MissRate", "OverlapRate")
-        order = (
-            "soft_mean_average_precision",
-            "mean_average_precision",
-            "min_ade",
-            "min_fde",
-            "miss_rate",
-            "overlap_rate",
-        )
         rows = [
-            (name, *(_fmt(float(getattr(self, m)[i])) for m in order))
+            (name, *(_fmt(float(getattr(self, m)[i])) for m in _SUMMARY_KEYS.values()))
             for i, name in enumerate(self.breakdown_names)
         ]
         s = self.summary
         rows.append(("Average", *(_fmt(getattr(s, k)) for k in _SUMMARY_KEYS)))
-        return _table(header, rows)
+        return _table(_TABLE_HEADER, rows)

@@ -22,6 +22,21 @@ from golfer.model.layers import MLP, Norm, masked_max
 from golfer.model.mnm import MnMContextBlock
 
 
+def _context_block(
+    config: ModelConfig, match: MatchKind, *, update_tokens: bool = True
+) -> MnMContextBlock:
+    return MnMContextBlock(
+        config.hidden_dim,
+        config.num_heads,
+        mix=config.mix,
+        match=match,
+        norm=config.norm,
+        activation=config.activation,
+        mlp_ratio=config.mlp_ratio,
+        update_tokens=update_tokens,
+    )
+
+
 class PolylineEncoder(nn.Module):
     """Feature extractor: one latent per set of point tokens (agent history or road polyline)."""
 
@@ -31,16 +46,7 @@ class PolylineEncoder(nn.Module):
         self.token_embed = MLP(point_dim, d, d, config.activation)
         self.context_embed = MLP(context_dim, d, d, config.activation)
         self.blocks = nn.ModuleList(
-            MnMContextBlock(
-                d,
-                config.num_heads,
-                mix=config.mix,
-                match=config.extractor_match,
-                norm=config.norm,
-                activation=config.activation,
-                mlp_ratio=config.mlp_ratio,
-            )
-            for _ in range(num_layers)
+            _context_block(config, config.extractor_match) for _ in range(num_layers)
         )
         self.out_norm = Norm(2 * d, config.norm)
         self.out = nn.Linear(2 * d, d)
@@ -82,18 +88,12 @@ class PolylineEncoder(nn.Module):
 class EgoInteraction(nn.Module):
     """Stacked MnM context blocks with the ego latent as the context: ``f = MnM(X, f_E, M)``."""
 
-    def __init__(self, config: ModelConfig, match: MatchKind) -> None:
+    def __init__(self, config: ModelConfig) -> None:
         super().__init__()
-        d = config.hidden_dim
         self.blocks = nn.ModuleList(
-            MnMContextBlock(
-                d,
-                config.num_heads,
-                mix=config.mix,
-                match=match,
-                norm=config.norm,
-                activation=config.activation,
-                mlp_ratio=config.mlp_ratio,
+            _context_block(
+                config,
+                config.interaction_match,
                 # Only the context leaves the last block: its token MLP would be dead weight.
                 update_tokens=i < config.interaction_layers - 1,
             )
@@ -128,8 +128,8 @@ class SceneEncoder(nn.Module):
         self.road_encoder = PolylineEncoder(
             road_point_dim, road_context_dim, config.road_layers, config
         )
-        self.pl2a = EgoInteraction(config, config.interaction_match)
-        self.a2a = EgoInteraction(config, config.interaction_match)
+        self.pl2a = EgoInteraction(config)
+        self.a2a = EgoInteraction(config)
         self.fuse_norm = nn.LayerNorm(3 * d)
         self.fuse = MLP(3 * d, config.mlp_ratio * d, d, config.activation)
 

@@ -15,19 +15,8 @@ from torch import nn
 
 from golfer.data.batch import Batch
 from golfer.model.decoder import ModelOutput
-from golfer.model.golfer import GolferModel
+from golfer.model.golfer import GolferModel, batch_inputs
 
-INPUT_NAMES = (
-    "agent_tokens",
-    "agent_token_mask",
-    "agent_context",
-    "agent_mask",
-    "road_tokens",
-    "road_token_mask",
-    "road_context",
-    "road_mask",
-)
-"""Positional inputs of the exported program (Batch field names)."""
 OUTPUT_NAMES = ("means", "scales", "correlation", "logits")
 
 
@@ -39,32 +28,11 @@ class TensorGolfer(nn.Module):
         self.model = model
 
     def forward(
-        self,
-        agent_tokens: torch.Tensor,
-        agent_token_mask: torch.Tensor,
-        agent_context: torch.Tensor,
-        agent_mask: torch.Tensor,
-        road_tokens: torch.Tensor,
-        road_token_mask: torch.Tensor,
-        road_context: torch.Tensor,
-        road_mask: torch.Tensor,
+        self, *inputs: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        out = self.model.forward_tensors(
-            agent_tokens,
-            agent_token_mask,
-            agent_context,
-            agent_mask,
-            road_tokens,
-            road_token_mask,
-            road_context,
-            road_mask,
-        )
+        """The tensors of :data:`~golfer.model.golfer.INPUT_NAMES` -> those of :data:`OUTPUT_NAMES`."""
+        out = self.model.forward_tensors(*inputs)
         return out.means, out.scales, out.correlation, out.logits
-
-
-def batch_inputs(batch: Batch) -> tuple[torch.Tensor, ...]:
-    """The exported program's positional inputs taken from ``batch``."""
-    return tuple(getattr(batch, name) for name in INPUT_NAMES)
 
 
 def export_model(
@@ -85,7 +53,8 @@ def export_model(
     wrapper = TensorGolfer(model)
     inputs = batch_inputs(example)
     batch_dim = torch.export.Dim("batch", min=1, max=65536)
-    dynamic = tuple({0: batch_dim} for _ in inputs)
+    # One spec per tensor, nested once: they all travel through the *inputs parameter.
+    dynamic = (tuple({0: batch_dim} for _ in inputs),)
     with torch.no_grad():
         program = torch.export.export(wrapper, inputs, dynamic_shapes=dynamic)
     if path is not None:

@@ -130,6 +130,16 @@ class GoalTokens:
     road_context: torch.Tensor
     road_mask: torch.Tensor
 
+    @property
+    def agent_set(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(tokens, token mask, context, set mask) of the goal agent."""
+        return self.agent_tokens, self.agent_token_mask, self.agent_context, self.agent_mask
+
+    @property
+    def road_set(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(tokens, token mask, context, set mask) of the goal polyline."""
+        return self.road_tokens, self.road_token_mask, self.road_context, self.road_mask
+
 
 def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> GoalTokens:
     """Tokens of the visible future states of each target, in time order.

@@ -21,6 +21,27 @@ from golfer.model.decoder import GMMDecoder, ModelOutput
 from golfer.model.encoder import SceneEncoder
 from golfer.model.goal import GoalConditioning, GoalTokens, build_goal_tokens
 
+INPUT_NAMES = (
+    "agent_tokens",
+    "agent_token_mask",
+    "agent_context",
+    "agent_mask",
+    "road_tokens",
+    "road_token_mask",
+    "road_context",
+    "road_mask",
+)
+"""The Batch fields the network reads, in the order of :meth:`GolferModel.forward_tensors`."""
+
+
+def batch_inputs(batch: Batch) -> tuple[torch.Tensor, ...]:
+    """The positional inputs of :meth:`GolferModel.forward_tensors` taken from ``batch``."""
+    return tuple(getattr(batch, name) for name in INPUT_NAMES)
+
+
+_SetTensors = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
+"""One group of sets: tokens, token mask, context, set mask."""
+
 
 class GolferModel(nn.Module):
     """MnM encoder (feature extractors, pl2a, a2a) + K-branch GMM decoder.
@@ -45,19 +66,10 @@ class GolferModel(nn.Module):
             batch: B samples (agent 0 the target).
             goal: visible future states (training); None = fully masked (inference).
         """
-        return self.forward_tensors(
-            batch.agent_tokens,
-            batch.agent_token_mask,
-            batch.agent_context,
-            batch.agent_mask,
-            batch.road_tokens,
-            batch.road_token_mask,
-            batch.road_context,
-            batch.road_mask,
-            goal_tokens=None
-            if goal is None
-            else build_goal_tokens(batch, goal, self.config.goal_max_visible),
+        goal_tokens = (
+            None if goal is None else build_goal_tokens(batch, goal, self.config.goal_max_visible)
         )
+        return self.forward_tensors(*batch_inputs(batch), goal_tokens=goal_tokens)
 
     def forward_tensors(
         self,
@@ -69,45 +81,25 @@ class GolferModel(nn.Module):
         road_token_mask: torch.Tensor,
         road_context: torch.Tensor,
         road_mask: torch.Tensor,
+        *,
         goal_tokens: GoalTokens | None = None,
     ) -> ModelOutput:
-        """The forward pass on the batch's tensors (shapes as in :class:`~golfer.data.batch.Batch`).
+        """The forward pass on the :data:`INPUT_NAMES` tensors, shaped as in :class:`Batch`.
 
         ``goal_tokens`` (from :func:`~golfer.model.goal.build_goal_tokens`) are encoded by the same
         feature extractors and join the agent and road sets as one more slot each.
         """
         enc = self.encoder
+        agents: _SetTensors = (agent_tokens, agent_token_mask, agent_context, agent_mask)
+        roads: _SetTensors = (road_tokens, road_token_mask, road_context, road_mask)
         if goal_tokens is not None:
             # One extractor call over scene and goal sets: BatchNorm sees all valid tokens at once.
-            agent_tokens, agent_token_mask, agent_context, agent_mask = _append_set(
-                (agent_tokens, agent_token_mask, agent_context, agent_mask),
-                (
-                    goal_tokens.agent_tokens,
-                    goal_tokens.agent_token_mask,
-                    goal_tokens.agent_context,
-                    goal_tokens.agent_mask,
-                ),
-            )
-            road_tokens, road_token_mask, road_context, road_mask = _append_set(
-                (road_tokens, road_token_mask, road_context, road_mask),
-                (
-                    goal_tokens.road_tokens,
-                    goal_tokens.road_token_mask,
-                    goal_tokens.road_context,
-                    goal_tokens.road_mask,
-                ),
-            )
-        agent_latent, agent_valid = enc.agent_encoder(
-            agent_tokens, agent_token_mask, agent_context, agent_mask
-        )
-        road_latent, road_valid = enc.road_encoder(
-            road_tokens, road_token_mask, road_context, road_mask
-        )
+            agents = _append_set(agents, goal_tokens.agent_set)
+            roads = _append_set(roads, goal_tokens.road_set)
+        agent_latent, agent_valid = enc.agent_encoder(*agents)
+        road_latent, road_valid = enc.road_encoder(*roads)
         f_enc = enc(agent_latent, agent_valid, road_latent, road_valid)
         return self.decoder(f_enc)
-
-
-_SetTensors = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
 
 
 def _append_set(scene: _SetTensors, extra: _SetTensors) -> _SetTensors:
@@ -142,11 +134,11 @@ def count_parameters(model: nn.Module, *, trainable_only: bool = True) -> int:
 
 
 def parameter_breakdown(model: nn.Module) -> dict[str, int]:
-    """Parameters per top-level child module (and ``"total"``)."""
-    counts = {name: count_parameters(child) for name, child in model.named_children()}
+    """Parameters per child module (of a GolferModel: per encoder part and the decoder) and total."""
     if isinstance(model, GolferModel):
-        counts = {
-            name: count_parameters(child) for name, child in model.encoder.named_children()
-        } | {"decoder": count_parameters(model.decoder)}
+        children = [*model.encoder.named_children(), ("decoder", model.decoder)]
+    else:
+        children = list(model.named_children())
+    counts = {name: count_parameters(child) for name, child in children}
     counts["total"] = count_parameters(model)
     return counts

@@ -112,9 +112,9 @@ def golfer_loss(
     has = count > 0
     sample_nll = step_nll.sum(dim=1) / count.clamp(min=1).to(step_nll.dtype)
     sample_ce = F.cross_entropy(output.logits.float(), best, reduction="none")
-    weight = has.to(step_nll.dtype)
-    n = weight.sum()
+    n = has.sum().to(step_nll.dtype)
     denom = n.clamp(min=1.0)
-    nll = (sample_nll * weight).sum() / denom
-    ce = (torch.where(has, sample_ce, torch.zeros_like(sample_ce)) * weight).sum() / denom
+    # A sample without supervised steps already has a zero NLL; only its CE needs dropping.
+    nll = sample_nll.sum() / denom
+    ce = torch.where(has, sample_ce, torch.zeros_like(sample_ce)).sum() / denom
     return LossTerms(total=nll + ce, nll=nll, ce=ce, num_samples=n.detach())

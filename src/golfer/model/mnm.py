@@ -11,6 +11,10 @@ Variant with a given query/context vector ``X, C <- MnM(X, C, M)``::
     S = Match(Norm(C), Norm(X)) + X;  C = Mix(Norm(S), M)
     X = act(Norm(S) W1) W2 + S;       C = act(Norm(C) W3) W4 + C
 
+Unlike the paper (``S = Match(C, X) + X``), Match reads the normalised tokens (and the normalised
+given context): every sub-layer then sees normalised inputs, as in a pre-norm transformer, whose
+values are ``LN(X)`` too, so the MnM and attention instances differ only in Mix and Match.
+
 Mix is a masked max- or mean-pool of a linear projection (one context vector per set; each head
 pools its own channel slice), Match combines each head of that context with every token by
 concatenation or element-wise product followed by a linear map, then an output projection.
@@ -177,7 +181,8 @@ class MnMContextBlock(nn.Module):
 
     With ``mix="attention"`` C joins the set as its first token and the pair goes through one
     pre-norm transformer block (the attention baseline of this variant). ``update_tokens=False``
-    (a last block whose tokens nobody reads) skips the token MLP and returns X = S.
+    (a last block whose tokens nobody reads) skips the token MLP and returns X = S; the attention
+    instance ignores it, since its one MLP also updates C.
     """
 
     def __init__(

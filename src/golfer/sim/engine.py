@@ -7,7 +7,6 @@ starts once per network rather than once per scenario.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -36,16 +35,19 @@ for _char, _state in {
 
 
 def signal_states(state_strings: list[str], road: RoadMap) -> np.ndarray:
-    """(L,) int8 SignalState of every link of ``road`` from each light's SUMO state string."""
-    out = np.full(len(road.link_tls), SignalState.UNKNOWN, dtype=np.int8)
-    for t, text in enumerate(state_strings):
-        sel = road.link_tls == t
-        codes = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
-        idx = road.link_index[sel]
-        ok = idx < len(codes)
-        states = np.full(idx.shape, SignalState.UNKNOWN, dtype=np.int8)
-        states[ok] = _SIGNAL_LUT[codes[idx[ok]]]
-        out[sel] = states
+    """(L,) int8 SignalState of every link of ``road`` from each light's SUMO state string.
+
+    ``state_strings`` holds one string per ``road.tls_ids``; a link whose index lies beyond its
+    light's string is ``UNKNOWN``.
+    """
+    lengths = np.array([len(text) for text in state_strings], dtype=np.int64)
+    codes = np.frombuffer("".join(state_strings).encode("ascii"), dtype=np.uint8)
+    starts = np.cumsum(lengths) - lengths
+    tls, index = road.link_tls, road.link_index
+    ok = tls < len(lengths)
+    ok[ok] = index[ok] < lengths[tls[ok]]
+    out = np.full(len(tls), SignalState.UNKNOWN, dtype=np.int8)
+    out[ok] = _SIGNAL_LUT[codes[starts[tls[ok]] + index[ok]]]
     return out
 
 
@@ -163,18 +165,14 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
             register(pid, "ped")
         if step < warm_steps:
             continue
+        # TraCI hands results over per object; the geometry is done on whole arrays below.
         for vid, r in veh.getAllSubscriptionResults().items():
-            o = object_index[vid]
             x, y = r[var_pos]
-            a = r[var_angle]
-            # SUMO: position is the front bumper, angle is degrees clockwise from north.
-            rad = math.radians(90.0 - a)
-            h = half_length[o]
             lane = r[var_lane]
-            rows_obj.append(o)
-            rows_x.append(x - h * math.cos(rad))
-            rows_y.append(y - h * math.sin(rad))
-            rows_angle.append(rad)
+            rows_obj.append(object_index[vid])
+            rows_x.append(x)
+            rows_y.append(y)
+            rows_angle.append(r[var_angle])
             rows_speed.append(r[var_speed])
             rows_lane.append(lane_ids.get(lane, -1))
             rows_edge.append(lane_edge.get(lane, -1))
@@ -183,7 +181,7 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
             rows_obj.append(object_index[pid])
             rows_x.append(x)
             rows_y.append(y)
-            rows_angle.append(math.radians(90.0 - r[var_angle]))
+            rows_angle.append(r[var_angle])
             rows_speed.append(r[var_speed])
             rows_lane.append(-1)
             rows_edge.append(-1)
@@ -194,14 +192,18 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
                 last_signal = signal_states(states, road)
                 last_states = states
             signals[step - warm_steps] = last_signal
-    heading = np.array(rows_angle, dtype=np.float64)
-    heading = np.arctan2(np.sin(heading), np.cos(heading)).astype(np.float32)
+    obj = np.array(rows_obj, dtype=np.int64)
+    # SUMO: position is the front bumper (pedestrians: their centre, half length 0), angle is
+    # degrees clockwise from north.
+    rad = np.radians(90.0 - np.array(rows_angle, dtype=np.float64))
+    cos, sin = np.cos(rad), np.sin(rad)
+    back = np.array(half_length, dtype=np.float64)[obj]
     return Recording(
         step_offsets=np.array(step_offsets, dtype=np.int64),
-        obj=np.array(rows_obj, dtype=np.int64),
-        x=np.array(rows_x, dtype=np.float64),
-        y=np.array(rows_y, dtype=np.float64),
-        heading=heading,
+        obj=obj,
+        x=np.array(rows_x, dtype=np.float64) - back * cos,
+        y=np.array(rows_y, dtype=np.float64) - back * sin,
+        heading=np.arctan2(sin, cos).astype(np.float32),
         speed=np.array(rows_speed, dtype=np.float32),
         lane=np.array(rows_lane, dtype=np.int64),
         edge=np.array(rows_edge, dtype=np.int64),

@@ -259,21 +259,21 @@ class _FeatureSink:
         return len(self.kinds) - 1
 
 
-def _csr(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
-    counts = np.array([len(r) for r in rows], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    values = np.array([v for r in rows for v in r], dtype=np.int64)
-    return offsets, values
+def _offsets(counts: np.ndarray) -> np.ndarray:
+    """(F + 1,) int64 CSR offsets of (F,) counts."""
+    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
 
-def _csr_rows(
-    rows: Sequence[Sequence[tuple[int, ...]]], width: int
+def _csr(
+    rows: Sequence[Sequence[object]], width: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """CSR of fixed-width integer rows per feature: (offsets (F + 1,), values (M, width))."""
-    counts = np.array([len(r) for r in rows], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    values = np.array([v for r in rows for v in r], dtype=np.int64).reshape(-1, width)
-    return offsets, values
+    """CSR of integer values per feature: (offsets (F + 1,), values (M,) or (M, width)).
+
+    With ``width``, each value is a tuple of ``width`` integers.
+    """
+    offsets = _offsets(np.array([len(r) for r in rows], dtype=np.int64))
+    values = np.array([v for r in rows for v in r], dtype=np.int64)
+    return offsets, values if width is None else values.reshape(-1, width)
 
 
 def read_road_map(net_path: Path) -> RoadMap:
@@ -424,23 +424,22 @@ def read_road_map(net_path: Path) -> RoadMap:
     # Resample polylines (lanes, lines, edges); polygons and stop signs keep their points.
     kinds = np.array(sink.kinds, dtype=np.int8)
     counts = np.array([len(s) for s in sink.shapes], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     points = np.concatenate(sink.shapes) if sink.shapes else np.zeros((0, 2))
     polyline = np.isin(
         kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE]
     )
     poly_idx = np.flatnonzero(polyline)
-    sel = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in poly_idx])
-    sub_offsets = np.concatenate([[0], np.cumsum(counts[poly_idx])]).astype(np.int64)
+    sel = polyline[np.repeat(np.arange(len(counts)), counts)]  # (N,) points of polylines
+    sub_offsets = _offsets(counts[poly_idx])
     new_pts, new_offsets = resample(points[sel], sub_offsets, MAP_POINT_SPACING_M)
     new_counts = counts.copy()
     new_counts[poly_idx] = np.diff(new_offsets)
-    out_offsets = np.concatenate([[0], np.cumsum(new_counts)]).astype(np.int64)
+    out_offsets = _offsets(new_counts)
     out_pts = np.zeros((out_offsets[-1], 3), dtype=np.float64)
     owner = np.repeat(np.arange(len(counts)), new_counts)
     is_poly_point = polyline[owner]
     out_pts[is_poly_point, :2] = new_pts
-    out_pts[~is_poly_point, :2] = points[~polyline[np.repeat(np.arange(len(counts)), counts)]]
+    out_pts[~is_poly_point, :2] = points[~sel]
 
     n = len(kinds)
     entry_offsets, entry_ids = _csr([sorted(entries.get(f, ())) for f in range(n)])
@@ -450,7 +449,7 @@ def read_road_map(net_path: Path) -> RoadMap:
 
     def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
         rows = [[(0, int(last[f]), b, t) for b, t in table.get(f, ())] for f in range(n)]
-        return _csr_rows(rows, 4)
+        return _csr(rows, 4)
 
     def neighbour_rows(table: dict[int, list[tuple[int, int, int]]]) -> list[list[tuple[int, ...]]]:
         return [
@@ -460,8 +459,8 @@ def read_road_map(net_path: Path) -> RoadMap:
 
     left_b = boundary_rows(left_of)
     right_b = boundary_rows(right_of)
-    left_n = _csr_rows(neighbour_rows(left_nb), 5)
-    right_n = _csr_rows(neighbour_rows(right_nb), 5)
+    left_n = _csr(neighbour_rows(left_nb), 5)
+    right_n = _csr(neighbour_rows(right_nb), 5)
     # One boundary segment per neighbour row: left rows first, then right rows.
     nb_bounds = [
         [(0, int(last[f]), line, line_type)]
@@ -469,7 +468,7 @@ def read_road_map(net_path: Path) -> RoadMap:
         for f in range(n)
         for _, line, line_type in table.get(f, ())
     ]
-    nb_b = _csr_rows(nb_bounds, 4)
+    nb_b = _csr(nb_bounds, 4)
     features = MapFeatures(
         ids=np.arange(n, dtype=np.int64),
         kinds=kinds,

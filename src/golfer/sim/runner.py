@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from golfer.constants import NUM_STEPS
+from golfer.constants import NUM_STEPS, STEPS_PER_SECOND
 from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
 
@@ -57,6 +57,7 @@ class SimulationSummary:
         targets: tracks_to_predict over all scenarios.
         targets_turning, targets_changing_lane: targets whose future turns / changes lane.
         junction_types: junctions (3+ roads) per SUMO type over the networks used.
+        layouts: networks used per layout (grid, spider, rand).
         seconds: wall time of the run.
     """
 
@@ -155,10 +156,12 @@ def _demand_rates(total_lane_m: float) -> tuple[float, float]:
 
 
 def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -> float:
+    """Summed length of the features ``lanes`` (F,) bool selects, from CSR ``points`` (N, 3)."""
     seg = np.linalg.norm(np.diff(points[:, :2], axis=0), axis=1)
-    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))[1:]
-    same = owner == np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))[:-1]
-    return float(seg[same & lanes[owner]].sum())
+    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
+    # A step between two features' points is no segment of either.
+    same = owner[1:] == owner[:-1]
+    return float(seg[same & lanes[owner[1:]]].sum())
 
 
 def _run_job(job: _Job) -> _JobResult:
@@ -172,7 +175,7 @@ def _run_job(job: _Job) -> _JobResult:
 
     history_only = job.split == "testing"
     starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
-    record_s = (NUM_STEPS + (starts_needed - 1) * WINDOW_STRIDE_STEPS) / 10.0
+    record_s = (NUM_STEPS + (starts_needed - 1) * WINDOW_STRIDE_STEPS) / STEPS_PER_SECOND
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
         net_seed = _derive("network", job.seed, job.split, job.index, attempt)

@@ -173,13 +173,9 @@ def cut_window(
         best = int(np.argmax(of_type))
         if np.isfinite(of_type[best]):
             chosen.append(best)
-    rest = [int(i) for i in np.argsort(-score, kind="stable") if np.isfinite(score[i])]
-    for i in rest:
-        if len(chosen) >= MAX_PREDICTION_AGENTS:
-            break
-        if i not in chosen:
-            chosen.append(i)
-    targets = np.array(chosen, dtype=np.int64)
+    rest = np.argsort(-score, kind="stable")
+    rest = rest[np.isfinite(score[rest]) & ~np.isin(rest, chosen)]
+    targets = np.concatenate([np.array(chosen, dtype=np.int64), rest])[:MAX_PREDICTION_AGENTS]
 
     steps = NUM_HISTORY_STEPS if history_only else NUM_STEPS
     sel = keep_idx
@@ -235,23 +231,20 @@ def cut_window(
         signals=signals,
         metadata={"simulator": "eclipse-sumo", "start_step": str(start)},
     )
-    names = {t: t.name for t in ObjectType}
-    tracks_by_type = {
-        names[ObjectType(t)]: int(n)
-        for t, n in zip(*np.unique(object_type[sel], return_counts=True))
-    }
-    target_types = {
-        names[ObjectType(t)]: int(n)
-        for t, n in zip(*np.unique(object_type[targets], return_counts=True))
-    }
     stats = WindowStats(
-        tracks_by_type=tracks_by_type,
+        tracks_by_type=_count_by_type(object_type[sel]),
         targets=len(targets),
         targets_turning=int(turn[targets].sum()),
         targets_changing_lane=int(lane_change[targets].sum()),
-        targets_by_type=target_types,
+        targets_by_type=_count_by_type(object_type[targets]),
     )
     return scenario, stats
+
+
+def _count_by_type(object_types: np.ndarray) -> dict[str, int]:
+    """Count of each :class:`ObjectType` name among (N,) type codes."""
+    values, counts = np.unique(object_types, return_counts=True)
+    return {ObjectType(int(t)).name: int(n) for t, n in zip(values, counts)}
 
 
 def _objects_of_interest(d: _Dense, targets: np.ndarray) -> np.ndarray:

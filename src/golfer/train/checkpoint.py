@@ -11,11 +11,12 @@ key                    content
 ``config``             the full :class:`~golfer.train.config.ExperimentConfig` as a plain dict
 ``step``               optimizer steps done
 ``model``              model ``state_dict``
-``optimizer``          optimizer ``state_dict`` (absent in weights-only exports)
+``optimizer``          optimizer ``state_dict``
 ``scheduler``          LR scheduler ``state_dict``
 ``scaler``             fp16 gradient scaler ``state_dict``
 ``rng``                torch / numpy / python / CUDA generator states as tensors and ints
 ``metrics``            latest validation summary (``soft_map``, ...) and ``best_soft_map``
+``world_size``         processes of the run that wrote it
 ``data``               data-order position: seed, epoch, batch in epoch, batches per epoch,
                        samples (a check on resume; the position itself follows from ``step``)
 =====================  =========================================================================
@@ -38,7 +39,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from golfer.config import from_dict, to_dict
+from golfer.config import from_dict
 from golfer.errors import CheckpointError, ConfigError
 from golfer.model import GolferModel
 from golfer.train.config import ExperimentConfig, changed_keys
@@ -256,7 +257,3 @@ def load_checkpoint(
         metrics={k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))},
         state=state,
     )
-
-
-def config_dict(config: ExperimentConfig) -> dict[str, Any]:
-    return to_dict(config)

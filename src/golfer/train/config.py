@@ -120,14 +120,12 @@ def _demo() -> ExperimentConfig:
         ),
         model=model_preset("small"),
         train=TrainConfig(
-            batch_size=32,
             lr=2e-3,
             warmup_steps=50,
             max_steps=600,
             num_workers=1,
             cpu_threads=1,
             checkpoint_every=200,
-            validate_every=0,
             log_every=20,
             amp="off",
         ),
@@ -135,13 +133,12 @@ def _demo() -> ExperimentConfig:
 
 
 def _womd_8gpu() -> ExperimentConfig:
+    # The default features and the default (bf16) precision are the recipe's.
     return ExperimentConfig(
-        features=FeatureConfig(),
         model=model_preset("base"),
         train=TrainConfig(
             batch_size=512,
             lr=2e-3,
-            weight_decay=0.01,
             warmup_steps=1000,
             max_steps=None,
             epochs=30.0,
@@ -150,7 +147,6 @@ def _womd_8gpu() -> ExperimentConfig:
             validate_every=5000,
             val_max_scenarios=2000,
             log_every=50,
-            amp="bf16",
         ),
     )
 

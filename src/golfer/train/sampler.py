@@ -24,7 +24,6 @@ class EpochBatchSampler(Sampler[list[int]]):
         batch_size: global batch size B (over all ranks); must be divisible by ``world_size``.
         seed: the permutation of epoch e is drawn from a generator seeded with (seed, e).
         rank, world_size: this process in the DDP group.
-        shuffle: permute (training) or keep the dataset order.
 
     The last incomplete global batch of an epoch is dropped, so every step sees B samples.
     """
@@ -37,7 +36,6 @@ class EpochBatchSampler(Sampler[list[int]]):
         seed: int = 0,
         rank: int = 0,
         world_size: int = 1,
-        shuffle: bool = True,
     ) -> None:
         if batch_size % world_size:
             raise ConfigError(
@@ -52,7 +50,6 @@ class EpochBatchSampler(Sampler[list[int]]):
         self.seed = seed
         self.rank = rank
         self.world_size = world_size
-        self.shuffle = shuffle
         self.epoch = 0
         self.start_batch = 0
 
@@ -66,8 +63,6 @@ class EpochBatchSampler(Sampler[list[int]]):
         self.start_batch = start_batch
 
     def permutation(self, epoch: int) -> torch.Tensor:
-        if not self.shuffle:
-            return torch.arange(self.num_samples)
         g = torch.Generator().manual_seed(self.seed * 1_000_003 + epoch)
         return torch.randperm(self.num_samples, generator=g)
 

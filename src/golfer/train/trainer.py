@@ -78,8 +78,7 @@ class TrainSummary:
         total_steps: steps the run is planned for.
         last_checkpoint: ``checkpoints/last.pt``.
         best_checkpoint: ``checkpoints/best.pt`` (``None`` without validation).
-        interrupted: stopped early by Ctrl-C / SIGTERM or ``stop_after_step``.
-        stop_reason: ``"finished"``, ``"stop_after_step"`` or ``"signal"``.
+        stop_reason: ``"finished"``, ``"stop_after_step"`` or ``"signal"`` (Ctrl-C / SIGTERM).
         final_loss: training loss of the last step (NaN when no step ran).
         validation: last validation summary (``soft_map``, ``map``, ``min_ade``, ..., ``loss``).
         samples_per_s: training samples per second in this invocation (all ranks).
@@ -91,15 +90,19 @@ class TrainSummary:
     total_steps: int
     last_checkpoint: Path
     best_checkpoint: Path | None
-    interrupted: bool
     final_loss: float
     stop_reason: str = "finished"
     validation: dict[str, float] = field(default_factory=dict)
     samples_per_s: float = 0.0
     data_wait_fraction: float = 0.0
 
+    @property
+    def interrupted(self) -> bool:
+        """Stopped before ``total_steps`` (by a signal or ``stop_after_step``)."""
+        return self.stop_reason != "finished"
+
     def to_dict(self) -> dict[str, Any]:
-        out = dict(self.__dict__)
+        out = {**self.__dict__, "interrupted": self.interrupted}
         for key in ("run_dir", "last_checkpoint", "best_checkpoint"):
             out[key] = None if out[key] is None else str(out[key])
         return out
@@ -410,16 +413,15 @@ def _train(
     )
     start_step = step_index
     final_loss = math.nan
-    interrupted = False
     stop_reason = "finished"
     wait_s = 0.0
     t_start = time.perf_counter()
     last_saved = step_index if state is not None else -1
     model.train()
     with _StopRequest() as stop:
-        while step_index < total_steps and not interrupted:
+        while step_index < total_steps and stop_reason == "finished":
             if stop_after_step is not None and step_index >= stop_after_step:
-                interrupted, stop_reason = True, "stop_after_step"
+                stop_reason = "stop_after_step"
                 break
             epoch, start_batch = divmod(step_index, batches_per_epoch)
             sampler.set_epoch(epoch, start_batch)
@@ -512,16 +514,16 @@ def _train(
                     write_checkpoint(last_path)
                     last_saved = step_index
                 if stats[3] > 0:
-                    interrupted, stop_reason = True, "signal"
+                    stop_reason = "signal"
                 elif stop_after_step is not None and step_index >= stop_after_step:
-                    interrupted, stop_reason = True, "stop_after_step"
-                if interrupted or step_index >= total_steps:
+                    stop_reason = "stop_after_step"
+                if stop_reason != "finished" or step_index >= total_steps:
                     break
     bar.close()
     elapsed = time.perf_counter() - t_start
 
     # --- end of the run --------------------------------------------------------------------
-    if not interrupted and tc.val_data:
+    if stop_reason == "finished" and tc.val_data:
         run_validation()
     if last_saved != step_index or not last_path.is_file():
         write_checkpoint(last_path)
@@ -533,7 +535,6 @@ def _train(
         total_steps=total_steps,
         last_checkpoint=last_path,
         best_checkpoint=best_path if best_path.is_file() else None,
-        interrupted=interrupted,
         final_loss=final_loss,
         stop_reason=stop_reason,
         validation=last_val,

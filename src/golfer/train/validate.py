@@ -17,7 +17,9 @@ from typing import Any
 import torch
 
 from golfer.data import iter_scenario_batches
+from golfer.errors import DataError
 from golfer.inference import output_to_predictions
+from golfer.metrics import LeaderboardSummary, evaluate_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 from golfer.train.config import ExperimentConfig
@@ -77,9 +79,9 @@ def _scenarios(config: ExperimentConfig, rank: int = 0, world_size: int = 1) -> 
     return scenarios
 
 
-def _summary_dict(summary: Any) -> dict[str, float]:
-    raw = summary.to_dict() if hasattr(summary, "to_dict") else dict(summary.__dict__)
-    return {k: float(v) for k, v in raw.items() if isinstance(v, (int, float))}
+def _summary_dict(summary: LeaderboardSummary) -> dict[str, float]:
+    """The six averages (``to_dict`` also holds the per-type and per-horizon tables)."""
+    return {k: float(v) for k, v in summary.to_dict().items() if isinstance(v, (int, float))}
 
 
 @torch.no_grad()
@@ -94,8 +96,6 @@ def validate(
 
     Every rank must call this. The model is left in eval mode.
     """
-    from golfer.metrics import evaluate_predictions
-
     tc = config.train
     if not tc.val_data:
         return None
@@ -121,8 +121,6 @@ def validate(
     if gathered is not None:
         all_parts = [p for rank_parts in gathered for p in rank_parts]
         if not all_parts:
-            from golfer.errors import DataError
-
             raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
         predictions = Predictions.concatenate(all_parts)
         # Streamed a second time rather than kept: a validation set need not fit in memory.
