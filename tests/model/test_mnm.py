@@ -88,7 +88,7 @@ def _reference_pool_block(
         ]
     )
     m = block.match
-    v = m.value(xn)
+    v = m.value(x)  # Match(C, X) reads the raw tokens, as the paper writes
     e = x.shape[-1] // heads
     outs = []
     for h in range(heads):

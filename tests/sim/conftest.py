@@ -8,13 +8,14 @@ from pathlib import Path
 import pytest
 
 from golfer.scenario import Scenario
+from golfer.sim import SimulationSummary  # importing golfer.sim does not import SUMO
 
 HAVE_SUMO = all(importlib.util.find_spec(m) is not None for m in ("sumo", "libsumo"))
 needs_sumo = pytest.mark.skipif(not HAVE_SUMO, reason="eclipse-sumo/libsumo not installed")
 
 
 @pytest.fixture(scope="session")
-def simulated(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, list[Scenario]]:
+def simulated(tmp_path_factory: pytest.TempPathFactory) -> tuple[SimulationSummary, list[Scenario]]:
     """24 training scenarios of seed 1 from two networks: (summary, scenarios read back)."""
     if not HAVE_SUMO:
         pytest.skip("eclipse-sumo/libsumo not installed")

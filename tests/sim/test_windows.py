@@ -3,11 +3,11 @@ from __future__ import annotations
 import numpy as np
 
 from golfer.constants import NUM_STEPS, Difficulty, MapFeatureKind, ObjectType
-from golfer.scenario import MapFeatures
+from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import KIND_INDEX
-from golfer.sim.windows import crop_map, cut_window
+from golfer.sim.windows import WindowStats, crop_map, cut_window
 
 
 def _lanes_map(centres_x: list[float]) -> MapFeatures:
@@ -94,11 +94,15 @@ def _empty_road() -> RoadMap:
     )
 
 
+def _cut(
+    rec: Recording, start: int = 0, *, history_only: bool = False
+) -> tuple[Scenario, WindowStats] | None:
+    rng = np.random.default_rng(0)
+    return cut_window(rec, _empty_road(), start, rng, scenario_id="s", history_only=history_only)
+
+
 def test_cut_window_picks_sdc_and_turning_target() -> None:
-    rec = _recording(NUM_STEPS)
-    cut = cut_window(
-        rec, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=False
-    )
+    cut = _cut(_recording(NUM_STEPS))
     assert cut is not None
     scenario, stats = cut
     assert scenario.num_steps == NUM_STEPS and scenario.current_time_index == 10
@@ -114,10 +118,7 @@ def test_cut_window_picks_sdc_and_turning_target() -> None:
 
 
 def test_cut_window_testing_split_keeps_history_only() -> None:
-    rec = _recording(NUM_STEPS)
-    cut = cut_window(
-        rec, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=True
-    )
+    cut = _cut(_recording(NUM_STEPS), history_only=True)
     assert cut is not None
     scenario, _ = cut
     assert scenario.num_steps == 11 and scenario.tracks.valid.shape == (2, 11)
@@ -125,17 +126,5 @@ def test_cut_window_testing_split_keeps_history_only() -> None:
 
 
 def test_cut_window_without_sdc_or_past_the_end_is_unusable() -> None:
-    rec = _recording(NUM_STEPS)
-    assert (
-        cut_window(
-            rec, _empty_road(), 1, np.random.default_rng(0), scenario_id="s", history_only=False
-        )
-        is None
-    )
-    short = _recording(NUM_STEPS - 1)
-    assert (
-        cut_window(
-            short, _empty_road(), 0, np.random.default_rng(0), scenario_id="s", history_only=False
-        )
-        is None
-    )
+    assert _cut(_recording(NUM_STEPS), start=1) is None
+    assert _cut(_recording(NUM_STEPS - 1)) is None

@@ -136,7 +136,7 @@ class CacheMeta:
         if version != FORMAT_VERSION:
             raise DataError(
                 f"{path}: cache format version {version}, this golfer reads {FORMAT_VERSION}; "
-                "preprocess again"
+                "preprocess again into a fresh directory (or delete this one)"
             )
         try:
             return cls(
@@ -316,13 +316,13 @@ def read_shard_meta(shard_dir: Path) -> dict[str, Any] | None:
     """
     path = shard_dir / SHARD_META
     try:
-        data = json.loads(path.read_text())
+        data: dict[str, Any] = json.loads(path.read_text())
     except FileNotFoundError:
         return None
     except (OSError, ValueError) as exc:
         raise DataError(f"{path}: unreadable shard metadata: {exc}") from None
-    _check_shard_meta(path, data)
-    return data  # type: ignore[no-any-return]
+    _check_shard_meta(path, data)  # JSON may hold anything: checked, not trusted
+    return data
 
 
 def _check_shard_meta(path: Path, data: Any) -> None:

@@ -35,7 +35,8 @@ class CacheDataset(Dataset[Sample]):
         all_agents: likewise for the target selection, when given.
 
     Raises:
-        DataError: not a cache, an incompatible one, or one without samples.
+        DataError: not a cache, an incompatible one (other settings or format version), a
+            damaged shard (named), or one without samples.
     """
 
     def __init__(

@@ -2,18 +2,14 @@
 
 Legend: N sets, n tokens per set, D features (D = H heads x E per head).
 
-Token-only variant ``X <- MnM(X, M)`` (pre-norm)::
+Token-only variant ``X <- MnM(X, M)``, as in the paper::
 
-    C = Mix(Norm(X), M);  S = Match(C, Norm(X)) + X;  X = act(Norm(S) W1) W2 + S
+    C = Mix(Norm(X), M);  S = Match(C, X) + X;  X = act(Norm(S) W1) W2 + S
 
-Variant with a given query/context vector ``X, C <- MnM(X, C, M)``::
+Variant with a given query/context vector ``X, C <- MnM(X, C, M)``, as in the paper::
 
-    S = Match(Norm(C), Norm(X)) + X;  C = Mix(Norm(S), M)
-    X = act(Norm(S) W1) W2 + S;       C = act(Norm(C) W3) W4 + C
-
-Unlike the paper (``S = Match(C, X) + X``), Match reads the normalised tokens (and the normalised
-given context): every sub-layer then sees normalised inputs, as in a pre-norm transformer, whose
-values are ``LN(X)`` too, so the MnM and attention instances differ only in Mix and Match.
+    S = Match(C, X) + X;  C = Mix(Norm(S), M)
+    X = act(Norm(S) W1) W2 + S;  C = act(Norm(C) W3) W4 + C
 
 Mix is a masked max- or mean-pool of a linear projection (one context vector per set; each head
 pools its own channel slice), Match combines each head of that context with every token by
@@ -21,7 +17,8 @@ concatenation or element-wise product followed by a linear map, then an output p
 Self-attention is the special case Mix = softmax(QK^T / sqrt(E)), Match = matmul with the values:
 with ``mix="attention"`` the token-only block *is* a pre-norm transformer block, and the context
 variant treats C as one more token of the set (a CLS-style query), so the attention baseline keeps
-the width and depth of the MnM network.
+the width and depth of the MnM network. Its values come from ``Norm(X)``, as in every pre-norm
+transformer; the pooling instances match against the raw ``X`` exactly as the paper writes.
 """
 
 from __future__ import annotations
@@ -171,7 +168,7 @@ class MnMBlock(nn.Module):
             s = self.attention(xn, mask) + x
         else:
             assert self.mix is not None and self.match is not None
-            s = self.match(self.mix(xn, mask), xn) + x
+            s = self.match(self.mix(xn, mask), x) + x
         out = self.mlp(self.norm2(s, mask)) + s
         return _zero_padding(out, mask)
 
@@ -211,8 +208,6 @@ class MnMContextBlock(nn.Module):
                 mlp_ratio=mlp_ratio,
             )
             return
-        self.norm_x = Norm(dim, norm)
-        self.norm_c = Norm(dim, norm)
         self.match = PoolMatch(dim, num_heads, match)
         self.norm_s = Norm(dim, norm)
         self.mix = PoolMix(dim, mix)
@@ -239,7 +234,7 @@ class MnMContextBlock(nn.Module):
             z_mask = torch.cat([c_mask.unsqueeze(1), mask], dim=1)
             z = self.joint(z, z_mask)
             return z[:, 1:], z[:, 0]
-        s = self.match(self.norm_c(c, c_mask), self.norm_x(x, mask)) + x
+        s = self.match(c, x) + x
         sn = self.norm_s(s, mask)
         c_new = self.mix(sn, mask)
         x_new = _zero_padding(s if self.mlp_x is None else self.mlp_x(sn) + s, mask)
