@@ -23,6 +23,7 @@ model:
   extractor_match: concat
   interaction_match: product
   norm: layer
+  match_normalized: true
   activation: relu
   num_modes: 6
   num_future_steps: 80

@@ -25,6 +25,7 @@ model:
   extractor_match: concat
   interaction_match: product
   norm: layer
+  match_normalized: false
   activation: relu
   num_modes: 6
   num_future_steps: 80

@@ -36,6 +36,11 @@ class RecordError(DataError):
         where = f"{self.path}" if index is None else f"{self.path}, record {index}"
         super().__init__(f"{where}: {reason}")
 
+    def __reduce__(self) -> tuple[type[RecordError], tuple[str, int | None, str]]:
+        # Rebuild from the constructor's arguments, so that the error crosses process boundaries
+        # (multiprocessing pools, DataLoader workers) intact instead of killing the pool.
+        return (type(self), (self.path, self.index, self.reason))
+
 
 class CheckpointError(GolferError):
     """A checkpoint is missing, corrupted or belongs to another configuration."""

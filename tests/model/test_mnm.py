@@ -73,7 +73,7 @@ def test_token_permutation_equivariance(mix: str, match: str, generator: torch.G
 
 
 def _reference_pool_block(
-    block: MnMBlock, x: torch.Tensor, mask: torch.Tensor, heads: int
+    block: MnMBlock, x: torch.Tensor, mask: torch.Tensor, heads: int, normalized: bool = False
 ) -> torch.Tensor:
     """The block's equations written out with plain tensor maths, one head at a time."""
     assert block.mix is not None and block.match is not None
@@ -88,7 +88,8 @@ def _reference_pool_block(
         ]
     )
     m = block.match
-    v = m.value(x)  # Match(C, X) reads the raw tokens, as the paper writes
+    # Match(C, X) reads the raw tokens, as the paper writes; Norm(X) in the pre-norm variant.
+    v = m.value(xn if normalized else x)
     e = x.shape[-1] // heads
     outs = []
     for h in range(heads):
@@ -106,10 +107,14 @@ def _reference_pool_block(
 
 
 @pytest.mark.parametrize("match", ["concat", "product"])
-def test_pool_block_equals_its_equations(match: str, generator: torch.Generator) -> None:
-    block = MnMBlock(8, 2, mix="max", match=match)  # type: ignore[arg-type]
+@pytest.mark.parametrize("normalized", [False, True])
+def test_pool_block_equals_its_equations(
+    match: str, normalized: bool, generator: torch.Generator
+) -> None:
+    block = MnMBlock(8, 2, mix="max", match=match, match_normalized=normalized)  # type: ignore[arg-type]
     x, mask = _sets(generator)
-    torch.testing.assert_close(block(x, mask), _reference_pool_block(block, x, mask, heads=2))
+    expected = _reference_pool_block(block, x, mask, heads=2, normalized=normalized)
+    torch.testing.assert_close(block(x, mask), expected)
 
 
 class _PreNormTransformer(nn.Module):

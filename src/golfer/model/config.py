@@ -35,6 +35,9 @@ class ModelConfig:
         extractor_match: Match of the feature extractors (the paper: concat with the context).
         interaction_match: Match of the ego interaction (the paper: element-wise product with f_E).
         norm: Norm of every block (BatchNorm counts valid tokens only).
+        match_normalized: Match reads the normalised tokens and context (pre-norm style) instead
+            of the raw ones the paper's equations use (``S = Match(C, X) + X``); the pooling
+            blocks only (attention always reads ``Norm(X)``, as a pre-norm transformer does).
         activation: activation of every MLP.
         num_modes: K decoder branches (trajectories per target).
         num_future_steps: T predicted steps (80 at 10 Hz).
@@ -60,6 +63,7 @@ class ModelConfig:
     extractor_match: MatchKind = "concat"
     interaction_match: MatchKind = "product"
     norm: NormKind = "layer"
+    match_normalized: bool = False
     activation: ActivationKind = "relu"
     num_modes: int = 6
     num_future_steps: int = NUM_FUTURE_STEPS

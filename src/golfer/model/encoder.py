@@ -34,6 +34,7 @@ def _context_block(
         activation=config.activation,
         mlp_ratio=config.mlp_ratio,
         update_tokens=update_tokens,
+        match_normalized=config.match_normalized,
     )
 
 

@@ -18,7 +18,9 @@ Self-attention is the special case Mix = softmax(QK^T / sqrt(E)), Match = matmul
 with ``mix="attention"`` the token-only block *is* a pre-norm transformer block, and the context
 variant treats C as one more token of the set (a CLS-style query), so the attention baseline keeps
 the width and depth of the MnM network. Its values come from ``Norm(X)``, as in every pre-norm
-transformer; the pooling instances match against the raw ``X`` exactly as the paper writes.
+transformer; the pooling instances match against the raw ``X`` exactly as the paper writes, unless
+``match_normalized`` is set: then Match reads ``Norm(X)`` (and ``Norm(C)`` in the context variant),
+so that every sub-layer sees normalised inputs as in a pre-norm transformer.
 """
 
 from __future__ import annotations
@@ -151,9 +153,11 @@ class MnMBlock(nn.Module):
         norm: NormKind = "layer",
         activation: ActivationKind = "relu",
         mlp_ratio: int = 2,
+        match_normalized: bool = False,
     ) -> None:
         super().__init__()
         _check_kinds(dim, num_heads, mix, match)
+        self.match_normalized = match_normalized
         self.norm1 = Norm(dim, norm)
         self.attention = MultiHeadAttention(dim, num_heads) if mix == "attention" else None
         self.mix = PoolMix(dim, mix) if mix != "attention" else None
@@ -168,7 +172,7 @@ class MnMBlock(nn.Module):
             s = self.attention(xn, mask) + x
         else:
             assert self.mix is not None and self.match is not None
-            s = self.match(self.mix(xn, mask), x) + x
+            s = self.match(self.mix(xn, mask), xn if self.match_normalized else x) + x
         out = self.mlp(self.norm2(s, mask)) + s
         return _zero_padding(out, mask)
 
@@ -193,6 +197,7 @@ class MnMContextBlock(nn.Module):
         activation: ActivationKind = "relu",
         mlp_ratio: int = 2,
         update_tokens: bool = True,
+        match_normalized: bool = False,
     ) -> None:
         super().__init__()
         _check_kinds(dim, num_heads, mix, match)
@@ -208,6 +213,9 @@ class MnMContextBlock(nn.Module):
                 mlp_ratio=mlp_ratio,
             )
             return
+        # Norms of Match's inputs, only for the pre-norm variant (match_normalized).
+        self.norm_x = Norm(dim, norm) if match_normalized else None
+        self.norm_c = Norm(dim, norm) if match_normalized else None
         self.match = PoolMatch(dim, num_heads, match)
         self.norm_s = Norm(dim, norm)
         self.mix = PoolMix(dim, mix)
@@ -234,7 +242,10 @@ class MnMContextBlock(nn.Module):
             z_mask = torch.cat([c_mask.unsqueeze(1), mask], dim=1)
             z = self.joint(z, z_mask)
             return z[:, 1:], z[:, 0]
-        s = self.match(c, x) + x
+        if self.norm_x is not None and self.norm_c is not None:
+            s = self.match(self.norm_c(c, c_mask), self.norm_x(x, mask)) + x
+        else:
+            s = self.match(c, x) + x
         sn = self.norm_s(s, mask)
         c_new = self.mix(sn, mask)
         x_new = _zero_padding(s if self.mlp_x is None else self.mlp_x(sn) + s, mask)

@@ -118,7 +118,9 @@ def _demo() -> ExperimentConfig:
         features=FeatureConfig(
             max_agents=16, max_polylines=64, agent_radius_m=60.0, road_radius_m=60.0
         ),
-        model=model_preset("small"),
+        # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
+        # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
+        model=model_preset("small", match_normalized=True),
         train=TrainConfig(
             lr=2e-3,
             warmup_steps=50,
