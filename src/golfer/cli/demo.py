@@ -15,8 +15,9 @@ a challenge submission for the testing split. Prints where everything is.
 
 OUT (default ./golfer-demo) receives metrics.json ({"golfer": ..., "constant_velocity": ...}),
 report.md (tables, timings, machine), viz/*.png, submission.tar.gz, and the data, cache, run
-and predictions of every stage. The full demo took 2 min 45 s on an idle 2-core CPU (docs/benchmarks.md);
---quick (tiny data, a few training steps; numbers are not meaningful) about 15 seconds.
+and predictions of every stage. The full demo takes about 2.5 minutes on an idle 2-core CPU
+(docs/benchmarks.md); --quick (tiny data, a few training steps; numbers are not meaningful)
+about 15 seconds.
 """
 
 

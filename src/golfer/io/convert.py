@@ -7,7 +7,7 @@ states (A * T) and all points (N) are then decoded at once with numpy record vie
 layout (the layouts WOMD writes, in field order or reversed), and only messages in any other
 layout go through protobuf one by one. Writing encodes whole state and point blocks with numpy and
 gives them to protobuf as bytes. ``bench/read_speed.py`` measures this against the plain
-accessor-based conversion (about 2.6x faster) and against the bare protobuf parse.
+accessor-based conversion and against the bare protobuf parse (figures: docs/benchmarks.md).
 
 Invalid states keep the values stored in the file (WOMD has zeros or stale values there), and
 headings are kept as stored, so a read -> write -> read round trip gives equal arrays.
