@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from golfer.atomic import atomic_write_text
 from golfer.config import check
 from golfer.constants import MAX_TRAJECTORIES
 from golfer.errors import ConfigError
@@ -95,16 +96,6 @@ def _comparison_table(metrics: dict[str, dict[str, Any]]) -> str:
         for name, m in metrics.items()
     ]
     return "\n".join([header, rule, *rows])
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def run_demo(
@@ -232,7 +223,7 @@ def run_demo(
         "constant_velocity": evaluate_predictions(cv_pred, read_scenarios(val_glob)),
     }
     metrics = {name: r.summary.to_dict() for name, r in results.items()}
-    _write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     paths["metrics"] = out / "metrics.json"
     done()
 
@@ -317,6 +308,6 @@ def run_demo(
             "",
         ]
     )
-    _write_text_atomic(out / "report.md", report)
+    atomic_write_text(out / "report.md", report)
     paths["report"] = out / "report.md"
     return DemoResult(out, metrics, timings, paths)

@@ -16,13 +16,12 @@ key                  shape / dtype     meaning
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from golfer.atomic import atomic_open
 from golfer.constants import NUM_FUTURE_STEPS
 from golfer.errors import DataError
 
@@ -119,26 +118,16 @@ class Predictions:
 
     def save(self, path: str | Path) -> None:
         """Write atomically (temporary file in the same directory, then rename)."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(
-                    fh,
-                    format_version=np.int64(FORMAT_VERSION),
-                    scenario_ids=self.scenario_ids,
-                    track_ids=self.track_ids,
-                    object_types=self.object_types,
-                    trajectories_xy=self.trajectories_xy,
-                    scores=self.scores,
-                )
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, p)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_open(path, "wb") as fh:
+            np.savez(
+                fh,
+                format_version=np.int64(FORMAT_VERSION),
+                scenario_ids=self.scenario_ids,
+                track_ids=self.track_ids,
+                object_types=self.object_types,
+                trajectories_xy=self.trajectories_xy,
+                scores=self.scores,
+            )
 
     @classmethod
     def load(cls, path: str | Path) -> Predictions:

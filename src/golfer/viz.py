@@ -17,14 +17,14 @@ Legend: A agents, T steps, K modes, N map points.
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from golfer.atomic import atomic_path
 from golfer.constants import (
     POLYGON_KINDS,
     STEP_S,
@@ -428,19 +428,6 @@ def _figure_rgb(fig: Any) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def _write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
 def save_png(
     scenario: Scenario,
     path: str | Path,
@@ -451,7 +438,9 @@ def save_png(
     """Write the picture of ``scenario`` at its current step to ``path`` (PNG)."""
     image = _require()
     picture = image.fromarray(_figure_rgb(render_scenario(scenario, predictions, config=config)))
-    return _write_atomic(Path(path), lambda tmp: picture.save(tmp, format="PNG", optimize=True))
+    with atomic_path(path) as tmp:
+        picture.save(tmp, format="PNG", optimize=True)
+    return Path(path)
 
 
 def save_gif(
@@ -476,12 +465,11 @@ def save_gif(
         )
     if not frames:
         raise DataError(f"scenario {scenario.scenario_id}: no steps to animate")
-    return _write_atomic(
-        Path(path),
-        lambda tmp: frames[0].save(
+    with atomic_path(path) as tmp:
+        frames[0].save(
             tmp, format="GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0
-        ),
-    )
+        )
+    return Path(path)
 
 
 def _safe_name(scenario_id: str) -> str:

@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from golfer.atomic import atomic_write_text
 from golfer.config import from_dict, to_dict
 from golfer.constants import NUM_FUTURE_STEPS, STEP_S
 from golfer.data.batch import (
@@ -161,12 +162,6 @@ class CacheMeta:
             )
 
 
-def write_json_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def open_cache_for_writing(cache_dir: Path, meta: CacheMeta) -> None:
     """Create ``cache_dir`` with ``meta``, or check that an existing cache matches it."""
     cache_dir.mkdir(parents=True, exist_ok=True)
@@ -174,7 +169,7 @@ def open_cache_for_writing(cache_dir: Path, meta: CacheMeta) -> None:
     if (cache_dir / CACHE_META).exists():
         meta.check_compatible(CacheMeta.read(cache_dir), cache_dir)
         return
-    write_json_atomic(cache_dir / CACHE_META, meta.to_json())
+    atomic_write_text(cache_dir / CACHE_META, meta.to_json())
 
 
 @dataclass

@@ -7,12 +7,12 @@ size is dynamic. ``torch.export.load`` reads it back without golfer's Python cod
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import torch
 from torch import nn
 
+from golfer.atomic import atomic_path
 from golfer.data.batch import Batch
 from golfer.model.decoder import ModelOutput
 from golfer.model.golfer import GolferModel, batch_inputs
@@ -58,11 +58,10 @@ def export_model(
     with torch.no_grad():
         program = torch.export.export(wrapper, inputs, dynamic_shapes=dynamic)
     if path is not None:
-        target = Path(path)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(f"{target.stem}.tmp{target.suffix}")
-        torch.export.save(program, tmp)
-        os.replace(tmp, target)
+        # torch.export.save wants a .pt2 name; atomic_path's temporary name ends in .tmp.
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                torch.export.save(program, fh)
     return program
 
 

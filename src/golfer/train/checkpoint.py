@@ -27,10 +27,8 @@ and the position in the epoch follows from ``step``.
 
 from __future__ import annotations
 
-import os
 import pickle
 import random
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +37,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from golfer.atomic import atomic_open
 from golfer.config import from_dict
 from golfer.errors import CheckpointError, ConfigError
 from golfer.model import GolferModel
@@ -144,18 +143,9 @@ def restore_rng_state(state: dict[str, Any]) -> None:
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
     """Write ``state`` (see the module table; ``format``/``version`` added) atomically."""
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, **state}
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(payload, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(p, "wb") as fh:
+        torch.save(payload, fh)
     return p
 
 

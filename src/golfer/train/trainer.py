@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 import random
 import signal
 import threading
@@ -31,6 +30,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset
 
+from golfer.atomic import atomic_write_text
 from golfer.config import dump_yaml, to_dict
 from golfer.data import Batch, collate
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
@@ -346,7 +346,7 @@ def _train(
     jsonl = _JsonlLog(None)
     if ctx.is_main:
         run_dir.mkdir(parents=True, exist_ok=True)
-        _write_text_atomic(run_dir / "config.yaml", dump_yaml(config))
+        atomic_write_text(run_dir / "config.yaml", dump_yaml(config))
         writer = open_writer(run_dir / "tb")
         jsonl = _JsonlLog(run_dir / "metrics.jsonl")
         log.info(
@@ -542,11 +542,5 @@ def _train(
         data_wait_fraction=wait_s / max(elapsed, 1e-9),
     )
     if ctx.is_main:
-        _write_text_atomic(run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n")
+        atomic_write_text(run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n")
     return summary
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
