@@ -23,14 +23,14 @@ def test_fill_missing_targets(one_scenario_path: Path) -> None:
         trajectories_xy=np.repeat(cv.trajectories_xy[:1], k, axis=1) + 1.0,
         scores=np.full((1, k), 1 / k, np.float32),
     )
-    filled, count = fill_missing_targets(model_like, one_scenario_path)
+    filled, count = fill_missing_targets(model_like, cv)
     assert count == 2 and filled.num_targets == 3 and filled.num_modes == k
     assert sorted(filled.track_ids.tolist()) == sorted(cv.track_ids.tolist())
     np.testing.assert_array_equal(filled.trajectories_xy[0], model_like.trajectories_xy[0])
     # Filled targets: the rollout first with score 1, copies with score 0.
     np.testing.assert_array_equal(filled.scores[1:], [[1, 0, 0, 0, 0, 0]] * 2)
     np.testing.assert_array_equal(filled.trajectories_xy[1:, 0], cv.trajectories_xy[1:, 0])
-    again, none = fill_missing_targets(filled, one_scenario_path)
+    again, none = fill_missing_targets(filled, cv)
     assert none == 0 and again is filled
 
 

@@ -73,21 +73,39 @@ def _pad_modes(p: Predictions, k: int) -> Predictions:
     )
 
 
-def fill_missing_targets(predictions: Predictions, data: DataSpec) -> tuple[Predictions, int]:
-    """``predictions`` plus constant-velocity predictions of required targets they lack."""
+def fill_missing_targets(
+    predictions: Predictions, baseline: Predictions
+) -> tuple[Predictions, int]:
+    """``predictions`` plus the ``baseline`` predictions of the targets they lack.
+
+    Args:
+        predictions: a model's predictions (K modes).
+        baseline: constant-velocity predictions of every required target of the same data.
+
+    Returns:
+        (the completed predictions, the number of targets taken from ``baseline``).
+    """
     have = set(zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist()))
-    fills: list[Predictions] = []
-    for scenario in _scenarios(data):
-        ids = scenario.tracks.ids[scenario.tracks_to_predict].tolist()
-        if all((scenario.scenario_id, t) in have for t in ids):
-            continue
-        cv = constant_velocity_scenario(scenario)
-        keep = np.array([(scenario.scenario_id, t) not in have for t in cv.track_ids.tolist()])
-        fills.append(_pad_modes(cv.select(keep), predictions.num_modes))
-    if not fills:
+    missing = np.array(
+        [
+            key not in have
+            for key in zip(baseline.scenario_ids.tolist(), baseline.track_ids.tolist())
+        ],
+        dtype=bool,
+    )
+    if not missing.any():
         return predictions, 0
-    filled = Predictions.concatenate(fills)
+    filled = _pad_modes(baseline.select(missing), predictions.num_modes)
     return Predictions.concatenate([predictions, filled]), filled.num_targets
+
+
+def _recording_baseline(
+    scenarios: Iterator[Scenario], sink: list[Predictions]
+) -> Iterator[Scenario]:
+    # The baseline rides along the feature pass, so filling skipped targets needs no second read.
+    for scenario in scenarios:
+        sink.append(constant_velocity_scenario(scenario))
+        yield scenario
 
 
 def predict_checkpoints(
@@ -121,9 +139,13 @@ def predict_checkpoints(
     skipped: Counter[str] = Counter()
     parts: list[Predictions] = []
     filled_total = 0
+    baseline_parts: list[Predictions] = []
     for i, ckpt in enumerate(checkpoints):
+        scenarios = _scenarios(data)
+        if fill_missing and i == 0:
+            scenarios = _recording_baseline(scenarios, baseline_parts)
         batches = iter_scenario_batches(
-            _scenarios(data), ckpt.config.features, batch_size, skipped=skipped
+            scenarios, ckpt.config.features, batch_size, skipped=skipped
         )
         desc = f"predict {i + 1}/{len(checkpoints)}" if len(checkpoints) > 1 else "predict"
         bar = tqdm(batches, desc=desc, unit="batch", disable=not progress)
@@ -133,10 +155,12 @@ def predict_checkpoints(
             if not fill_missing:
                 raise
             log.warning("checkpoint %s: no target could be featurised", ckpt.path)
-            part = _pad_modes(constant_velocity(_scenarios(data)), int(ckpt.config.model.num_modes))
+            part = _pad_modes(
+                Predictions.concatenate(baseline_parts), int(ckpt.config.model.num_modes)
+            )
             filled_total = max(filled_total, part.num_targets)
-        if fill_missing:
-            part, filled = fill_missing_targets(part, data)
+        if fill_missing and baseline_parts:
+            part, filled = fill_missing_targets(part, Predictions.concatenate(baseline_parts))
             filled_total = max(filled_total, filled)
         parts.append(part)
     if skipped:
