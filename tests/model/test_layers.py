@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -55,3 +57,55 @@ def test_norm_dispatch(kind: str) -> None:
     axis = -1 if kind == "layer" else 0
     mean = y.mean(dim=axis)
     torch.testing.assert_close(mean, torch.zeros_like(mean), atol=1e-5, rtol=0)
+
+
+def _bn_rank_main(rank: int, world: int, init_file: str, out_dir: str) -> None:
+    import torch.distributed as dist
+
+    dist.init_process_group("gloo", init_method=f"file://{init_file}", rank=rank, world_size=world)
+    try:
+        x, mask = _bn_inputs()
+        bn = MaskedBatchNorm(3)
+        mine = slice(rank * 2, rank * 2 + 2)
+        xr = x[mine].clone().requires_grad_(True)
+        y = bn(xr, mask[mine])
+        (y * torch.arange(3.0)).sum().backward()
+        torch.save(
+            {"y": y.detach(), "grad": xr.grad, "running_mean": bn.running_mean},
+            f"{out_dir}/rank{rank}.pt",
+        )
+        # Neither rank may tear the group down while the other is still inside a collective.
+        dist.barrier()
+    finally:
+        dist.destroy_process_group()
+
+
+def _bn_inputs() -> tuple[torch.Tensor, torch.Tensor]:
+    g = torch.Generator().manual_seed(3)
+    x = torch.randn(4, 5, 3, generator=g) * 2 + 1
+    mask = torch.rand(4, 5, generator=g) > 0.3
+    return x, mask
+
+
+@pytest.mark.slow
+def test_masked_batchnorm_synchronises_across_ranks(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Spawned ranks import this module by name; under plain pytest (import mode importlib) the
+    # repository root must be on their path.
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2]))
+    torch.multiprocessing.spawn(
+        _bn_rank_main, args=(2, str(tmp_path / "init"), str(tmp_path)), nprocs=2, join=True
+    )
+    x, mask = _bn_inputs()
+    x = x.clone().requires_grad_(True)
+    bn = MaskedBatchNorm(3)
+    y = bn(x, mask)
+    (y * torch.arange(3.0)).sum().backward()
+    assert x.grad is not None
+    for rank in range(2):
+        got = torch.load(tmp_path / f"rank{rank}.pt", weights_only=True)
+        mine = slice(rank * 2, rank * 2 + 2)
+        torch.testing.assert_close(got["y"], y.detach()[mine])
+        torch.testing.assert_close(got["grad"], x.grad[mine])
+        torch.testing.assert_close(got["running_mean"], bn.running_mean)

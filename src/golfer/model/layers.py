@@ -6,6 +6,8 @@ valid mask next to its tokens; padding never reaches a valid output.
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 from torch import nn
 
@@ -56,13 +58,49 @@ def masked_mean(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return zeroed.sum(dim=-2) / count
 
 
+class _AllReduceSum(torch.autograd.Function):
+    """Sum over processes whose gradient is the sum of the processes' gradients.
+
+    Every rank's loss depends on every rank's contribution to the sum, so d(total loss)/d(input)
+    is the all-reduced incoming gradient.
+    """
+
+    @staticmethod
+    def forward(ctx: Any, t: torch.Tensor) -> torch.Tensor:
+        import torch.distributed as dist
+
+        out = t.clone()
+        dist.all_reduce(out)
+        return out
+
+    @staticmethod
+    def backward(ctx: Any, grad: torch.Tensor) -> torch.Tensor:
+        import torch.distributed as dist
+
+        out = grad.contiguous().clone()
+        dist.all_reduce(out)
+        return out
+
+
+def _all_reduce_sum(t: torch.Tensor) -> torch.Tensor:
+    """Sum of ``t`` over the processes of the default group (``t`` itself outside DDP)."""
+    import torch.distributed as dist
+
+    if not (dist.is_available() and dist.is_initialized()) or dist.get_world_size() == 1:
+        return t
+    result = _AllReduceSum.apply(t)
+    assert isinstance(result, torch.Tensor)
+    return result
+
+
 class MaskedBatchNorm(nn.Module):
     """BatchNorm over the feature axis whose statistics count valid tokens only.
 
     In training the batch statistics are the mean and (biased) variance over every valid token of
-    every set; running statistics are updated like :class:`torch.nn.BatchNorm1d`. A batch without
-    valid tokens normalises with the running statistics and leaves them unchanged. Under DDP the
-    statistics are per process (like an unsynchronised BatchNorm).
+    every set, on every process of a DDP run (the statistics are synchronised, like
+    :class:`torch.nn.SyncBatchNorm`, so a global batch split over N ranks normalises exactly as
+    on one process); running statistics are updated like :class:`torch.nn.BatchNorm1d`. A batch
+    without valid tokens normalises with the running statistics and leaves them unchanged.
     """
 
     running_mean: torch.Tensor
@@ -81,13 +119,17 @@ class MaskedBatchNorm(nn.Module):
         """Normalise x (..., D) whose valid entries are mask (...) bool."""
         if self.training:
             m = mask.unsqueeze(-1)
-            count = mask.sum()
-            n = count.clamp(min=1).to(x.dtype)
-            zeroed = torch.where(m, x, torch.zeros_like(x))
-            flat = zeroed.reshape(-1, x.shape[-1])
-            mean = flat.sum(dim=0) / n
-            centred = torch.where(m, x - mean, torch.zeros_like(x)).reshape(-1, x.shape[-1])
-            var = centred.square().sum(dim=0) / n
+            d = x.shape[-1]
+            zeroed = torch.where(m, x, torch.zeros_like(x)).reshape(-1, d)
+            # Two passes (sum, then centred squares) keep the variance free of cancellation.
+            first = _all_reduce_sum(
+                torch.cat([zeroed.sum(dim=0), mask.sum().to(x.dtype).reshape(1)])
+            )
+            count = first[d]
+            n = count.clamp(min=1)
+            mean = first[:d] / n
+            centred = torch.where(m, x - mean, torch.zeros_like(x)).reshape(-1, d)
+            var = _all_reduce_sum(centred.square().sum(dim=0)) / n
             has_valid = count > 0
             mean = torch.where(has_valid, mean, self.running_mean)
             var = torch.where(has_valid, var, self.running_var)
