@@ -21,11 +21,10 @@ directions are int8 (about 0.5 degree). The regression target (the future) stays
 frame (origin, heading) float64, so predictions map back to the world frame exactly.
 
 Why per-sample features in the cache rather than building them on the fly from scenarios
-(``bench/preprocess_speed.py`` on a 2-core machine): reading cached samples runs at ~2,500
-samples/s per core against ~700 for parse + build on the fly, both far above the CPU training
-rate, but a multi-GPU run would need ~3.5x more loader cores on the fly; and with the default
-tracks_to_predict targets the cache is 0.13x (real WOMD) to 0.37x (simulated) the raw TFRecord
-bytes. With ``all_agents`` (every valid agent a target, ~15-55 per scenario) it is 1-2x the raw
+(``bench/preprocess_speed.py``; figures in ``docs/benchmarks.md``): reading cached samples costs
+about a third of the CPU of parsing and building them on the fly; both are far above the CPU
+training rate, but a multi-GPU run would need ~3x more loader cores on the fly. With the default
+tracks_to_predict targets the cache is well under half the raw TFRecord bytes. With ``all_agents`` (every valid agent a target, ~15-55 per scenario) it is 1-2x the raw
 bytes, the price of not rebuilding features every epoch. Validation and inference build on the
 fly (:func:`golfer.data.iter_scenario_batches`), so they need no cache.
 """
