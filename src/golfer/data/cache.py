@@ -24,7 +24,7 @@ Why per-sample features in the cache rather than building them on the fly from s
 (``bench/preprocess_speed.py``; figures in ``docs/benchmarks.md``): reading cached samples costs
 about a third of the CPU of parsing and building them on the fly; both are far above the CPU
 training rate, but a multi-GPU run would need ~3x more loader cores on the fly. With the default
-tracks_to_predict targets the cache is well under half the raw TFRecord bytes. With ``all_agents`` (every valid agent a target, ~15-55 per scenario) it is 1-2x the raw
+tracks_to_predict targets the cache is well under half the raw TFRecord bytes. With ``all_agents`` (every valid agent a target, ~14-55 per scenario) it is 1-2x the raw
 bytes, the price of not rebuilding features every epoch. Validation and inference build on the
 fly (:func:`golfer.data.iter_scenario_batches`), so they need no cache.
 """
