@@ -164,7 +164,14 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, train_cache: Path, capsys: A
     fails(
         "train.val_data", "--config", good, "train.val_data=/no/*.tfrecord", "--out", tmp_path / "x"
     )
-    fails("unknown config key train.lrr", "--config", good, "train.lrr=1", "--out", tmp_path / "x")
+    fails(
+        "with overrides train.lrr=1: unknown config key train.lrr",
+        "--config",
+        good,
+        "train.lrr=1",
+        "--out",
+        tmp_path / "x",
+    )
     fails("to resume", "--resume", tmp_path / "x")
 
     assert _cli("--config", good, "--out", tmp_path / "run") == 0

@@ -186,9 +186,14 @@ def load_experiment_config(source: str | Path, overrides: Sequence[str] = ()) ->
         )
     data = load_yaml(path)
     try:
-        return experiment_from_dict(data, overrides)
+        experiment_from_dict(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    try:
+        return experiment_from_dict(data, overrides)
+    except ConfigError as exc:
+        # The file alone is valid, so the overrides are at fault.
+        raise ConfigError(f"{path} with overrides {' '.join(overrides)}: {exc}") from None
 
 
 def changed_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
