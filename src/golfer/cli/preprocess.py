@@ -50,7 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--config", help="YAML with the feature config (or a `features:` section)")
     parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="feature config override"
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="feature config override, e.g. max_agents=32 (features.max_agents=32, as in train, works too)",
     )
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -69,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
 
             raise ConfigError(f"{args.config}: features must be a mapping")
         data = section
-    config = from_dict(FeatureConfig, merge_overrides(data, args.set))
+    # The same dotted keys as for `golfer train` are accepted: features.max_agents=32.
+    overrides = [text.removeprefix("features.") for text in args.set]
+    config = from_dict(FeatureConfig, merge_overrides(data, overrides))
     summary = preprocess(
         args.data,
         args.out,
