@@ -37,3 +37,14 @@ def test_atomic_path_renames_only_on_success(tmp_path: Path) -> None:
     assert target.read_bytes() == b"whole"
     with pytest.raises(ValueError, match="mode"), atomic_open(target, "a"):
         pass
+
+
+def test_permissions_follow_the_umask(tmp_path: Path) -> None:
+    import os
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "p.txt", "x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "p.txt").stat().st_mode & 0o777 == 0o644

@@ -172,3 +172,29 @@ def test_commands_on_demo_data(
     assert _predict(val, tmp_path / "x.npz", broken) == 2
     assert "broken.pt" in capsys.readouterr().err
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_export_matches_the_checkpoint(demo_dir: Path, tmp_path: Path) -> None:
+    import itertools
+
+    import torch
+
+    from golfer.data import collate, iter_scenario_samples
+    from golfer.io import read_scenarios
+    from golfer.model import run_exported
+    from golfer.train import load_checkpoint
+
+    out = tmp_path / "golfer.pt2"
+    assert _cli("export", "--checkpoint", demo_dir / "run", "--out", out) == 0
+    loaded = load_checkpoint(demo_dir / "run")
+    features = loaded.config.features
+    # Real samples padded to the exported sizes give the eager model's output.
+    scenarios = read_scenarios(demo_dir / "data" / "validation")
+    samples = list(itertools.islice(iter_scenario_samples(scenarios, features), 3))
+    padded = collate(samples, num_agents=features.max_agents, num_polylines=features.max_polylines)
+    with torch.no_grad():
+        eager = loaded.model(padded)
+    exported = run_exported(torch.export.load(out), padded)
+    torch.testing.assert_close(exported.means, eager.means, rtol=1e-4, atol=1e-4)
+    torch.testing.assert_close(exported.logits, eager.logits, rtol=1e-4, atol=1e-4)
+    assert _cli("export", "--checkpoint", tmp_path / "missing", "--out", tmp_path / "x.pt2") == 2

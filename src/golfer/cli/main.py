@@ -25,6 +25,7 @@ SUBCOMMANDS = (
     "evaluate",
     "submit",
     "viz",
+    "export",
     "demo",
 )
 

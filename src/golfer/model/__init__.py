@@ -10,11 +10,18 @@ from golfer.model.goal import (
     no_goal,
     sample_goal_conditioning,
 )
-from golfer.model.golfer import GolferModel, count_parameters, parameter_breakdown
+from golfer.model.golfer import (
+    INPUT_NAMES,
+    GolferModel,
+    batch_inputs,
+    count_parameters,
+    parameter_breakdown,
+)
 from golfer.model.loss import LossTerms, closest_mode, gaussian_nll, golfer_loss
 from golfer.model.mnm import MnMBlock, MnMContextBlock
 
 __all__ = [
+    "INPUT_NAMES",
     "PRESETS",
     "GoalConditioning",
     "GoalTokens",
@@ -24,6 +31,7 @@ __all__ = [
     "MnMContextBlock",
     "ModelConfig",
     "ModelOutput",
+    "batch_inputs",
     "build_goal_tokens",
     "closest_mode",
     "count_parameters",
