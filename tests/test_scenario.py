@@ -97,3 +97,11 @@ def test_map_csr_access() -> None:
     assert np.array_equal(m.point_feature_index(), [0, 0, 0, 0, 1])
     with pytest.raises(DataError, match="point_offsets"):
         MapFeatures(**{**m.__dict__, "point_offsets": np.array([0, 6, 5], np.int64)})
+
+
+def test_offsets_from_counts() -> None:
+    from golfer.scenario import offsets_from_counts
+
+    off = offsets_from_counts([2, 0, 3])
+    assert off.dtype == np.int64 and off.tolist() == [0, 2, 2, 5]
+    assert offsets_from_counts([]).tolist() == [0]

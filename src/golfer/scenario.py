@@ -36,6 +36,13 @@ def _check_offsets(name: str, offsets: np.ndarray, count: int, total: int) -> No
         raise DataError(f"{name}: offsets must rise from 0 to {total}")
 
 
+def offsets_from_counts(counts: np.ndarray | list[int]) -> np.ndarray:
+    """(F + 1,) int64 CSR offsets (0, c0, c0 + c1, ...) of (F,) row lengths."""
+    out = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=out[1:])
+    return out
+
+
 def csr_slice(offsets: np.ndarray, values: np.ndarray, index: int) -> np.ndarray:
     """The values of row ``index`` of a CSR pair ``(offsets, values)``."""
     return values[offsets[index] : offsets[index + 1]]

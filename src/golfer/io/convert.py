@@ -27,7 +27,7 @@ from golfer.constants import MapFeatureKind
 from golfer.errors import DataError
 from golfer.io.protos import map_pb2, scenario_pb2
 from golfer.io.protos import scenario_view_pb2 as view_pb2
-from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
 
 # Oneof member name of each MapFeatureKind, in kind order.
 _KIND_FIELDS = (
@@ -271,12 +271,6 @@ def _tracks_from_view(tracks: Sequence[view_pb2.TrackView], num_steps: int) -> T
     )
 
 
-def _offsets(counts: list[int]) -> np.ndarray:
-    out = np.zeros(len(counts) + 1, np.int64)
-    np.cumsum(counts, out=out[1:])
-    return out
-
-
 def _rows(rows: list[tuple[int, ...]], width: int) -> np.ndarray:
     if not rows:
         return np.zeros((0, width), np.int64)
@@ -390,25 +384,25 @@ def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
         ids=np.array(ids, dtype=np.int64),
         kinds=np.array(kinds, dtype=np.int8),
         types=np.array(types, dtype=np.int8),
-        point_offsets=_offsets(point_counts),
+        point_offsets=offsets_from_counts(point_counts),
         points_xyz=_decode_points(list(chain.from_iterable(point_blocks))),
         speed_limit_mph=np.array(speed, dtype=np.float32),
         interpolating=np.array(interp, dtype=np.bool_),
-        entry_offsets=_offsets(entry_counts),
+        entry_offsets=offsets_from_counts(entry_counts),
         entry_lane_ids=np.array(entry, dtype=np.int64),
-        exit_offsets=_offsets(exit_counts),
+        exit_offsets=offsets_from_counts(exit_counts),
         exit_lane_ids=np.array(exit_, dtype=np.int64),
-        stop_sign_offsets=_offsets(stop_counts),
+        stop_sign_offsets=offsets_from_counts(stop_counts),
         stop_sign_lane_ids=np.array(stop, dtype=np.int64),
-        left_boundary_offsets=_offsets(lb_counts),
+        left_boundary_offsets=offsets_from_counts(lb_counts),
         left_boundaries=_rows(lb, 4),
-        right_boundary_offsets=_offsets(rb_counts),
+        right_boundary_offsets=offsets_from_counts(rb_counts),
         right_boundaries=_rows(rb, 4),
-        left_neighbor_offsets=_offsets(ln_counts),
+        left_neighbor_offsets=offsets_from_counts(ln_counts),
         left_neighbors=_rows(ln, 5),
-        right_neighbor_offsets=_offsets(rn_counts),
+        right_neighbor_offsets=offsets_from_counts(rn_counts),
         right_neighbors=_rows(rn, 5),
-        neighbor_boundary_offsets=_offsets(lnb_counts + rnb_counts),
+        neighbor_boundary_offsets=offsets_from_counts(lnb_counts + rnb_counts),
         neighbor_boundaries=_rows(lnb + rnb, 4),
     )
 

@@ -29,7 +29,7 @@ from golfer.constants import (
     RoadLineType,
 )
 from golfer.errors import GolferError
-from golfer.scenario import MapFeatures
+from golfer.scenario import MapFeatures, offsets_from_counts
 from golfer.sim import _sumo
 from golfer.sim.polyline import offset_left, parse_shape, resample
 
@@ -259,11 +259,6 @@ class _FeatureSink:
         return len(self.kinds) - 1
 
 
-def _offsets(counts: np.ndarray) -> np.ndarray:
-    """(F + 1,) int64 CSR offsets of (F,) counts."""
-    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-
-
 def _csr(
     rows: Sequence[Sequence[object]], width: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -271,7 +266,7 @@ def _csr(
 
     With ``width``, each value is a tuple of ``width`` integers.
     """
-    offsets = _offsets(np.array([len(r) for r in rows], dtype=np.int64))
+    offsets = offsets_from_counts(np.array([len(r) for r in rows], dtype=np.int64))
     values = np.array([v for r in rows for v in r], dtype=np.int64)
     return offsets, values if width is None else values.reshape(-1, width)
 
@@ -430,11 +425,11 @@ def read_road_map(net_path: Path) -> RoadMap:
     )
     poly_idx = np.flatnonzero(polyline)
     sel = polyline[np.repeat(np.arange(len(counts)), counts)]  # (N,) points of polylines
-    sub_offsets = _offsets(counts[poly_idx])
+    sub_offsets = offsets_from_counts(counts[poly_idx])
     new_pts, new_offsets = resample(points[sel], sub_offsets, MAP_POINT_SPACING_M)
     new_counts = counts.copy()
     new_counts[poly_idx] = np.diff(new_offsets)
-    out_offsets = _offsets(new_counts)
+    out_offsets = offsets_from_counts(new_counts)
     out_pts = np.zeros((out_offsets[-1], 3), dtype=np.float64)
     owner = np.repeat(np.arange(len(counts)), new_counts)
     is_poly_point = polyline[owner]

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from golfer.scenario import offsets_from_counts
+
 
 def resample(
     points: np.ndarray, offsets: np.ndarray, spacing_m: float
@@ -34,7 +36,7 @@ def resample(
     start = arc[offsets[:-1]]
     length = arc[offsets[1:] - 1] - start
     n_new = np.maximum(2, np.ceil(length / spacing_m).astype(np.int64) + 1)
-    new_offsets = np.concatenate([[0], np.cumsum(n_new)]).astype(np.int64)
+    new_offsets = offsets_from_counts(n_new)
     owner = np.repeat(np.arange(len(n_new)), n_new)
     local = np.arange(new_offsets[-1]) - new_offsets[owner]
     s = start[owner] + length[owner] * (local / (n_new[owner] - 1))

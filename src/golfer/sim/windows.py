@@ -21,7 +21,7 @@ from golfer.constants import (
     ObjectType,
 )
 from golfer.geometry import wrap_angle
-from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
@@ -282,7 +282,7 @@ def _filter_csr(
         ids = values if values.ndim == 1 else values[:, id_column]
         sel &= keep_ids[ids]
     counts = np.bincount(owner[sel], minlength=len(offsets) - 1)[keep_rows]
-    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), values[sel], sel
+    return offsets_from_counts(counts), values[sel], sel
 
 
 def crop_map(
