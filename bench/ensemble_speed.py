@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from golfer.ensemble import weighted_kmeans
+from golfer.predict.ensemble import weighted_kmeans
 
 NUM_MODELS, NUM_MODES, NUM_CLUSTERS, STEPS = 5, 6, 6, 80
 

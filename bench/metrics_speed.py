@@ -5,7 +5,7 @@ and 6 modes per target is timed three ways in the same run:
 
 * ``evaluate_predictions`` end to end (Scenario + Predictions -> metrics, chunked accumulation);
 * ``motion_metrics`` on the same data as one batch of official-op inputs (the array core);
-* ``golfer.metrics.reference.reference_motion_metrics``: a straightforward loop over groups
+* ``golfer_testing.reference_metrics.reference_motion_metrics``: a straightforward loop over groups
   (numpy inside each group), the baseline. It also cross-checks the values.
 
 The official TensorFlow op is not installed here (it must never become a dependency); its figure is
@@ -23,14 +23,18 @@ import platform
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
 from golfer.metrics import METRIC_NAMES, evaluate_predictions, motion_metrics
-from golfer.metrics.reference import reference_motion_metrics
 from golfer.predictions import Predictions
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+
+# The test helpers (random batches, the metrics oracle) live beside the tests, not in src/.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from golfer_testing.reference_metrics import reference_motion_metrics
 
 NUM_TRACKS = 64
 NUM_TARGETS = 8

@@ -27,6 +27,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -34,7 +35,10 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from golfer.data.batch import Batch
 from golfer.model import GolferModel, count_parameters, golfer_loss, model_preset
-from golfer.model.synthetic import random_batch
+
+# The test helpers (random batches, the metrics oracle) live beside the tests, not in src/.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from golfer_testing.synthetic import random_batch
 
 POLYLINES = (256, 512, 1024)
 NUM_AGENTS = 64

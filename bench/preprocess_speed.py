@@ -178,7 +178,7 @@ def main() -> None:
     n_sim = args.sim_scenarios or (12 if quick else 200)
     config = FeatureConfig()
     device = torch.device(args.device or ("cuda" if torch.cuda.is_available() else "cpu"))
-    from golfer.train.config import TrainConfig, experiment_preset
+    from golfer.experiment.config import TrainConfig, experiment_preset
 
     default_workers = TrainConfig().num_workers
     result: dict[str, Any] = {

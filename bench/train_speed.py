@@ -97,8 +97,8 @@ def bench_recipe_model(
 
     from golfer.data import CacheDataset, collate
     from golfer.model import GolferModel, count_parameters
+    from golfer.model.step import step
     from golfer.train import experiment_preset
-    from golfer.train.step import step
     from golfer.train.trainer import make_optimizer
 
     config = experiment_preset("womd_8gpu")

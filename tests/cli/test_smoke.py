@@ -40,8 +40,8 @@ def test_demo_outputs(demo_dir: Path) -> None:
     assert "constant_velocity" in report and "Machine:" in report and "| train |" in report
     pngs = sorted((demo_dir / "viz").glob("*.png"))
     assert len(pngs) == 2 and all(p.stat().st_size > 10_000 for p in pngs)
+    from golfer.challenge.submission import RequiredTargets, read_submission, validate_submission
     from golfer.io import read_scenarios
-    from golfer.submission import RequiredTargets, read_submission, validate_submission
 
     required = RequiredTargets.from_scenarios(read_scenarios(demo_dir / "data" / "testing"))
     validate_submission(read_submission(demo_dir / "submission.tar.gz"), required)
@@ -140,8 +140,8 @@ def test_commands_on_demo_data(
         "123456",
     )
     assert _submit(test_pred, test, sub, *metadata, "--max-scenarios-per-shard", "5") == 0
+    from golfer.challenge.submission import RequiredTargets, read_submission, validate_submission
     from golfer.io import read_scenarios
-    from golfer.submission import RequiredTargets, read_submission, validate_submission
 
     shards = read_submission(sub)
     validate_submission(shards, RequiredTargets.from_scenarios(read_scenarios(test)))

@@ -145,7 +145,7 @@ def _rank_main(rank: int, world: int, init_file: str, out_dir: str) -> None:
         batch = random_batch_for_ranks(7)
         acc = MotionMetricsAccumulator()
         acc.update(**rows(batch, np.arange(rank, 12, world)))
-        result = acc.all_reduce().result()
+        result = all_gather_accumulator(acc).result()
         np.savez(Path(out_dir) / f"rank{rank}.npz", **result.arrays())
     finally:
         dist.destroy_process_group()

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from golfer_testing.reference_metrics import reference_motion_metrics
 
 from golfer.metrics import CHALLENGE_CONFIG, METRIC_NAMES, motion_metrics
 from golfer.metrics.measurements import measure_groups, validate_op_inputs
-from golfer.metrics.reference import reference_motion_metrics
 
 GOLDEN_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "womd" / "metrics_golden"
 CASES = [f"p{i:02d}" for i in range(1, 27)]

@@ -5,11 +5,11 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+from golfer_testing.reference_metrics import reference_motion_metrics
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from golfer.metrics import METRIC_NAMES, motion_metrics
-from golfer.metrics.reference import reference_motion_metrics
 
 
 @settings(max_examples=40, deadline=None)

@@ -5,10 +5,10 @@ from pathlib import Path
 
 import pytest
 import torch
+from golfer_testing.synthetic import random_batch
 
 from golfer.model import GolferModel, ModelConfig
 from golfer.model.export import export_model, run_exported
-from golfer.model.synthetic import random_batch
 
 
 @pytest.mark.slow  # tracing the whole network takes 5-10 s on 2 cores

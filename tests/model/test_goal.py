@@ -4,6 +4,7 @@ import dataclasses
 
 import pytest
 import torch
+from golfer_testing.synthetic import random_batch
 
 from golfer.data.batch import (
     AGENT_TIME,
@@ -23,7 +24,6 @@ from golfer.model import (
     sample_goal_conditioning,
 )
 from golfer.model.goal import build_goal_tokens
-from golfer.model.synthetic import random_batch
 
 
 def test_at_most_one_visible_valid_state(

@@ -5,6 +5,7 @@ from collections.abc import Iterator
 
 import pytest
 import torch
+from golfer_testing.synthetic import random_batch
 
 from golfer.data.batch import Batch
 from golfer.model import (
@@ -16,7 +17,6 @@ from golfer.model import (
     parameter_breakdown,
     sample_goal_conditioning,
 )
-from golfer.model.synthetic import random_batch
 
 VARIANTS = {
     "mnm": {},

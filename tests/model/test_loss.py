@@ -4,12 +4,12 @@ import dataclasses
 import math
 
 import torch
+from golfer_testing.synthetic import random_batch
 
 from golfer.model import GolferModel, ModelOutput, closest_mode, gaussian_nll, golfer_loss
 from golfer.model.config import ModelConfig
 from golfer.model.decoder import GMMDecoder
 from golfer.model.goal import GoalConditioning
-from golfer.model.synthetic import random_batch
 
 
 def _tiny_case() -> tuple[ModelOutput, torch.Tensor, torch.Tensor]:

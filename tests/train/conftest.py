@@ -7,37 +7,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from golfer_testing.experiments import TINY_FEATURES, TINY_MODEL, tiny_experiment
 
-from golfer.config import to_dict
-from golfer.data import FeatureConfig, Sample, build_samples
-from golfer.model import model_preset
-from golfer.train import ExperimentConfig, TrainConfig, experiment_from_dict
+from golfer.data import Sample, build_samples
+from golfer.experiment import ExperimentConfig
 
-TINY_FEATURES = FeatureConfig(max_agents=8, max_polylines=24, points_per_polyline=10)
-TINY_MODEL = model_preset(
-    "small", hidden_dim=16, num_heads=2, decoder_hidden_dim=32, agent_layers=1, road_layers=1
-)
-
-
-def tiny_experiment(*overrides: str, **train: object) -> ExperimentConfig:
-    """A model and features small enough for a step in milliseconds; ``train`` sets TrainConfig."""
-    base = ExperimentConfig(
-        features=TINY_FEATURES,
-        model=TINY_MODEL,
-        train=TrainConfig(
-            batch_size=8,
-            max_steps=6,
-            warmup_steps=2,
-            num_workers=0,
-            checkpoint_every=3,
-            log_every=1,
-            amp="off",
-            cpu_threads=1,
-        ),
-    )
-    data = to_dict(base)
-    data["train"].update(train)
-    return experiment_from_dict(data, overrides)
+__all__ = ["TINY_FEATURES", "TINY_MODEL", "tiny_experiment", "write_config"]
 
 
 @pytest.fixture(autouse=True)

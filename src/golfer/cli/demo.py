@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from golfer.demo import FULL, QUICK, run_demo
+    from golfer.pipeline.demo import FULL, QUICK, run_demo
 
     config = QUICK if args.quick else FULL
     config = replace(config, seed=args.seed)

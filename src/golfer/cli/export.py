@@ -34,19 +34,16 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from golfer.errors import GolferError
-    from golfer.model import export_model, run_exported
-    from golfer.model.synthetic import random_batch
-    from golfer.train import load_checkpoint
+    from golfer.experiment import load_checkpoint
+    from golfer.model import example_batch, export_model, run_exported
 
     loaded = load_checkpoint(args.checkpoint, device="cpu")
     features = loaded.config.features
-    example = random_batch(
-        2,
+    example = example_batch(
         features.max_agents,
         features.max_polylines,
         features.points_per_polyline,
-        num_future_steps=loaded.config.model.num_future_steps,
-        generator=torch.Generator().manual_seed(0),
+        loaded.config.model.num_future_steps,
     )
     export_model(loaded.model, example, args.out)
     with torch.no_grad():

@@ -78,8 +78,8 @@ def run(args: argparse.Namespace) -> int:
     if args.speed_factor and not args.baseline:
         raise DataError("--speed-factor needs --baseline constant-velocity")
     if args.baseline:
-        from golfer.baseline import ConstantVelocityConfig
         from golfer.predict import predict_baseline
+        from golfer.predict.baseline import ConstantVelocityConfig
 
         config = ConstantVelocityConfig(tuple(args.speed_factor or (1.0,)))
         result = predict_baseline(args.data, config)
@@ -87,8 +87,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         import torch
 
+        from golfer.experiment import load_checkpoint
         from golfer.predict import predict_checkpoints
-        from golfer.train import load_checkpoint
 
         device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
         checkpoints = [load_checkpoint(p, device=device) for p in args.checkpoint]

@@ -82,16 +82,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from golfer.constants import MAX_TRAJECTORIES
-    from golfer.errors import DataError
-    from golfer.predictions import Predictions
-    from golfer.submission import (
+    from golfer.challenge.submission import (
         PROTOBUF_MAX_MESSAGE_BYTES,
         RequiredTargets,
         SubmissionMetadata,
         format_parameter_count,
         write_submission,
     )
+    from golfer.constants import MAX_TRAJECTORIES
+    from golfer.errors import DataError
+    from golfer.predictions import Predictions
 
     params = args.num_model_parameters.strip()
     if params.isdigit():

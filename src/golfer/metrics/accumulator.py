@@ -200,12 +200,6 @@ class MotionMetricsAccumulator:
             raise ValueError(f"state: not a MotionMetricsAccumulator state ({exc})") from None
         return acc
 
-    def all_reduce(self, group: Any = None) -> MotionMetricsAccumulator:
-        """Accumulator of all ranks of a ``torch.distributed`` process group (on every rank)."""
-        from golfer.metrics.distributed import all_gather_accumulator
-
-        return all_gather_accumulator(self, group=group)
-
     # --- results -------------------------------------------------------------------------------
     def result(self) -> MotionMetricsResult:
         """Metrics over everything added so far, with the official -1 / 0.0 conventions."""

@@ -35,7 +35,7 @@ class EvaluationResult:
         num_targets: prediction groups evaluated (required tracks).
         num_missing: required tracks without predictions that were skipped (``allow_missing``).
         accumulator: the state behind ``metrics``; merge it across processes with
-            ``accumulator.all_reduce()`` and call ``result()`` for the global metrics.
+            :func:`~golfer.metrics.distributed.all_gather_accumulator` and call ``result()`` for the global metrics.
     """
 
     metrics: MotionMetricsResult

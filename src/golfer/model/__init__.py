@@ -1,8 +1,9 @@
-"""The Golfer network: MnM blocks, hierarchical encoder, masked goal conditioning, GMM decoder, loss."""
+"""The Golfer network: MnM blocks, hierarchical encoder, masked goal conditioning, GMM decoder, loss,
+and the one step (goal sampling, forward, loss) that training, validation and inference share."""
 
 from golfer.model.config import PRESETS, ModelConfig, model_preset
 from golfer.model.decoder import ModelOutput
-from golfer.model.export import export_model, run_exported
+from golfer.model.export import example_batch, export_model, run_exported
 from golfer.model.goal import (
     GoalConditioning,
     GoalTokens,
@@ -19,6 +20,7 @@ from golfer.model.golfer import (
 )
 from golfer.model.loss import LossTerms, closest_mode, gaussian_nll, golfer_loss
 from golfer.model.mnm import MnMBlock, MnMContextBlock
+from golfer.model.step import StepResult, step
 
 __all__ = [
     "INPUT_NAMES",
@@ -31,10 +33,12 @@ __all__ = [
     "MnMContextBlock",
     "ModelConfig",
     "ModelOutput",
+    "StepResult",
     "batch_inputs",
     "build_goal_tokens",
     "closest_mode",
     "count_parameters",
+    "example_batch",
     "export_model",
     "gaussian_nll",
     "golfer_loss",
@@ -43,4 +47,5 @@ __all__ = [
     "parameter_breakdown",
     "run_exported",
     "sample_goal_conditioning",
+    "step",
 ]

@@ -13,7 +13,14 @@ import torch
 from torch import nn
 
 from golfer.atomic import atomic_path
-from golfer.data.batch import Batch
+from golfer.constants import NUM_HISTORY_STEPS
+from golfer.data.batch import (
+    AGENT_CONTEXT_DIM,
+    AGENT_POINT_DIM,
+    ROAD_CONTEXT_DIM,
+    ROAD_POINT_DIM,
+    Batch,
+)
 from golfer.model.decoder import ModelOutput
 from golfer.model.golfer import GolferModel, batch_inputs
 
@@ -69,3 +76,39 @@ def run_exported(program: torch.export.ExportedProgram, batch: Batch) -> ModelOu
     """Run an exported (or loaded) program on ``batch``."""
     means, scales, correlation, logits = program.module()(*batch_inputs(batch))
     return ModelOutput(means=means, scales=scales, correlation=correlation, logits=logits)
+
+
+def example_batch(
+    num_agents: int, num_polylines: int, num_points: int, num_future_steps: int, seed: int = 0
+) -> Batch:
+    """Two samples of the padded shapes (A, P, V), for tracing and for checking an exported program.
+
+    The first sample has every slot and token valid, the second only the first half of its agent
+    and polyline slots, so that a comparison with the eager model covers the masked paths too.
+    The values are seeded noise of driving magnitudes (tens of metres), not a scene.
+    """
+    g = torch.Generator().manual_seed(seed)
+    b, a, p, v, t = 2, num_agents, num_polylines, num_points, NUM_HISTORY_STEPS
+    agent_mask = torch.ones(b, a, dtype=torch.bool)
+    agent_mask[1, max(1, a // 2) :] = False
+    road_mask = torch.ones(b, p, dtype=torch.bool)
+    road_mask[1, max(1, p // 2) :] = False
+    agent_token_mask = agent_mask.unsqueeze(-1).expand(b, a, t).clone()
+    road_token_mask = road_mask.unsqueeze(-1).expand(b, p, v).clone()
+    return Batch(
+        agent_tokens=torch.randn(b, a, t, AGENT_POINT_DIM, generator=g) * 10.0,
+        agent_token_mask=agent_token_mask,
+        agent_context=torch.rand(b, a, AGENT_CONTEXT_DIM, generator=g).round(),
+        agent_mask=agent_mask,
+        road_tokens=torch.randn(b, p, v, ROAD_POINT_DIM, generator=g) * 20.0,
+        road_token_mask=road_token_mask,
+        road_context=torch.rand(b, p, ROAD_CONTEXT_DIM, generator=g).round(),
+        road_mask=road_mask,
+        target_future_xy=torch.zeros(b, num_future_steps, 2),
+        target_future_mask=torch.zeros(b, num_future_steps, dtype=torch.bool),
+        origin_xy=torch.zeros(b, 2, dtype=torch.float64),
+        heading=torch.zeros(b, dtype=torch.float64),
+        track_id=torch.arange(b, dtype=torch.int64),
+        object_type=torch.ones(b, dtype=torch.int64),
+        scenario_id=("example0", "example1"),
+    )

@@ -8,7 +8,7 @@ from typing import Any
 from torch.utils.data import Dataset
 
 from golfer.errors import DataError
-from golfer.train.config import ExperimentConfig
+from golfer.experiment.config import ExperimentConfig
 
 
 def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:

@@ -6,7 +6,7 @@ import math
 
 import torch
 
-from golfer.train.config import TrainConfig
+from golfer.experiment.config import TrainConfig
 
 
 def lr_factor(step: int, config: TrainConfig, total_steps: int) -> float:

@@ -34,8 +34,7 @@ from golfer.atomic import atomic_write_text
 from golfer.config import dump_yaml, to_dict
 from golfer.data import Batch, collate
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
-from golfer.model import GolferModel
-from golfer.train.checkpoint import (
+from golfer.experiment.checkpoint import (
     BEST_NAME,
     LAST_NAME,
     capture_rng_state,
@@ -46,7 +45,9 @@ from golfer.train.checkpoint import (
     restore_rng_state,
     save_checkpoint,
 )
-from golfer.train.config import ExperimentConfig, TrainConfig, changed_keys
+from golfer.experiment.config import ExperimentConfig, TrainConfig, changed_keys
+from golfer.model import GolferModel
+from golfer.model.step import step
 from golfer.train.data import open_train_dataset
 from golfer.train.distributed import (
     DistContext,
@@ -57,7 +58,6 @@ from golfer.train.distributed import (
 )
 from golfer.train.sampler import EpochBatchSampler
 from golfer.train.schedule import make_scheduler
-from golfer.train.step import step
 from golfer.train.tensorboard import NullWriter, ScalarWriter, open_writer
 from golfer.train.validate import ValidationResult, validate
 

@@ -1,6 +1,6 @@
 """Periodic validation: loss and the WOMD leaderboard summary on scenarios, shared out over ranks.
 
-Each rank predicts every W-th validation scenario with the shared :func:`~golfer.train.step.step`;
+Each rank predicts every W-th validation scenario with the shared :func:`~golfer.model.step.step`;
 rank 0 gathers the predictions and computes the metrics once on all of them, so the result does
 not depend on the number of ranks (mAP pools every prediction of a bucket before computing AP).
 """
@@ -18,18 +18,18 @@ import torch
 
 from golfer.data import iter_scenario_batches
 from golfer.errors import DataError
-from golfer.inference import output_to_predictions
+from golfer.experiment.config import ExperimentConfig
 from golfer.metrics import LeaderboardSummary, evaluate_predictions
+from golfer.model.step import step
+from golfer.predict.inference import output_to_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.train.config import ExperimentConfig
 from golfer.train.distributed import (
     DistContext,
     all_reduce_sum,
     broadcast_from_main,
     gather_to_main,
 )
-from golfer.train.step import step
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 import torch
+from golfer_testing.synthetic import random_batch
 
 from golfer.errors import DataError
-from golfer.inference import output_to_predictions, predict_batches
 from golfer.model import GolferModel, ModelOutput, model_preset
-from golfer.model.synthetic import random_batch
+from golfer.predict.inference import output_to_predictions, predict_batches
 
 
 def test_agent_frame_to_world_and_softmax_scores() -> None:

@@ -7,8 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golfer.baseline import ConstantVelocityConfig, constant_velocity, constant_velocity_scenario
 from golfer.errors import ConfigError, DataError
+from golfer.predict.baseline import (
+    ConstantVelocityConfig,
+    constant_velocity,
+    constant_velocity_scenario,
+)
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 
 

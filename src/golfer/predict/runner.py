@@ -3,7 +3,7 @@
 Features are built on the fly from the scenarios with each checkpoint's own
 :class:`~golfer.data.FeatureConfig`, so a checkpoint always sees the input it was trained on.
 With several checkpoints, the predictions of all of them are combined by the paper's weighted
-k-means ensemble (:mod:`golfer.ensemble`).
+k-means ensemble (:mod:`golfer.predict.ensemble`).
 
 Targets the feature pipeline skips (e.g. a target with a non-finite state) would leave holes that
 ``evaluate`` and ``submit`` refuse; with ``fill_missing`` (the default) they are predicted by the
@@ -18,16 +18,23 @@ from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from golfer.baseline import ConstantVelocityConfig, constant_velocity, constant_velocity_scenario
 from golfer.constants import MAX_TRAJECTORIES
-from golfer.ensemble import ensemble_predictions
 from golfer.errors import DataError
+from golfer.predict.baseline import (
+    ConstantVelocityConfig,
+    constant_velocity,
+    constant_velocity_scenario,
+)
+from golfer.predict.ensemble import ensemble_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
+
+if TYPE_CHECKING:  # the checkpoint type imports torch; predicting the baseline does not need it
+    from golfer.experiment.checkpoint import LoadedCheckpoint
 
 log = logging.getLogger(__name__)
 
@@ -109,7 +116,7 @@ def _recording_baseline(
 
 
 def predict_checkpoints(
-    checkpoints: Sequence[Any],
+    checkpoints: Sequence[LoadedCheckpoint],
     data: DataSpec,
     *,
     batch_size: int = 64,
@@ -121,7 +128,7 @@ def predict_checkpoints(
     """Predict every target of ``data`` with each loaded checkpoint, then ensemble.
 
     Args:
-        checkpoints: :class:`golfer.train.LoadedCheckpoint` objects (config + model).
+        checkpoints: :class:`golfer.experiment.LoadedCheckpoint` objects (config + model).
         data: scenario files (a path, glob or list; see :func:`golfer.io.expand_paths`).
         batch_size: targets per forward pass.
         device: torch device for inference.
@@ -132,7 +139,7 @@ def predict_checkpoints(
     from tqdm import tqdm
 
     from golfer.data import iter_scenario_batches
-    from golfer.inference import predict_batches
+    from golfer.predict.inference import predict_batches
 
     if not checkpoints:
         raise DataError("predict: no checkpoint given")

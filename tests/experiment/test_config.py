@@ -6,7 +6,12 @@ import pytest
 
 from golfer.config import dump_yaml
 from golfer.errors import ConfigError
-from golfer.train import PRESET_NAMES, ExperimentConfig, experiment_preset, load_experiment_config
+from golfer.experiment import (
+    PRESET_NAMES,
+    ExperimentConfig,
+    experiment_preset,
+    load_experiment_config,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 

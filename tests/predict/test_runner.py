@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golfer.baseline import constant_velocity
 from golfer.io import read_scenarios
 from golfer.predict import fill_missing_targets, predict_baseline
+from golfer.predict.baseline import constant_velocity
 from golfer.predictions import Predictions
 
 

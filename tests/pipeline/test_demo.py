@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from golfer.cli.main import main
-from golfer.demo import FULL, QUICK, DemoConfig, _comparison_table, run_demo
 from golfer.errors import ConfigError
+from golfer.pipeline.demo import FULL, QUICK, DemoConfig, _comparison_table, run_demo
 
 
 def test_configs() -> None:

@@ -110,18 +110,19 @@ def run_demo(
     """Run the whole pipeline into ``out_dir`` (see the module docstring)."""
     import torch
 
-    from golfer.data import preprocess
-    from golfer.io import expand_paths, read_scenarios
-    from golfer.metrics import evaluate_predictions
-    from golfer.predict import predict_baseline, predict_checkpoints
-    from golfer.sim import simulate
-    from golfer.submission import (
+    from golfer.challenge.submission import (
         RequiredTargets,
         SubmissionMetadata,
         format_parameter_count,
         write_submission,
     )
-    from golfer.train import experiment_preset, load_checkpoint, train
+    from golfer.data import preprocess
+    from golfer.experiment import experiment_preset, load_checkpoint
+    from golfer.io import expand_paths, read_scenarios
+    from golfer.metrics import evaluate_predictions
+    from golfer.predict import predict_baseline, predict_checkpoints
+    from golfer.sim import simulate
+    from golfer.train import train
 
     if workers < 1:
         raise ConfigError("workers must be >= 1")

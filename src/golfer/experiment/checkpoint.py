@@ -8,7 +8,7 @@ key                    content
 =====================  =========================================================================
 ``format``             ``"golfer-checkpoint"``
 ``version``            :data:`CHECKPOINT_VERSION`
-``config``             the full :class:`~golfer.train.config.ExperimentConfig` as a plain dict
+``config``             the full :class:`~golfer.experiment.config.ExperimentConfig` as a plain dict
 ``step``               optimizer steps done
 ``model``              model ``state_dict``
 ``optimizer``          optimizer ``state_dict``
@@ -40,8 +40,8 @@ import torch
 from golfer.atomic import atomic_open
 from golfer.config import from_dict
 from golfer.errors import CheckpointError, ConfigError
+from golfer.experiment.config import ExperimentConfig, changed_keys
 from golfer.model import GolferModel
-from golfer.train.config import ExperimentConfig, changed_keys
 
 CHECKPOINT_FORMAT = "golfer-checkpoint"
 CHECKPOINT_VERSION = 1

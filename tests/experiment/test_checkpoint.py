@@ -7,14 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from golfer_testing.experiments import tiny_experiment
 
 from golfer.config import to_dict
 from golfer.errors import CheckpointError
+from golfer.experiment import load_checkpoint, read_checkpoint, save_checkpoint
+from golfer.experiment.checkpoint import capture_rng_state, restore_rng_state
 from golfer.model import GolferModel, model_preset
-from golfer.train import load_checkpoint, read_checkpoint, save_checkpoint
-from golfer.train.checkpoint import capture_rng_state, restore_rng_state
-
-from .conftest import tiny_experiment
 
 
 def _write(path: Path, model: GolferModel, config_model: object = None, **extra: object) -> Path:

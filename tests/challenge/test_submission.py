@@ -9,11 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golfer.baseline import ConstantVelocityConfig, constant_velocity
-from golfer.errors import ConfigError, DataError
-from golfer.io import read_scenarios
-from golfer.predictions import Predictions
-from golfer.submission import (
+from golfer.challenge.submission import (
     SUBMISSION_FUTURE_INDEX,
     RequiredTargets,
     SubmissionMetadata,
@@ -26,6 +22,10 @@ from golfer.submission import (
     validate_submission,
     write_submission,
 )
+from golfer.errors import ConfigError, DataError
+from golfer.io import read_scenarios
+from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity
+from golfer.predictions import Predictions
 
 METADATA = SubmissionMetadata(account_name="me@example.com", unique_method_name="golfer-test")
 

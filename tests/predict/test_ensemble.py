@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from golfer.ensemble import align_predictions, ensemble_predictions, weighted_kmeans
 from golfer.errors import DataError
+from golfer.predict.ensemble import align_predictions, ensemble_predictions, weighted_kmeans
 from golfer.predictions import Predictions
 
 

@@ -44,7 +44,7 @@ def predict_batches(
     ``batches`` is empty.
     """
     # Imported here: golfer.train imports this module (validation predicts with it).
-    from golfer.train.step import step
+    from golfer.model.step import step
 
     dev = torch.device(device)
     model.to(dev).eval()

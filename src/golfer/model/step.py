@@ -6,8 +6,11 @@ from dataclasses import dataclass
 
 import torch
 
-from golfer.data import Batch
-from golfer.model import GolferModel, LossTerms, ModelOutput, golfer_loss, sample_goal_conditioning
+from golfer.data.batch import Batch
+from golfer.model.decoder import ModelOutput
+from golfer.model.goal import sample_goal_conditioning
+from golfer.model.golfer import GolferModel
+from golfer.model.loss import LossTerms, golfer_loss
 
 
 @dataclass(frozen=True, eq=False)

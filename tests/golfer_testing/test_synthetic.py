@@ -3,7 +3,7 @@ from __future__ import annotations
 import torch
 
 from golfer.data.batch import AGENT_VALID, AGENT_X
-from golfer.model.synthetic import random_batch
+from golfer_testing.synthetic import random_batch
 
 
 def test_random_batch_is_valid_and_reproducible() -> None:
