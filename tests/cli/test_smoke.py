@@ -102,10 +102,19 @@ def test_commands_on_demo_data(
     assert _cli("evaluate", "--predictions", ens, "--data", val) == 0
     table = capsys.readouterr().out
     assert "Soft mAP" in table and "TYPE_VEHICLE_5" in table and "Average" in table
-    assert _cli("evaluate", "--predictions", cv, "--data", val, "--json") == 0
+    per_target = tmp_path / "targets.csv"
+    assert (
+        _cli("evaluate", "--predictions", cv, "--data", val, "--json", "--per-target", per_target)
+        == 0
+    )
     got = json.loads(capsys.readouterr().out)
     want = json.loads((demo_dir / "metrics.json").read_text())["constant_velocity"]
     assert got["summary"]["min_ade"] == pytest.approx(want["min_ade"])
+    from golfer.metrics import TargetMetrics
+
+    rows = TargetMetrics.read_csv(per_target)
+    assert rows.num_targets == got["num_targets"]
+    np.testing.assert_allclose(rows.aggregate()["min_ade"], got["min_ade"], atol=1e-5)
 
     # Predictions that do not cover the data: evaluate names the missing pairs.
     partial = tmp_path / "partial.npz"

@@ -18,6 +18,12 @@ Required targets without predictions are an error listing them (--allow-missing 
 examples:
   golfer evaluate --predictions preds.npz --data 'sim/validation/*.tfrecord'
   golfer evaluate --predictions preds.npz --data val.tfrecord --json > metrics.json
+  golfer evaluate --predictions preds.npz --data val.tfrecord --per-target targets.csv
+
+--per-target writes one CSV row per evaluated target: scenario_id, track_id, object_type,
+trajectory_type, then per horizon min_ade, min_fde, miss, overlap, best_mode (the mode closest to
+the ground truth at that horizon) and best_mode_probability, then every mode's probability.
+Its per-type means equal the table's minADE, minFDE, miss and overlap rates.
 """
 
 
@@ -31,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--allow-missing",
         action="store_true",
         help="skip required targets without predictions (counted) instead of failing",
+    )
+    parser.add_argument(
+        "--per-target", default=None, metavar="CSV", help="also write per-target results (CSV)"
     )
 
 
@@ -46,7 +55,11 @@ def run(args: argparse.Namespace) -> int:
         read_scenarios(args.data),
         allow_missing=args.allow_missing,
         progress=sys.stderr.isatty() and not args.json,
+        per_target=args.per_target is not None,
     )
+    if result.targets is not None:
+        result.targets.write_csv(args.per_target)
+        print(f"wrote {result.targets.num_targets} targets to {args.per_target}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

@@ -18,6 +18,7 @@ from golfer.metrics.config import (
 from golfer.metrics.distributed import all_gather_accumulator
 from golfer.metrics.evaluate import EvaluationResult, evaluate_predictions
 from golfer.metrics.motion_metrics import motion_metrics
+from golfer.metrics.per_target import TargetMetrics, target_metrics
 from golfer.metrics.result import METRIC_NAMES, LeaderboardSummary, MotionMetricsResult
 from golfer.metrics.trajectory_type import TrajectoryType, classify_trajectories
 
@@ -33,6 +34,7 @@ __all__ = [
     "MotionMetricsAccumulator",
     "MotionMetricsResult",
     "StepConfig",
+    "TargetMetrics",
     "TrajectoryType",
     "all_gather_accumulator",
     "average_precision",
@@ -40,4 +42,5 @@ __all__ = [
     "evaluate_predictions",
     "metrics_config_preset",
     "motion_metrics",
+    "target_metrics",
 ]

@@ -18,6 +18,8 @@ import numpy as np
 from golfer.errors import DataError
 from golfer.metrics.accumulator import MotionMetricsAccumulator
 from golfer.metrics.config import CHALLENGE_CONFIG, MetricsConfig
+from golfer.metrics.measurements import measure_groups, validate_op_inputs
+from golfer.metrics.per_target import TargetMetrics, target_metrics
 from golfer.metrics.result import LeaderboardSummary, MotionMetricsResult
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
@@ -36,6 +38,7 @@ class EvaluationResult:
         num_missing: required tracks without predictions that were skipped (``allow_missing``).
         accumulator: the state behind ``metrics``; merge it across processes with
             :func:`~golfer.metrics.distributed.all_gather_accumulator` and call ``result()`` for the global metrics.
+        targets: one row per evaluated target (``per_target=True``), else None.
     """
 
     metrics: MotionMetricsResult
@@ -43,6 +46,7 @@ class EvaluationResult:
     num_targets: int
     num_missing: int
     accumulator: MotionMetricsAccumulator
+    targets: TargetMetrics | None = None
 
     @property
     def breakdown_names(self) -> tuple[str, ...]:
@@ -102,6 +106,7 @@ def evaluate_predictions(
     allow_missing: bool = False,
     chunk_size: int = 32,
     progress: bool = False,
+    per_target: bool = False,
 ) -> EvaluationResult:
     """WOMD metrics of ``predictions`` over ``scenarios`` (which must hold the ground-truth future).
 
@@ -116,6 +121,7 @@ def evaluate_predictions(
         allow_missing: skip required tracks without predictions instead of failing.
         chunk_size: scenarios per vectorised batch.
         progress: show a tqdm bar on stderr.
+        per_target: also keep one row per target (``EvaluationResult.targets``).
 
     Raises:
         DataError: a scenario has no future (testing split) or is malformed, required
@@ -133,6 +139,7 @@ def evaluate_predictions(
         )
     }
     acc = MotionMetricsAccumulator(config)
+    parts: list[TargetMetrics] | None = [] if per_target else None
     missing: list[tuple[str, int]] = []
     num_scenarios = num_targets = num_missing = 0
     chunk: list[tuple[Scenario, np.ndarray]] = []
@@ -150,7 +157,7 @@ def evaluate_predictions(
         num_targets += int((rows >= 0).sum())
         chunk.append((scenario, rows))
         if len(chunk) >= chunk_size:
-            _add_chunk(acc, chunk, traj_2hz, predictions.scores)
+            _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
             chunk = []
     if missing:
         listed = ", ".join(f"({s}, {t})" for s, t in missing[:_MAX_LISTED_MISSING])
@@ -162,13 +169,14 @@ def evaluate_predictions(
     if num_scenarios == 0:
         raise DataError("no scenarios to evaluate")
     if chunk:
-        _add_chunk(acc, chunk, traj_2hz, predictions.scores)
+        _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
     return EvaluationResult(
         metrics=acc.result(),
         num_scenarios=num_scenarios,
         num_targets=num_targets,
         num_missing=num_missing,
         accumulator=acc,
+        targets=None if parts is None else TargetMetrics.concatenate(parts, config.time_names()),
     )
 
 
@@ -237,8 +245,9 @@ def _add_chunk(
     chunk: list[tuple[Scenario, np.ndarray]],
     traj_2hz: np.ndarray,
     scores: np.ndarray,
+    parts: list[TargetMetrics] | None,
 ) -> None:
-    """Pad the chunk's scenarios into one op-style batch and add it."""
+    """Pad the chunk's scenarios into one op-style batch and add it (and its rows to ``parts``)."""
     b = len(chunk)
     a = max(s.tracks.num_tracks for s, _ in chunk)
     m = max(int((rows >= 0).sum()) for _, rows in chunk)
@@ -251,6 +260,8 @@ def _add_chunk(
     idx = np.zeros((b, m, 1), np.int64)
     mask = np.zeros((b, m, 1), bool)
     pred_rows = np.zeros((b, m), np.int64)
+    sids: list[str] = []
+    tids: list[int] = []
     for i, (scenario, rows) in enumerate(chunk):
         tr = scenario.tracks
         n = tr.num_tracks
@@ -264,5 +275,15 @@ def _add_chunk(
         idx[i, :r, 0] = scenario.tracks_to_predict[keep]
         mask[i, :r, 0] = True
         pred_rows[i, :r] = rows[keep]
+        sids += [scenario.scenario_id] * r  # groups are measured in (scenario, slot) order
+        tids += tr.ids[idx[i, :r, 0]].tolist()
     traj = traj_2hz[pred_rows]  # (B, M, K, P, 2)
-    acc.update(traj[:, :, :, None], scores[pred_rows], gt, valid, idx, mask, otype)
+    inputs = validate_op_inputs(
+        traj[:, :, :, None], scores[pred_rows], gt, valid, idx, mask, otype, acc.config
+    )
+    measured = measure_groups(inputs, acc.config)
+    acc.add_measurements(measured)
+    if parts is not None:
+        parts.append(
+            target_metrics(measured, np.array(sids), np.array(tids), acc.config.time_names())
+        )

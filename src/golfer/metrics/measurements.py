@@ -171,6 +171,8 @@ class GroupMeasurements:
         scores: (G, Kc) float64 confidences of the counted joint predictions.
         is_match: (G, Kc, S) bool.
         is_first_match: (G, Kc, S) bool, the top-scored match (at most one per group and step).
+        best_mode: (G, S) int64 index (among the counted modes) of the joint prediction with the
+            smallest displacement at the step, the one behind ``min_fde``.
     """
 
     object_type: np.ndarray
@@ -185,6 +187,7 @@ class GroupMeasurements:
     scores: np.ndarray
     is_match: np.ndarray
     is_first_match: np.ndarray
+    best_mode: np.ndarray
 
 
 def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements:
@@ -226,7 +229,8 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
     fde_agent = dist[..., meas]  # (G, Kc, N, S)
     fde_joint = np.where(slot_s[:, None], fde_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
     min_ade = ade_joint.min(axis=1)
-    min_fde = fde_joint.min(axis=1)
+    best_mode = fde_joint.argmin(axis=1)  # (G, S)
+    min_fde = np.take_along_axis(fde_joint, best_mode[:, None], axis=1)[:, 0]
 
     # Match in the GT frame at the measurement step, thresholds scaled by current speed [§6].
     speed = np.hypot(gt[:, :, cur, _VX], gt[:, :, cur, _VY])  # (G, N), validity not checked
@@ -276,6 +280,7 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
         scores=scores,
         is_match=is_match,
         is_first_match=is_first_match,
+        best_mode=best_mode,
     )
 
 
