@@ -47,3 +47,32 @@ def scenario_input_path(womd_dir: Path) -> Path:
 @pytest.fixture(scope="session")
 def metrics_golden_dir(womd_dir: Path) -> Path:
     return require_shared(womd_dir / "metrics_golden")
+
+
+@pytest.fixture(scope="session")
+def browser():  # type: ignore[no-untyped-def]
+    """A headless Chromium (Playwright on the system binary); skips where there is none, fails
+    instead under GOLFER_REQUIRE_BROWSER=1 (CI)."""
+    from golfer.browser import chromium, find_chromium
+
+    path, why = find_chromium()
+    if path is None:
+        if os.environ.get("GOLFER_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"no browser for the browser tests: {why} (GOLFER_REQUIRE_BROWSER=1)")
+        pytest.skip(f"no browser for the browser tests: {why}")
+    with chromium() as b:
+        yield b
+
+
+@pytest.fixture
+def page(browser):  # type: ignore[no-untyped-def]
+    """A fresh 1200x800 page that records console errors and uncaught exceptions in
+    ``page.errors`` (a list of strings)."""
+    context = browser.new_context(viewport={"width": 1200, "height": 800})
+    pg = context.new_page()
+    errors: list[str] = []
+    pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.errors = errors
+    yield pg
+    context.close()

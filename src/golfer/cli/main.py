@@ -25,6 +25,7 @@ SUBCOMMANDS = (
     "evaluate",
     "submit",
     "viz",
+    "view",
     "export",
     "demo",
 )
