@@ -253,8 +253,12 @@ def write_viewer(
     scenario_ids: Sequence[str] | None = None,
     max_scenarios: int | None = None,
     title: str = "golfer viewer",
+    targets: Mapping[str, TargetMetrics] | None = None,
 ) -> Path:
     """Write the viewer of ``scenarios`` (and predictions by name) to ``path`` (atomically).
+
+    ``targets`` are per-target metrics by predictions name, where already computed; otherwise
+    they are computed here for scenarios that hold the future.
 
     Raises:
         DataError: ``scenario_ids`` were asked for and some are not in the data, or no scenario.
@@ -276,7 +280,10 @@ def write_viewer(
     if not chosen:
         raise DataError("no scenarios to show")
     preds = dict(predictions or {})
-    metrics = {name: _metrics_of(p, chosen) for name, p in preds.items()}
+    metrics = {
+        name: targets[name] if targets and name in targets else _metrics_of(p, chosen)
+        for name, p in preds.items()
+    }
     data = {
         "constants": _constants(),
         "files": list(preds),

@@ -108,3 +108,26 @@ def test_real_scenario_rows(one_scenario_path: Path) -> None:
     assert np.isnan(t.min_fde[1, 2])  # track 1676 is invalid at 8 s (README)
     for name in AGGREGATED:
         np.testing.assert_allclose(t.aggregate()[name], getattr(result, name), atol=1e-6)
+
+
+def test_calibration_of_a_hand_made_table() -> None:
+    """Two targets, two modes each: the p = 0.75 mode is best once, the p = 0.25 mode once."""
+    t = TargetMetrics(
+        scenario_ids=np.array(["a", "b", "c"]),
+        track_ids=np.array([1, 2, 3], np.int64),
+        object_types=np.ones(3, np.int64),
+        trajectory_types=np.zeros(3, np.int64),
+        time_names=("8s",),
+        min_ade=np.ones((3, 1)),
+        min_fde=np.ones((3, 1)),
+        miss=np.zeros((3, 1)),
+        overlap=np.zeros((3, 1)),
+        best_mode=np.array([[0], [1], [-1]]),  # the third target is not measured: left out
+        best_mode_probability=np.array([[0.75], [0.25], [np.nan]]),
+        mode_probabilities=np.array([[0.75, 0.25], [0.75, 0.25], [0.5, 0.5]]),
+    )
+    mean_p, observed, counts = t.calibration(bins=4)
+    np.testing.assert_array_equal(counts, [0, 2, 0, 2])
+    np.testing.assert_allclose(mean_p[[1, 3]], [0.25, 0.75])
+    np.testing.assert_allclose(observed[[1, 3]], [0.5, 0.5])
+    assert np.isnan(observed[0])

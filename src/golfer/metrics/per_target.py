@@ -147,6 +147,30 @@ class TargetMetrics:
             out[name] = grid.reshape(-1)
         return out
 
+    def calibration(self, bins: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reliability of the mode probabilities at the longest horizon.
+
+        Every counted mode of every target measured there is one sample: its probability, and
+        whether it is the best mode (closest to the ground truth). Exactly one mode per target is,
+        so well calibrated probabilities match the observed frequency in each probability bin.
+
+        Returns:
+            (bins,) mean predicted probability, (bins,) observed frequency (NaN where empty),
+            (bins,) int64 number of samples.
+        """
+        best = self.best_mode[:, -1]
+        rows = best >= 0
+        probs = self.mode_probabilities[rows]  # (R', K)
+        hit = np.arange(probs.shape[1])[None, :] == best[rows][:, None]
+        ok = ~np.isnan(probs)
+        p, h = probs[ok], hit[ok]
+        idx = np.clip((p * bins).astype(np.int64), 0, bins - 1)
+        counts = np.bincount(idx, minlength=bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_p = np.bincount(idx, weights=p, minlength=bins) / counts
+            observed = np.bincount(idx, weights=h.astype(np.float64), minlength=bins) / counts
+        return mean_p, observed, counts
+
     def write_csv(self, path: str | Path) -> Path:
         """Write the table as CSV (atomically); see the module docstring for the columns."""
         k = self.mode_probabilities.shape[1]
