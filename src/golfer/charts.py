@@ -66,6 +66,11 @@ def _legend(names: Sequence[str], x: float = _L + 6, y: float = _T + 4) -> list[
     return out
 
 
+def _close(out: list[str], series: Sequence[str], legend_x: float) -> str:
+    """The chart's SVG text: its elements, the legend at ``legend_x``, the closing tag."""
+    return "\n".join([*out, *_legend(series, x=legend_x), "</svg>"])
+
+
 def bar_chart(
     title: str,
     groups: Sequence[str],
@@ -102,9 +107,7 @@ def bar_chart(
             f'<text x="{x0 + gw * 0.4:.1f}" y="{_H - _B + 12}" font-size="9" '
             f'text-anchor="middle">{_esc(name)}</text>'
         )
-    out += _legend(series, x=_W - _R - 110)
-    out.append("</svg>")
-    return "\n".join(out)
+    return _close(out, series, _W - _R - 110)
 
 
 def histogram(
@@ -144,9 +147,7 @@ def histogram(
             f'<polyline points="{path}" fill="none" stroke="{PALETTE[s % len(PALETTE)]}" '
             f'stroke-width="1.8"><title>{_esc(series[s])}: {finite[s].size} targets</title></polyline>'
         )
-    out += _legend(series, x=_W - _R - 110)
-    out.append("</svg>")
-    return "\n".join(out)
+    return _close(out, series, _W - _R - 110)
 
 
 def calibration_chart(
@@ -186,6 +187,4 @@ def calibration_chart(
                 f'<circle cx="{x:.1f}" cy="{y:.1f}" r="3" fill="{c}"><title>{_esc(series[s])}: '
                 f"{int(n)} modes</title></circle>"
             )
-    out += _legend(series)
-    out.append("</svg>")
-    return "\n".join(out)
+    return _close(out, series, _L + 6)

@@ -62,8 +62,8 @@ class ReportPaths:
 
     index: Path
     viewer: Path
+    metrics: Path
     targets: dict[str, Path] = field(default_factory=dict)
-    metrics: Path | None = None
 
 
 def _esc(text: object) -> str:

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from golfer.predictions import Predictions
 
 HELP = "write the interactive web viewer of scenarios and predictions (one HTML file)"
 DESCRIPTION = """\
@@ -54,14 +58,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--title", default="golfer viewer", help="page title")
 
 
-def named_predictions(specs: list[str]) -> dict[str, object]:
+def named_predictions(specs: list[str]) -> dict[str, Predictions]:
     """{name: Predictions} of ``NAME=PATH`` or ``PATH`` specs (name: the file stem)."""
     from pathlib import Path
 
     from golfer.errors import DataError
     from golfer.predictions import Predictions
 
-    out: dict[str, object] = {}
+    out: dict[str, Predictions] = {}
     for spec in specs:
         name, sep, path = spec.partition("=")
         if not sep:
@@ -82,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     path = write_viewer(
         args.out,
         read_scenarios(args.data),
-        named_predictions(args.predictions),  # type: ignore[arg-type]
+        named_predictions(args.predictions),
         scenario_ids=args.scenario_id,
         max_scenarios=args.max_scenarios,
         title=args.title,
