@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -37,6 +35,9 @@ from golfer.io import read_scenarios
 from golfer.predictions import Predictions
 from golfer.viewer import write_viewer
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_stamp import stamp
+
 ROOT = Path(__file__).resolve().parents[1]
 WOMD = Path(os.environ.get("GOLFER_SHARED_DIR", ROOT.parent / "shared")) / "womd"
 FILES = ("womd_scenario_input.tfrecord", "motion_data_one_scenario.tfrecord")
@@ -47,21 +48,6 @@ def _predictions(scenarios: list, factors: tuple[float, ...]) -> Predictions:
     return Predictions(
         **{k: np.concatenate([getattr(p, k) for p in parts]) for k in parts[0].__dataclass_fields__}
     )
-
-
-def stamp() -> dict[str, str]:
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return {
-        "commit": commit,
-        "machine": f"{platform.machine()} {os.cpu_count()} cpus, load average {load:.1f}",
-        "command": " ".join([Path(sys.executable).name, *sys.argv]),
-    }
 
 
 def main() -> None:

@@ -31,10 +31,11 @@ from golfer.charts import PALETTE, bar_chart, calibration_chart, histogram
 from golfer.constants import MapFeatureKind, ObjectType
 from golfer.errors import DataError
 from golfer.metrics import METRIC_NAMES, EvaluationResult, TargetMetrics
+from golfer.pictures import safe_name
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 from golfer.viewer import write_viewer
-from golfer.viz import _safe_name as safe_name
+from golfer.viz import mode_rgba, target_hues
 
 _LABELS = {
     "min_ade": "minADE (m)",
@@ -237,11 +238,14 @@ def thumbnail_svg(scenario: Scenario, track_id: int, predictions: Predictions | 
     if own is not None:
         p = own.scores[0].astype(np.float64)
         p = p / p.sum() if p.sum() > 0 else np.full_like(p, 1 / len(p))
+        (hue,) = target_hues(scenario, own)
         for k in np.argsort(p).tolist():  # likeliest on top
-            light = 72 - 40 * min(1.0, p[k] * 1.6)
+            r, g, b, alpha = mode_rgba(hue, p[k])
+            color = f"rgb({255 * r:.0f},{255 * g:.0f},{255 * b:.0f})"
             out.append(
-                f'<polyline points="{pts(own.trajectories_xy[0, k].astype(np.float64))}" fill="none" '
-                f'stroke="hsl(18,85%,{light:.0f}%)" stroke-width="{1 + 2.5 * p[k]:.2f}"/>'
+                f'<polyline points="{pts(own.trajectories_xy[0, k].astype(np.float64))}" '
+                f'fill="none" stroke="{color}" stroke-opacity="{alpha:.2f}" '
+                f'stroke-width="{1 + 2.5 * p[k]:.2f}"/>'
             )
     out.append(f'<text x="4" y="{size - 4}" font-size="9" fill="#666">{_THUMB_M:.0f} m</text>')
     out.append("</svg>")

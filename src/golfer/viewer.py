@@ -38,7 +38,7 @@ from golfer.errors import DataError
 from golfer.metrics import CHALLENGE_CONFIG, TargetMetrics, evaluate_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.viz import _BROKEN, _YELLOW
+from golfer.viz import _BROKEN, _YELLOW, TARGET_HUES
 
 MAP_STYLES = (
     "lane",
@@ -226,6 +226,7 @@ def _constants() -> dict[str, Any]:
         "signal_states": {int(s): s.name.lower() for s in SignalState},
         "future_steps": NUM_FUTURE_STEPS,
         "time_names": list(CHALLENGE_CONFIG.time_names()),
+        "target_hues": list(TARGET_HUES),
     }
 
 

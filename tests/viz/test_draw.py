@@ -16,7 +16,9 @@ from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 pytest.importorskip("matplotlib")
 Image = pytest.importorskip("PIL.Image")
 
-from golfer.viz import render_scenarios, save_gif, save_png  # noqa: E402
+from golfer.animation import save_gif  # noqa: E402
+from golfer.pictures import render_scenarios  # noqa: E402
+from golfer.viz import save_png  # noqa: E402
 
 
 def make_map() -> MapFeatures:
@@ -174,3 +176,67 @@ def test_failed_write_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyP
     with pytest.raises(OSError, match="disk full"):
         save_png(make_scenario(), tmp_path / "a.png")
     assert not list(tmp_path.iterdir())
+
+
+def test_view_follows_likely_modes_only() -> None:
+    from golfer.viz import DEFAULT_CONFIG, _view
+
+    sc = make_scenario()
+    pred = make_predictions(sc)
+    base = _view(sc, pred, DEFAULT_CONFIG)
+    stray = pred.trajectories_xy.copy()
+    stray[0, 2] += 500.0  # the 0.1 mode of target 1 far away...
+    scores = pred.scores.copy()
+    scores[0] = [0.75, 0.2, 0.05]  # ...and unlikely: the view must not follow it
+    unlikely = dataclasses.replace(pred, trajectories_xy=stray, scores=scores)
+    assert _view(sc, unlikely, DEFAULT_CONFIG) == base
+    scores[0] = [0.5, 0.2, 0.3]  # likely now: the view grows to hold it
+    x0, x1, _, _ = _view(sc, dataclasses.replace(unlikely, scores=scores), DEFAULT_CONFIG)
+    assert x1 - x0 > 500
+
+
+def test_each_target_has_its_hue_and_the_legend_is_beside_the_map() -> None:
+    from golfer.viz import mode_rgba, render_scenario, target_hues
+
+    sc = make_scenario()
+    pred = make_predictions(sc)
+    hues = target_hues(sc, pred)
+    assert len(set(hues)) == 2
+    dark, light = mode_rgba(hues[0], 0.9), mode_rgba(hues[0], 0.05)
+    assert sum(dark[:3]) < sum(light[:3]) and dark[3] > light[3]  # likelier: darker, opaque
+    fig = render_scenario(sc, pred)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    assert legend.x0 >= ax.get_window_extent().x1  # outside the map
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "modes of 1 (vehicle)" in labels and "modes of 3 (pedestrian)" in labels
+
+
+def test_gif_moves_agents_truth_and_modes(tmp_path: Path) -> None:
+    from golfer.animation import _scene, _static_canvas
+    from golfer.viz import DEFAULT_CONFIG
+
+    sc = make_scenario()
+    pred = make_predictions(sc)
+    gif = save_gif(sc, tmp_path / "m.gif", pred, stride=10)
+    canvas = _static_canvas(sc, pred, DEFAULT_CONFIG)
+    scene = _scene(sc, pred, canvas)
+    left, top = canvas.box[:2]
+    with Image.open(gif) as im:
+        assert im.n_frames == 10
+        frames = []
+        for i in range(im.n_frames):
+            im.seek(i)
+            frames.append(np.asarray(im.convert("RGB")).astype(int))
+    assert frames[0].shape == canvas.background.shape
+    # The vehicle's box is where the log has it at each frame's step (steps 0, 10, ..., 90).
+    for i, step in ((1, 10), (6, 60)):
+        x, y = np.round(scene.xy[0, step]).astype(int) + np.array([left, top])
+        assert tuple(frames[i][y, x]) != (255, 255, 255)
+    # At step 60 the dot of the pedestrian's second mode (2 m beside its box) is at its
+    # step-60 position.
+    x, y = np.round(scene.modes[1, 1, 60 - 11]).astype(int) + np.array([left, top])
+    r, g, b = frames[6][y, x]
+    assert max(r, g, b) - min(r, g, b) > 60  # the target's hue, not grey
+    assert (frames[0] != frames[-1]).any(axis=-1).mean() > 0.001

@@ -230,7 +230,7 @@ def run_demo(
 
     # 6. pictures
     done = stage("viz")
-    from golfer.viz import render_scenarios
+    from golfer.pictures import render_scenarios
 
     viz_dir = out / "viz"
     if config.viz_scenarios:

@@ -16,8 +16,8 @@
     0: "#aaaaaa", 1: "#d62728", 2: "#ffbf00", 3: "#2ca02c", 4: "#d62728",
     5: "#ffbf00", 6: "#2ca02c", 7: "#ff7f7f", 8: "#ffe080",
   };
-  // One hue family per target: modes of a target share the hue, likelier modes are darker.
-  const HUES = [18, 285, 170, 45, 330, 205, 100, 0, 240, 60];
+  // One hue family per target (as in the PNGs and GIFs): likelier modes are darker.
+  const HUES = K.target_hues;
   const DASHES = [[], [7, 4], [2, 3], [10, 3, 2, 3]];
   const STYLE = {
     lane: { stroke: "#c8c8c8", width: 0.8 },

@@ -17,7 +17,7 @@ Legend: A agents, T steps, K modes, N map points.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import colorsys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,7 @@ from golfer.constants import (
     RoadLineType,
     SignalState,
 )
-from golfer.errors import DataError, MissingDependencyError
+from golfer.errors import MissingDependencyError
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 
@@ -46,6 +46,10 @@ TYPE_COLORS = {
     int(ObjectType.CYCLIST): "#9467bd",
 }
 OTHER_COLOR = "#7f7f7f"
+SDC_COLOR = "#ff7f0e"
+TARGET_HUES = (18, 285, 170, 45, 330, 205, 100, 0, 240, 60)
+"""Hue (degrees) of each target's modes, in ``tracks_to_predict`` order; the web viewer uses the
+same, so a target has the same colour in pictures, GIFs and the viewer."""
 SIGNAL_COLORS = {
     int(SignalState.UNKNOWN): "#aaaaaa",
     int(SignalState.ARROW_STOP): "#d62728",
@@ -98,17 +102,43 @@ class VizConfig:
     """Drawing options.
 
     Attributes:
-        margin_m: space around the targets, their futures and predictions.
+        margin_m: space around the targets, their futures and their likely modes.
         min_extent_m: the smallest side of the view.
-        dpi, size_in: resolution and figure size (inches).
+        likely_probability: modes at least this likely (and each target's likeliest) size the
+            view, so that one stray unlikely mode does not zoom the scene out.
+        dpi, size_in: resolution and size of the map (inches, square).
+        gif_dpi: resolution of GIF frames.
+        legend_in: width of the legend column right of the map (inches).
         history_steps: history drawn (up to the current step).
     """
 
-    margin_m: float = 20.0
-    min_extent_m: float = 60.0
+    margin_m: float = 15.0
+    min_extent_m: float = 50.0
+    likely_probability: float = 0.1
     dpi: int = 110
-    size_in: float = 8.0
+    gif_dpi: int = 80
+    size_in: float = 7.0
+    legend_in: float = 2.3
     history_steps: int = 11
+
+
+DEFAULT_CONFIG = VizConfig()
+
+
+def mode_rgba(hue: float, probability: float) -> tuple[float, float, float, float]:
+    """RGBA (0..1) of a mode in its target's hue family: likelier is darker and more opaque."""
+    p = min(1.0, max(0.0, float(probability)))
+    light = 0.72 - 0.40 * min(1.0, 1.6 * p)
+    r, g, b = colorsys.hls_to_rgb(hue / 360.0, light, 0.85)
+    return r, g, b, 0.35 + 0.65 * min(1.0, 2.0 * p)
+
+
+def target_hues(scenario: Scenario, predictions: Predictions) -> list[float]:
+    """Hue of each prediction row: by the target's place in ``tracks_to_predict`` (others after)."""
+    order = [int(t) for t in scenario.tracks.ids[scenario.tracks_to_predict].tolist()]
+    extra = [t for t in predictions.track_ids.tolist() if t not in order]
+    rank = {t: i for i, t in enumerate(order + extra)}
+    return [float(TARGET_HUES[rank[t] % len(TARGET_HUES)]) for t in predictions.track_ids.tolist()]
 
 
 def _segments(points_xy: np.ndarray, offsets: np.ndarray, features: np.ndarray) -> list[np.ndarray]:
@@ -133,7 +163,8 @@ def _add_lines(
 def _view(
     scenario: Scenario, predictions: Predictions | None, config: VizConfig
 ) -> tuple[float, float, float, float]:
-    """(x0, x1, y0, y1) of a square view around targets (or the SDC), GT and predictions."""
+    """(x0, x1, y0, y1) of a square view around the targets (or the SDC), their whole logged
+    track and their likely modes."""
     tr = scenario.tracks
     idx = (
         scenario.tracks_to_predict
@@ -143,7 +174,9 @@ def _view(
     xy = tr.xy()[idx]
     pts = [xy[tr.valid[idx]]]
     if predictions is not None and predictions.num_targets:
-        pts.append(predictions.trajectories_xy.reshape(-1, 2).astype(np.float64))
+        p = predictions.scores / np.maximum(predictions.scores.sum(axis=1, keepdims=True), 1e-12)
+        likely = (p >= config.likely_probability) | (p == p.max(axis=1, keepdims=True))
+        pts.append(predictions.trajectories_xy[likely].reshape(-1, 2).astype(np.float64))
     allp = np.concatenate(pts) if sum(len(p) for p in pts) else np.zeros((1, 2))
     lo, hi = allp.min(0) - config.margin_m, allp.max(0) + config.margin_m
     centre = (lo + hi) / 2
@@ -244,6 +277,13 @@ def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
             zorder=6,
         )
         handles.append(Line2D([], [], marker="8", color="#d62728", lw=0, label="stop sign"))
+    return handles
+
+
+def _draw_signals(ax: Any, scenario: Scenario, step: int) -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    handles: list[Any] = []
     sig = scenario.signals
     if sig.num_steps and sig.valid.shape[1]:
         row = min(step, sig.num_steps - 1)
@@ -299,7 +339,7 @@ def _draw_agents(
         edge = np.where(targets[a], "#d62728", "black")
         lw = np.where(targets[a], 1.8, 0.5)
         sdc = a == scenario.sdc_track_index
-        face = np.where(sdc, "#ff7f0e", colors[a])
+        face = np.where(sdc, SDC_COLOR, colors[a])
         ax.add_collection(
             PolyCollection(
                 list(boxes),
@@ -350,15 +390,13 @@ def _draw_agents(
     for t in (ObjectType.VEHICLE, ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
         if (tr.object_types == t).any():
             handles.append(Patch(color=TYPE_COLORS[int(t)], label=t.name.lower()))
-    handles.append(Patch(color="#ff7f0e", label="self-driving car"))
+    handles.append(Patch(color=SDC_COLOR, label="self-driving car"))
     return handles
 
 
-def _draw_predictions(ax: Any, predictions: Predictions | None) -> list[Any]:
-    from matplotlib import colormaps
-    from matplotlib.cm import ScalarMappable
+def _draw_predictions(ax: Any, scenario: Scenario, predictions: Predictions | None) -> list[Any]:
+    """Each target's modes in its own hue family (darker, thicker, more opaque = likelier)."""
     from matplotlib.collections import LineCollection
-    from matplotlib.colors import ListedColormap, Normalize
     from matplotlib.lines import Line2D
 
     if predictions is None or not predictions.num_targets:
@@ -366,21 +404,28 @@ def _draw_predictions(ax: Any, predictions: Predictions | None) -> list[Any]:
     traj = predictions.trajectories_xy.astype(np.float64)  # (N, K, T, 2)
     p = predictions.scores.astype(np.float64)
     p = p / np.maximum(p.sum(axis=1, keepdims=True), 1e-12)
+    hues = target_hues(scenario, predictions)
+    rgba = np.array([[mode_rgba(h, q) for q in row] for h, row in zip(hues, p.tolist())])
     order = np.argsort(p.ravel())  # most likely drawn last (on top)
     segs = traj.reshape(-1, traj.shape[2], 2)[order]
+    colors = rgba.reshape(-1, 4)[order]
     prob = p.ravel()[order]
-    # plasma_r without its palest quarter, so that unlikely modes stay visible on white.
-    cmap = ListedColormap(colormaps["plasma_r"](np.linspace(0.3, 1.0, 256)))
-    rgba = cmap(prob)
-    rgba[:, 3] = 0.45 + 0.55 * prob
     ax.add_collection(
-        LineCollection(list(segs), colors=rgba, linewidths=1.0 + 2.0 * prob, zorder=10)
+        LineCollection(list(segs), colors=colors, linewidths=1.0 + 2.0 * prob, zorder=10)
     )
     ends = segs[:, -1]
-    ax.scatter(ends[:, 0], ends[:, 1], s=12 + 40 * prob, c=rgba, zorder=10)
-    sm = ScalarMappable(norm=Normalize(0.0, 1.0), cmap=cmap)
-    ax.figure.colorbar(sm, ax=ax, fraction=0.035, pad=0.01).set_label("mode probability")
-    return [Line2D([], [], color=cmap(0.8), lw=2.5, label="predicted modes")]
+    ax.scatter(ends[:, 0], ends[:, 1], s=12 + 40 * prob, c=colors, zorder=10)
+    known = {int(t): t.name.lower() for t in ObjectType}
+    names = {
+        int(t): known.get(int(o), "other")
+        for t, o in zip(predictions.track_ids.tolist(), predictions.object_types.tolist())
+    }
+    handles = [
+        Line2D([], [], color=mode_rgba(h, 1.0), lw=2.5, label=f"modes of {t} ({names[int(t)]})")
+        for h, t in zip(hues, predictions.track_ids.tolist())
+    ]
+    handles.append(Line2D([], [], color="none", label="darker, thicker = likelier"))
+    return handles
 
 
 def render_scenario(
@@ -388,12 +433,15 @@ def render_scenario(
     predictions: Predictions | None = None,
     *,
     step: int | None = None,
-    config: VizConfig = VizConfig(),
+    config: VizConfig = DEFAULT_CONFIG,
     show_future: bool = True,
+    static_only: bool = False,
 ) -> Any:
-    """A matplotlib Figure of one scenario at ``step`` (default: the current step).
+    """A matplotlib Figure of one scenario at ``step`` (default: the current step): the map
+    (square, sized to the targets and their likely modes) with the legend in a column beside it.
 
-    ``predictions`` are those of this scenario (others are ignored).
+    ``predictions`` are those of this scenario (others are ignored). With ``static_only`` only
+    what does not move is drawn (map, axes, legend, title): the background of the GIF frames.
     """
     _require()
     from matplotlib.figure import Figure
@@ -401,11 +449,20 @@ def render_scenario(
     if predictions is not None:
         predictions = predictions.select(predictions.scenario_ids == scenario.scenario_id)
     step = scenario.current_time_index if step is None else step
-    fig = Figure(figsize=(config.size_in, config.size_in), dpi=config.dpi)
+    width = config.size_in + config.legend_in
+    fig = Figure(figsize=(width, config.size_in), dpi=config.dpi)
+    # Fixed margins (not tight_layout): the map keeps its place, the legend its column.
+    map_right = (config.size_in - 0.1) / width
+    fig.subplots_adjust(left=0.75 / width, right=map_right, bottom=0.07, top=0.95)
     ax = fig.add_subplot(1, 1, 1)
     handles = _draw_map(ax, scenario, step)
+    drawn = len(ax.collections)
+    handles += _draw_signals(ax, scenario, step)
     handles += _draw_agents(ax, scenario, step, config, show_future)
-    handles += _draw_predictions(ax, predictions)
+    handles += _draw_predictions(ax, scenario, predictions)
+    if static_only:
+        for artist in ax.collections[drawn:]:
+            artist.remove()
     x0, x1, y0, y1 = _view(scenario, predictions, config)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
@@ -413,10 +470,17 @@ def render_scenario(
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     t_s = float(scenario.timestamps_seconds[step]) if step < scenario.num_steps else step * STEP_S
-    ax.set_title(f"scenario {scenario.scenario_id}  t = {t_s:.1f} s", fontsize=10)
+    when = "" if static_only else f"  t = {t_s:.1f} s"
+    ax.set_title(f"scenario {scenario.scenario_id}{when}", fontsize=10)
     unique = list({h.get_label(): h for h in reversed(handles)}.values())[::-1]
-    ax.legend(handles=unique, loc="upper left", fontsize=7, framealpha=0.85)
-    fig.tight_layout()
+    ax.legend(
+        handles=unique,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0.0,
+        fontsize=7,
+        frameon=False,
+    )
     return fig
 
 
@@ -433,7 +497,7 @@ def save_png(
     path: str | Path,
     predictions: Predictions | None = None,
     *,
-    config: VizConfig = VizConfig(),
+    config: VizConfig = DEFAULT_CONFIG,
 ) -> Path:
     """Write the picture of ``scenario`` at its current step to ``path`` (PNG)."""
     image = _require()
@@ -441,79 +505,3 @@ def save_png(
     with atomic_path(path) as tmp:
         picture.save(tmp, format="PNG", optimize=True)
     return Path(path)
-
-
-def save_gif(
-    scenario: Scenario,
-    path: str | Path,
-    predictions: Predictions | None = None,
-    *,
-    config: VizConfig = VizConfig(),
-    stride: int = 2,
-    frame_ms: int = 150,
-) -> Path:
-    """Write an animation over the scenario's steps (every ``stride``-th) to ``path`` (GIF).
-
-    Predictions stay drawn as made at the current step; agents move with the log.
-    """
-    image = _require()
-    frames = []
-    for step in range(0, scenario.num_steps, max(1, stride)):
-        fig = render_scenario(scenario, predictions, step=step, config=config, show_future=False)
-        frames.append(
-            image.fromarray(_figure_rgb(fig)).convert("P", palette=image.Palette.ADAPTIVE)
-        )
-    if not frames:
-        raise DataError(f"scenario {scenario.scenario_id}: no steps to animate")
-    with atomic_path(path) as tmp:
-        frames[0].save(
-            tmp, format="GIF", save_all=True, append_images=frames[1:], duration=frame_ms, loop=0
-        )
-    return Path(path)
-
-
-def _safe_name(scenario_id: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in scenario_id) or "scenario"
-
-
-def render_scenarios(
-    scenarios: Iterable[Scenario],
-    out_dir: str | Path,
-    predictions: Predictions | None = None,
-    *,
-    scenario_ids: Sequence[str] | None = None,
-    max_scenarios: int | None = None,
-    gif: bool = False,
-    config: VizConfig = VizConfig(),
-    progress: bool = False,
-) -> list[Path]:
-    """A PNG (and optionally a GIF) per scenario in ``out_dir``; returns the written paths.
-
-    Raises:
-        DataError: ``scenario_ids`` were asked for and some are not in the data.
-    """
-    _require()
-    from tqdm import tqdm
-
-    out = Path(out_dir)
-    wanted = set(scenario_ids) if scenario_ids else None
-    found: set[str] = set()
-    written: list[Path] = []
-    bar = tqdm(total=max_scenarios, desc="viz", unit="scenario", disable=not progress)
-    for sc in scenarios:
-        if wanted is not None and sc.scenario_id not in wanted:
-            continue
-        if max_scenarios is not None and len(found) >= max_scenarios:
-            break
-        found.add(sc.scenario_id)
-        name = _safe_name(sc.scenario_id)
-        written.append(save_png(sc, out / f"{name}.png", predictions, config=config))
-        if gif:
-            written.append(save_gif(sc, out / f"{name}.gif", predictions, config=config))
-        bar.update(1)
-        if wanted is not None and found >= wanted:
-            break
-    bar.close()
-    if wanted is not None and wanted - found:
-        raise DataError(f"scenarios not found in the data: {sorted(wanted - found)}")
-    return written
