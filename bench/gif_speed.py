@@ -3,7 +3,7 @@
 Both write the same animation frames (every 2nd of 91 steps, the same figure size and dpi) of the
 real WOMD scenarios of ../shared/womd with six constant-velocity modes per target:
 
-* ``new``: :func:`golfer.animation.save_gif`: matplotlib draws the static picture once, Pillow
+* ``new``: :func:`golfer.viz.animation.save_gif`: matplotlib draws the static picture once, Pillow
   draws agents, ground truth and predicted modes per frame, one shared palette;
 * ``baseline``: the earlier renderer, reimplemented here as it was: the whole matplotlib figure
   redrawn for each frame (``render_scenario(step=...)``), each frame quantised on its own.
@@ -26,11 +26,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from golfer.animation import save_gif
 from golfer.atomic import atomic_write_text
-from golfer.baseline import ConstantVelocityConfig, constant_velocity_scenario
 from golfer.io import read_scenarios
-from golfer.viz import DEFAULT_CONFIG, _figure_rgb, _require, render_scenario
+from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity_scenario
+from golfer.viz.animation import save_gif
+from golfer.viz.draw import DEFAULT_CONFIG, _figure_rgb, _require, render_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_stamp import stamp

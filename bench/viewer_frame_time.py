@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from golfer.atomic import atomic_write_text
-from golfer.baseline import ConstantVelocityConfig, constant_velocity_scenario
-from golfer.browser import chromium
 from golfer.io import read_scenarios
+from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity_scenario
 from golfer.predictions import Predictions
-from golfer.viewer import write_viewer
+from golfer.viz.browser import chromium
+from golfer.viz.viewer import write_viewer
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_stamp import stamp

@@ -53,7 +53,7 @@ def metrics_golden_dir(womd_dir: Path) -> Path:
 def browser():  # type: ignore[no-untyped-def]
     """A headless Chromium (Playwright on the system binary); skips where there is none, fails
     instead under GOLFER_REQUIRE_BROWSER=1 (CI)."""
-    from golfer.browser import chromium, find_chromium
+    from golfer.viz.browser import chromium, find_chromium
 
     path, why = find_chromium()
     if path is None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -45,6 +46,30 @@ def test_demo_outputs(demo_dir: Path) -> None:
 
     required = RequiredTargets.from_scenarios(read_scenarios(demo_dir / "data" / "testing"))
     validate_submission(read_submission(demo_dir / "submission.tar.gz"), required)
+    assert "report/index.html" in report and "report/viewer.html" in report
+
+
+def test_demo_report_and_viewer_open_in_the_browser(demo_dir: Path, page: Any) -> None:
+    from golfer.metrics import TargetMetrics
+
+    metrics = json.loads((demo_dir / "report" / "metrics.json").read_text())
+    rows = TargetMetrics.read_csv(demo_dir / "report" / "targets_golfer.csv")
+    assert rows.num_targets == metrics["golfer"]["num_targets"]
+    page.goto((demo_dir / "report" / "index.html").as_uri())
+    assert "constant_velocity" in page.inner_text("table.board")
+    assert page.locator("svg.chart").count() == 9
+    page.locator("table.worst a").first.click()
+    page.wait_for_function("window.golferViewer && window.golferViewer.ready")
+    assert page.evaluate("window.golferViewer.drawn")["modes"] > 0
+    n = len(list(read_scenarios_ids(demo_dir)))
+    assert page.locator("#scenarios li").count() == n
+    assert page.errors == []
+
+
+def read_scenarios_ids(demo_dir: Path) -> list[str]:
+    from golfer.io import read_scenarios
+
+    return [s.scenario_id for s in read_scenarios(demo_dir / "data" / "validation")]
 
 
 def _cli(*args: str | Path) -> int:

@@ -96,8 +96,8 @@ def test_csv_round_trip(tmp_path: Path, build: SimpleNamespace) -> None:
 
 
 def test_real_scenario_rows(one_scenario_path: Path) -> None:
-    from golfer.baseline import ConstantVelocityConfig, constant_velocity_scenario
     from golfer.io import read_scenarios
+    from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity_scenario
 
     sc = next(iter(read_scenarios(one_scenario_path)))
     preds = constant_velocity_scenario(sc, ConstantVelocityConfig((0.5, 1.0, 1.5)))

@@ -16,9 +16,9 @@ from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 pytest.importorskip("matplotlib")
 Image = pytest.importorskip("PIL.Image")
 
-from golfer.animation import save_gif  # noqa: E402
-from golfer.pictures import render_scenarios  # noqa: E402
-from golfer.viz import save_png  # noqa: E402
+from golfer.viz.animation import save_gif  # noqa: E402
+from golfer.viz.draw import save_png  # noqa: E402
+from golfer.viz.pictures import render_scenarios  # noqa: E402
 
 
 def make_map() -> MapFeatures:
@@ -179,7 +179,7 @@ def test_failed_write_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyP
 
 
 def test_view_follows_likely_modes_only() -> None:
-    from golfer.viz import DEFAULT_CONFIG, _view
+    from golfer.viz.draw import DEFAULT_CONFIG, _view
 
     sc = make_scenario()
     pred = make_predictions(sc)
@@ -196,7 +196,7 @@ def test_view_follows_likely_modes_only() -> None:
 
 
 def test_each_target_has_its_hue_and_the_legend_is_beside_the_map() -> None:
-    from golfer.viz import mode_rgba, render_scenario, target_hues
+    from golfer.viz.draw import mode_rgba, render_scenario, target_hues
 
     sc = make_scenario()
     pred = make_predictions(sc)
@@ -214,8 +214,8 @@ def test_each_target_has_its_hue_and_the_legend_is_beside_the_map() -> None:
 
 
 def test_gif_moves_agents_truth_and_modes(tmp_path: Path) -> None:
-    from golfer.animation import _scene, _static_canvas
-    from golfer.viz import DEFAULT_CONFIG
+    from golfer.viz.animation import _scene, _static_canvas
+    from golfer.viz.draw import DEFAULT_CONFIG
 
     sc = make_scenario()
     pred = make_predictions(sc)

@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace, named: dict, results: dict) -> None:
     from golfer.io import expand_paths, read_scenarios
-    from golfer.report import default_provenance, write_report
+    from golfer.pipeline.report import default_provenance, write_report
 
     paths = [spec.partition("=")[2] if "=" in spec else spec for spec in args.predictions]
     provenance = default_provenance(expand_paths(args.data), dict(zip(named, paths)))

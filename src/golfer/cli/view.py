@@ -79,7 +79,7 @@ def named_predictions(specs: list[str]) -> dict[str, Predictions]:
 def run(args: argparse.Namespace) -> int:
     from golfer.errors import DataError
     from golfer.io import read_scenarios
-    from golfer.viewer import write_viewer
+    from golfer.viz.viewer import write_viewer
 
     if args.max_scenarios < 1:
         raise DataError("--max-scenarios must be >= 1")

@@ -41,8 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from golfer.errors import DataError
     from golfer.io import read_scenarios
-    from golfer.pictures import render_scenarios
     from golfer.predictions import Predictions
+    from golfer.viz.pictures import render_scenarios
 
     if args.max_scenarios is not None and args.max_scenarios < 1:
         raise DataError("--max-scenarios must be >= 1")

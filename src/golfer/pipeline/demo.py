@@ -2,8 +2,8 @@
 
 simulate (SUMO: training, validation and testing splits) -> preprocess -> train (the ``demo``
 experiment, i.e. ``configs/demo.yaml``) -> predict the validation split -> evaluate against the
-constant-velocity baseline in the same run -> pictures -> a challenge submission for the
-simulated testing split. Every stage calls the same public function as its command.
+constant-velocity baseline in the same run -> pictures, the HTML report and the web viewer -> a
+challenge submission for the simulated testing split. Every stage calls the same public function as its command.
 
 ``OUT`` receives::
 
@@ -14,6 +14,9 @@ simulated testing split. Every stage calls the same public function as its comma
     metrics.json                          {"golfer": {...}, "constant_velocity": {...}}
     report.md                             tables, timings, machine
     viz/*.png                             pictures of validation scenarios
+    report/index.html                     HTML evaluation report (golfer vs the baseline)
+    report/viewer.html                    web viewer of the validation scenarios
+    report/targets_*.csv                  per-target results
     submission.tar.gz                     submission for the testing split
 """
 
@@ -96,6 +99,38 @@ def _comparison_table(metrics: dict[str, dict[str, Any]]) -> str:
         for name, m in metrics.items()
     ]
     return "\n".join([header, rule, *rows])
+
+
+def _html_report(
+    out: Path,
+    results: dict[str, Any],
+    predictions: dict[str, Any],
+    val_glob: str,
+    summary: Any,
+    checkpoint: Any,
+) -> dict[str, Path]:
+    """The HTML report and the viewer of the validation split (``OUT/report``)."""
+    from golfer.io import expand_paths, read_scenarios
+    from golfer.pipeline.report import default_provenance, write_report
+
+    provenance = default_provenance(
+        expand_paths(val_glob), {n: out / "predictions" / f"{n}.npz" for n in predictions}
+    )
+    n_params = sum(p.numel() for p in checkpoint.model.parameters())
+    provenance["model"] = (
+        f"the demo experiment (configs/demo.yaml), {n_params:,} parameters, {summary.step} "
+        f"training steps, checkpoint {summary.last_checkpoint}"
+    )
+    provenance["data"] = "SUMO-simulated WOMD-format scenarios (golfer simulate), validation split"
+    written = write_report(
+        out / "report",
+        results,
+        predictions,
+        lambda: read_scenarios(val_glob),
+        provenance=provenance,
+        title="golfer demo: validation split",
+    )
+    return {"html_report": written.index, "viewer": written.viewer}
 
 
 def run_demo(
@@ -219,9 +254,11 @@ def run_demo(
     done = stage("evaluate")
     results = {
         "golfer": evaluate_predictions(
-            golfer_pred.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val_glob)
+            golfer_pred.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val_glob), per_target=True
         ),
-        "constant_velocity": evaluate_predictions(cv_pred, read_scenarios(val_glob)),
+        "constant_velocity": evaluate_predictions(
+            cv_pred, read_scenarios(val_glob), per_target=True
+        ),
     }
     metrics = {name: r.summary.to_dict() for name, r in results.items()}
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
@@ -230,7 +267,7 @@ def run_demo(
 
     # 6. pictures
     done = stage("viz")
-    from golfer.pictures import render_scenarios
+    from golfer.viz.pictures import render_scenarios
 
     viz_dir = out / "viz"
     if config.viz_scenarios:
@@ -238,6 +275,16 @@ def run_demo(
             read_scenarios(val_glob), viz_dir, golfer_pred, max_scenarios=config.viz_scenarios
         )
     paths["viz"] = viz_dir
+    paths.update(
+        _html_report(
+            out,
+            results,
+            {"golfer": golfer_pred, "constant_velocity": cv_pred},
+            val_glob,
+            summary,
+            checkpoint,
+        )
+    )
     done()
 
     # 7. submission for the testing split
@@ -280,6 +327,10 @@ def run_demo(
             f"{summary.final_loss:.3f}.",
             "",
             "## Validation split: golfer against the constant-velocity baseline",
+            "",
+            "Interactive: `report/index.html` (leaderboard, metrics by type and horizon, "
+            "per-target errors, calibration, worst targets) and `report/viewer.html` (the web "
+            "viewer of the validation scenarios); per-target rows in `report/targets_*.csv`.",
             "",
             _comparison_table(metrics),
             "",

@@ -27,15 +27,15 @@ import numpy as np
 
 from golfer import __version__
 from golfer.atomic import atomic_write_text
-from golfer.charts import PALETTE, bar_chart, calibration_chart, histogram
 from golfer.constants import MapFeatureKind, ObjectType
 from golfer.errors import DataError
 from golfer.metrics import METRIC_NAMES, EvaluationResult, TargetMetrics
-from golfer.pictures import safe_name
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.viewer import write_viewer
-from golfer.viz import mode_rgba, target_hues
+from golfer.viz.charts import PALETTE, bar_chart, calibration_chart, histogram
+from golfer.viz.draw import mode_rgba, target_hues
+from golfer.viz.pictures import safe_name
+from golfer.viz.viewer import write_viewer
 
 _LABELS = {
     "min_ade": "minADE (m)",

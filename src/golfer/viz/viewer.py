@@ -38,7 +38,7 @@ from golfer.errors import DataError
 from golfer.metrics import CHALLENGE_CONFIG, TargetMetrics, evaluate_predictions
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.viz import _BROKEN, _YELLOW, TARGET_HUES
+from golfer.viz.draw import _BROKEN, _YELLOW, TARGET_HUES
 
 MAP_STYLES = (
     "lane",
@@ -231,7 +231,7 @@ def _constants() -> dict[str, Any]:
 
 
 def _asset(name: str) -> str:
-    return resources.files("golfer").joinpath(f"viewer_assets/{name}").read_text()
+    return resources.files("golfer.viz").joinpath(f"viewer_assets/{name}").read_text()
 
 
 def viewer_html(data: dict[str, Any], title: str) -> str:

@@ -23,7 +23,7 @@ from golfer.atomic import atomic_path
 from golfer.errors import DataError
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.viz import (
+from golfer.viz.draw import (
     DEFAULT_CONFIG,
     OTHER_COLOR,
     SDC_COLOR,

@@ -11,11 +11,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from golfer.baseline import ConstantVelocityConfig, constant_velocity_scenario
-from golfer.charts import bar_chart, histogram
 from golfer.cli.main import main
 from golfer.metrics import TargetMetrics, evaluate_predictions
-from golfer.report import worst_targets
+from golfer.pipeline.report import worst_targets
+from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity_scenario
+from golfer.viz.charts import bar_chart, histogram
 
 
 def test_bar_chart_leaves_out_absent_breakdowns() -> None:

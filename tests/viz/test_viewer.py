@@ -12,13 +12,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from golfer.baseline import ConstantVelocityConfig, constant_velocity_scenario
 from golfer.cli.main import main
 from golfer.constants import MapFeatureKind
 from golfer.errors import DataError
+from golfer.predict.baseline import ConstantVelocityConfig, constant_velocity_scenario
 from golfer.scenario import Scenario
-from golfer.viewer import MAP_STYLES, map_styles, scenario_payload, write_viewer
-from tests.test_viz import make_predictions, make_scenario
+from golfer.viz.viewer import MAP_STYLES, map_styles, scenario_payload, write_viewer
+from tests.viz.test_draw import make_predictions, make_scenario
 
 
 def page_data(path: Path) -> dict[str, Any]:

@@ -1,16 +1,16 @@
 """Picture files of many scenarios: a PNG each (:mod:`golfer.viz`), a GIF on request
-(:mod:`golfer.animation`), named after the scenario id (``golfer viz``, the demo)."""
+(:mod:`golfer.viz.animation`), named after the scenario id (``golfer viz``, the demo)."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from golfer.animation import save_gif
 from golfer.errors import DataError
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
-from golfer.viz import DEFAULT_CONFIG, VizConfig, _require, save_png
+from golfer.viz.animation import save_gif
+from golfer.viz.draw import DEFAULT_CONFIG, VizConfig, _require, save_png
 
 
 def safe_name(scenario_id: str) -> str:
