@@ -9,9 +9,11 @@ HELP = "draw scenarios and predictions (PNG per scenario, GIF on request)"
 DESCRIPTION = """\
 Draw each scenario around its targets: lanes, road lines and edges, crosswalks, stop signs,
 signal states at the current step, agents as oriented boxes, history, ground truth, and with
---predictions the predicted modes coloured by probability. One PNG per scenario in DIR
-(named after the scenario id); --gif adds an animation over the scenario's steps.
-Needs matplotlib and Pillow: pip install 'golfer[viz]'.
+--predictions the predicted modes, each target's in its own hue family (darker and thicker =
+likelier). The view is sized to the targets and their likely modes (probability >= 0.1); the
+legend is beside the map. One PNG per scenario in DIR (named after the scenario id); --gif adds
+an animation over the scenario's steps in which agents, ground truth and predicted positions move.
+Needs matplotlib and Pillow: pip install 'golfer[viz]'. For an interactive view, see golfer view.
 
 examples:
   golfer viz --data val.tfrecord --predictions preds.npz --out pictures --max-scenarios 10
