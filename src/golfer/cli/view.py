@@ -33,6 +33,8 @@ examples:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from golfer.cli.viz import add_selection_arguments
+
     parser.add_argument("--data", required=True, metavar="GLOB", help="scenario TFRecord file(s)")
     parser.add_argument(
         "--predictions",
@@ -42,18 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="predictions .npz to show (repeatable)",
     )
     parser.add_argument("--out", required=True, metavar="HTML", help="output file")
-    parser.add_argument(
-        "--scenario-id",
-        action="append",
-        default=None,
-        metavar="ID",
-        help="only this scenario (repeatable)",
-    )
-    parser.add_argument(
-        "--max-scenarios",
-        type=int,
-        default=50,
-        help="at most this many scenarios (default 50; the data travels inside the page)",
+    add_selection_arguments(
+        parser, 50, "at most this many scenarios (default 50; the data travels inside the page)"
     )
     parser.add_argument("--title", default="golfer viewer", help="page title")
 

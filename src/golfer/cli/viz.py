@@ -21,10 +21,10 @@ examples:
 """
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", required=True, metavar="GLOB", help="scenario TFRecord file(s)")
-    parser.add_argument("--predictions", default=None, help="predictions .npz to draw")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+def add_selection_arguments(
+    parser: argparse.ArgumentParser, max_default: int | None, max_help: str
+) -> None:
+    """``--scenario-id`` (repeatable) and ``--max-scenarios`` (shared with ``golfer view``)."""
     parser.add_argument(
         "--scenario-id",
         action="append",
@@ -32,9 +32,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ID",
         help="only this scenario (repeatable)",
     )
-    parser.add_argument(
-        "--max-scenarios", type=int, default=None, help="at most this many scenarios"
-    )
+    parser.add_argument("--max-scenarios", type=int, default=max_default, help=max_help)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", required=True, metavar="GLOB", help="scenario TFRecord file(s)")
+    parser.add_argument("--predictions", default=None, help="predictions .npz to draw")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    add_selection_arguments(parser, None, "at most this many scenarios")
     parser.add_argument(
         "--gif", action="store_true", help="also write an animated GIF per scenario"
     )
