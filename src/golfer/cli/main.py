@@ -18,6 +18,7 @@ from golfer.errors import GolferError
 
 SUBCOMMANDS = (
     "inspect",
+    "stats",
     "simulate",
     "preprocess",
     "train",
