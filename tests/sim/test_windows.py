@@ -6,6 +6,8 @@ from golfer.constants import NUM_STEPS, Difficulty, MapFeatureKind, ObjectType
 from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
+from golfer.sim.parking import ParkedCars
+from golfer.sim.perception import VELOCITY_NOISE_MPS
 from golfer.sim.traffic import KIND_INDEX
 from golfer.sim.windows import WindowStats, crop_map, cut_window
 
@@ -111,10 +113,36 @@ def test_cut_window_picks_sdc_and_turning_target() -> None:
     assert scenario.tracks_to_predict_difficulty.tolist() == [Difficulty.LEVEL_2]
     assert scenario.tracks.object_types.tolist() == [ObjectType.VEHICLE, ObjectType.CYCLIST]
     assert stats.targets_turning == 1 and stats.targets == 1
-    # Velocity follows the heading: north-bound at the end of the turn.
+    # Velocity follows the heading: north-bound at the end of the turn (up to perception noise,
+    # 5 sigma); the SDC's own track is exact.
     i = scenario.track_index(1)
-    np.testing.assert_allclose(scenario.tracks.velocity_y[i, -1], 10.0, atol=1e-4)
-    np.testing.assert_allclose(scenario.tracks.velocity_x[i, -1], 0.0, atol=1e-4)
+    atol = 5 * VELOCITY_NOISE_MPS[ObjectType.CYCLIST]
+    np.testing.assert_allclose(scenario.tracks.velocity_y[i, -1], 10.0, atol=atol)
+    np.testing.assert_allclose(scenario.tracks.velocity_x[i, -1], 0.0, atol=atol)
+    sdc = scenario.sdc_track_index
+    np.testing.assert_allclose(scenario.tracks.velocity_x[sdc], 10.0, atol=1e-5)
+    np.testing.assert_allclose(scenario.tracks.y[sdc], 0.0, atol=1e-9)
+
+
+def test_parked_cars_join_the_window_but_are_never_targets() -> None:
+    parked = ParkedCars(
+        x=np.array([5.0, 30.0]),
+        y=np.array([-4.0, 14.0]),
+        heading=np.zeros(2, np.float32),
+        kind=np.full(2, KIND_INDEX["car"], np.int64),
+    )
+    rec = _recording(NUM_STEPS)
+    rng = np.random.default_rng(0)
+    cut = cut_window(rec, _empty_road(), 0, rng, scenario_id="s", history_only=False, parked=parked)
+    assert cut is not None
+    scenario, stats = cut
+    assert scenario.tracks.num_tracks == 4 and stats.tracks_by_type["VEHICLE"] == 3
+    # Parked cars get the ids after the simulated objects' and are never targets.
+    assert sorted(scenario.tracks.ids.tolist()) == [0, 1, 2, 3]
+    assert set(scenario.tracks.ids[scenario.tracks_to_predict].tolist()) == {1}
+    i = scenario.track_index(2)
+    xy = scenario.tracks.xy()[i][scenario.tracks.valid[i]]
+    np.testing.assert_allclose(xy.mean(axis=0), [5.0, -4.0], atol=0.05)
 
 
 def test_cut_window_testing_split_keeps_history_only() -> None:

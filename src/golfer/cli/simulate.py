@@ -11,9 +11,14 @@ golfer command (and by WOMD's own tools) exactly like the real dataset.
 
 Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes per direction;
 several speed limits; traffic lights, priority rules, stop signs and all-way stops; sidewalks,
-crossings, sometimes bike lanes) and simulated once with cars, trucks, buses, cyclists and
-pedestrians on random trips; many 9.1 s windows (91 steps at 10 Hz, current step 10) are cut
-from that run, each with its own self-driving car and up to 8 targets to predict.
+crossings, sometimes bike lanes or kerbside parking lanes) and simulated once with cars,
+trucks, buses, cyclists and pedestrians on random trips, every vehicle kind a mix of driver
+profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); parked
+cars line the parking lanes. Many 9.1 s windows (91 steps at 10 Hz, current step 10) are cut
+from that run, each with its own self-driving car and up to 8 targets to predict, and seen as
+its perception would see them: tracks start and end at the edge of sensor range (80 m),
+drop out for a few steps now and then, and carry measurement noise (the self-driving car's
+own track is exact).
 
 Output: DIR/<split>.tfrecord-00000-of-000NN, one shard per network, each written atomically.
 The same --seed, --split and --scenarios give identical files for any --workers.

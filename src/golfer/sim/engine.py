@@ -16,7 +16,7 @@ import numpy as np
 from golfer.constants import STEP_S, SignalState
 from golfer.sim import _sumo
 from golfer.sim.network import RoadMap
-from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
+from golfer.sim.traffic import ALL_KINDS, KIND_INDEX, kind_of_type
 
 # SUMO link-state characters -> WOMD signal states (docs: TraCI "Traffic Lights Value Retrieval").
 _SIGNAL_LUT = np.full(256, SignalState.UNKNOWN, dtype=np.int8)
@@ -138,8 +138,7 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
     warm_steps = round(warmup_s / STEP_S)
     rec_steps = round(record_s / STEP_S)
     rows_obj: list[int] = []
-    rows_x: list[float] = []
-    rows_y: list[float] = []
+    rows_xy: list[tuple[float, float]] = []
     rows_angle: list[float] = []
     rows_speed: list[float] = []
     rows_lane: list[int] = []
@@ -150,7 +149,7 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
     last_signal = np.zeros(len(road.link_tls), dtype=np.int8)
 
     def register(sumo_id: str, type_id: str) -> None:
-        kind = KIND_INDEX.get(type_id, 0)
+        kind = kind_of_type(type_id)
         object_index[sumo_id] = len(kinds)
         kinds.append(kind)
         half_length.append(ALL_KINDS[kind].length_m / 2.0 if kind != KIND_INDEX["ped"] else 0.0)
@@ -165,26 +164,24 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
             register(pid, "ped")
         if step < warm_steps:
             continue
-        # TraCI hands results over per object; the geometry is done on whole arrays below.
-        for vid, r in veh.getAllSubscriptionResults().items():
-            x, y = r[var_pos]
-            lane = r[var_lane]
-            rows_obj.append(object_index[vid])
-            rows_x.append(x)
-            rows_y.append(y)
-            rows_angle.append(r[var_angle])
-            rows_speed.append(r[var_speed])
-            rows_lane.append(lane_ids.get(lane, -1))
-            rows_edge.append(lane_edge.get(lane, -1))
-        for pid, r in per.getAllSubscriptionResults().items():
-            x, y = r[var_pos]
-            rows_obj.append(object_index[pid])
-            rows_x.append(x)
-            rows_y.append(y)
-            rows_angle.append(r[var_angle])
-            rows_speed.append(r[var_speed])
-            rows_lane.append(-1)
-            rows_edge.append(-1)
+        # TraCI hands results over per object; one comprehension per field keeps the Python
+        # work per row small, and the geometry is done on whole arrays below.
+        for results, on_lanes in (
+            (veh.getAllSubscriptionResults(), True),
+            (per.getAllSubscriptionResults(), False),
+        ):
+            values = results.values()
+            rows_obj.extend([object_index[i] for i in results])
+            rows_xy.extend([r[var_pos] for r in values])
+            rows_angle.extend([r[var_angle] for r in values])
+            rows_speed.extend([r[var_speed] for r in values])
+            if on_lanes:
+                lanes = [r[var_lane] for r in values]
+                rows_lane.extend([lane_ids.get(lane, -1) for lane in lanes])
+                rows_edge.extend([lane_edge.get(lane, -1) for lane in lanes])
+            else:
+                rows_lane.extend([-1] * len(results))
+                rows_edge.extend([-1] * len(results))
         step_offsets.append(len(rows_obj))
         if road.tls_ids:
             states = [tl.getRedYellowGreenState(t) for t in road.tls_ids]
@@ -198,11 +195,12 @@ def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float)
     rad = np.radians(90.0 - np.array(rows_angle, dtype=np.float64))
     cos, sin = np.cos(rad), np.sin(rad)
     back = np.array(half_length, dtype=np.float64)[obj]
+    xy = np.array(rows_xy, dtype=np.float64).reshape(-1, 2)
     return Recording(
         step_offsets=np.array(step_offsets, dtype=np.int64),
         obj=obj,
-        x=np.array(rows_x, dtype=np.float64) - back * cos,
-        y=np.array(rows_y, dtype=np.float64) - back * sin,
+        x=xy[:, 0] - back * cos,
+        y=xy[:, 1] - back * sin,
         heading=np.arctan2(sin, cos).astype(np.float32),
         speed=np.array(rows_speed, dtype=np.float32),
         lane=np.array(rows_lane, dtype=np.int64),

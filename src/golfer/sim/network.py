@@ -42,6 +42,11 @@ SPEED_WEIGHTS = (0.15, 0.2, 0.3, 0.15, 0.1, 0.1)
 FREEWAY_MIN_SPEED_MPS = 22.0
 """Lanes at least this fast are ``FREEWAY`` lanes, slower ones ``SURFACE_STREET``."""
 DEFAULT_LANE_WIDTH_M = 3.2
+PARKING_VCLASS = "custom1"
+"""SUMO class of the kerbside parking lanes: no simulated vehicle may use them."""
+PARKING_LANE_WIDTH_M = 2.4
+PARKING_MAX_SPEED_MPS = 17.0
+"""Roads at most this fast may have a parking lane along each kerb."""
 
 
 class NetworkBuildError(GolferError):
@@ -103,14 +108,28 @@ def _run(cmd: list[str], cwd: Path) -> None:
         raise NetworkBuildError(f"{Path(cmd[0]).name} failed: {tail[0]}")
 
 
+def _add_parking_lane(edge: ET.Element, lanes: int) -> None:
+    """Make lane 0 of ``edge`` a kerbside parking lane (its ``lanes`` driving lanes follow)."""
+    edge.set("numLanes", str(lanes + 1))
+    lane = ET.SubElement(edge, "lane")
+    lane.set("index", "0")
+    lane.set("allow", PARKING_VCLASS)
+    lane.set("width", f"{PARKING_LANE_WIDTH_M}")
+
+
 def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
-    """Draw per-road lane counts and speeds and per-junction types in the plain XML files."""
+    """Draw per-road lane counts, speeds and parking lanes and per-junction types in the plain
+    XML files (networks with bike lanes get no parking lanes: SUMO would put the bike lane on
+    the kerb side of them)."""
     rng = np.random.default_rng([spec.seed, 0x9A1])
+    parking_rng = np.random.default_rng([spec.seed, 0x9A2])
+    parking_share = 0.0 if spec.bike_lanes else float(parking_rng.uniform(0.6, 1.0))
     nodes_tree = ET.parse(f"{prefix}.nod.xml")
     edges_tree = ET.parse(f"{prefix}.edg.xml")
     edges = edges_tree.getroot().findall("edge")
     neighbours: dict[str, set[str]] = defaultdict(set)
     road_of: dict[frozenset[str], tuple[int, float]] = {}
+    parking_of: dict[frozenset[str], bool] = {}
     for edge in edges:
         a, b = edge.get("from", ""), edge.get("to", "")
         neighbours[a].add(b)
@@ -120,10 +139,13 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
             lanes = int(rng.choice(3, p=[0.4, 0.4, 0.2])) + 1
             speed = float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))])
             road_of[key] = (lanes, speed)
+            parking_of[key] = bool(parking_rng.random() < parking_share)
         lanes, speed = road_of[key]
         edge.set("numLanes", str(lanes))
         edge.set("speed", f"{speed:.2f}")
         edge.attrib.pop("type", None)
+        if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
+            _add_parking_lane(edge, lanes)
     for node in nodes_tree.getroot().findall("node"):
         node.attrib.pop("tl", None)
         if len(neighbours[node.get("id", "")]) >= 3:
@@ -189,6 +211,8 @@ class RoadMap:
         vehicle_edges: ids of normal edges that carry cars (origins/destinations of trips).
         bike_edges: ids of normal edges that allow bicycles.
         walk_edges: ids of normal edges with a sidewalk.
+        parking_lanes: centre lines (V, 2) of the kerbside parking lanes (no map features: in
+            WOMD, parked cars stand between the outer driving lane and the road edge).
     """
 
     map: MapFeatures
@@ -203,6 +227,7 @@ class RoadMap:
     vehicle_edges: tuple[str, ...]
     bike_edges: tuple[str, ...]
     walk_edges: tuple[str, ...]
+    parking_lanes: tuple[np.ndarray, ...] = ()
 
 
 def _allowed(lane: ET.Element) -> set[str] | None:
@@ -218,6 +243,8 @@ def _lane_kind(lane: ET.Element) -> str:
             return "sidewalk"
         if allow <= {"bicycle"}:
             return "bike"
+        if allow <= {PARKING_VCLASS}:
+            return "parking"
     disallow = set((lane.get("disallow") or "").split())
     return "sidewalk" if "passenger" in disallow and "bicycle" in disallow else "road"
 
@@ -281,6 +308,8 @@ def read_road_map(net_path: Path) -> RoadMap:
     bike_edges: list[str] = []
     walk_edges: list[str] = []
     edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = []
+    parking_lanes: list[np.ndarray] = []
+    parking_width: dict[str, float] = {}
 
     for edge_number, edge in enumerate(root.iter("edge")):
         function = edge.get("function", "")
@@ -300,6 +329,10 @@ def read_road_map(net_path: Path) -> RoadMap:
         for lane in lanes:
             kind = _lane_kind(lane)
             if kind == "sidewalk":
+                continue
+            if kind == "parking":
+                parking_lanes.append(parse_shape(lane.get("shape", "")))
+                parking_width[edge.get("id", "")] = float(lane.get("width", PARKING_LANE_WIDTH_M))
                 continue
             lane_id = lane.get("id", "")
             speed = float(lane.get("speed", "13.89"))
@@ -349,9 +382,9 @@ def read_road_map(net_path: Path) -> RoadMap:
             shape = parse_shape(lane.get("shape", ""))
             half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
             if i == 0:
-                curb = sink.add(
-                    MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, -half)
-                )
+                # The kerb lies beyond the parking lane, where there is one.
+                kerb = offset_left(shape, -half - parking_width.get(edge_id, 0.0))
+                curb = sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, kerb)
                 right_of[me].append((curb, RoadLineType.UNKNOWN))
             if i + 1 < len(lanes):
                 bike_side = _lane_kind(lane) == "bike" or _lane_kind(lanes[i + 1]) == "bike"
@@ -515,4 +548,5 @@ def read_road_map(net_path: Path) -> RoadMap:
         vehicle_edges=tuple(vehicle_edges),
         bike_edges=tuple(bike_edges),
         walk_edges=tuple(walk_edges),
+        parking_lanes=tuple(parking_lanes),
     )

@@ -37,6 +37,9 @@ WARMUP_S = 50.0
 SPARE_WINDOWS = 0.3
 """Extra window starts simulated per job in case some windows are unusable."""
 MAX_ATTEMPTS = 8
+VEHICLES_PER_S_PER_KM = 0.2
+"""Vehicle trips per second per km of lane (cars, trucks, buses, bicycles)."""
+PEDESTRIANS_PER_S_PER_KM = 0.15
 
 
 class SimulationError(GolferError):
@@ -148,11 +151,14 @@ def scenario_id(seed: int, split: str, job: int, window: int) -> str:
 def _demand_rates(total_lane_m: float) -> tuple[float, float]:
     """(vehicle, pedestrian) trips per second for a network with this much lane length.
 
-    Tuned so that a scenario holds ~35 tracks with traffic still flowing (denser demand jams
-    all-way stops); the clips keep tiny and large networks in range.
+    Tuned with ``golfer stats`` against the real WOMD files (tracks per scenario by type) with
+    traffic still flowing (denser demand jams all-way stops); the clips keep tiny and large
+    networks in range.
     """
     km = total_lane_m / 1000.0
-    return float(np.clip(0.2 * km, 0.4, 2.0)), float(np.clip(0.045 * km, 0.1, 0.5))
+    return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.4, 2.0)), float(
+        np.clip(PEDESTRIANS_PER_S_PER_KM * km, 0.2, 1.5)
+    )
 
 
 def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -> float:
@@ -170,6 +176,7 @@ def _run_job(job: _Job) -> _JobResult:
     from golfer.io import TFRecordWriter, scenario_to_bytes
     from golfer.sim.engine import simulate_network
     from golfer.sim.network import NetworkBuildError, build_network, draw_spec, read_road_map
+    from golfer.sim.parking import park_cars
     from golfer.sim.traffic import write_demand
     from golfer.sim.windows import cut_window
 
@@ -219,6 +226,7 @@ def _run_job(job: _Job) -> _JobResult:
             targets_by_type=Counter(),
         )
         rng = np.random.default_rng(_derive("windows", net_seed))
+        parked = park_cars(road.parking_lanes, np.random.default_rng(_derive("parked", net_seed)))
         # Windows are written as they are cut (a shard's scenarios never sit in memory together);
         # a short shard is aborted, so the file only ever appears complete.
         with TFRecordWriter(job.path) as writer:
@@ -232,6 +240,7 @@ def _run_job(job: _Job) -> _JobResult:
                     rng,
                     scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
                     history_only=history_only,
+                    parked=parked,
                 )
                 if cut is None:
                     continue

@@ -3,6 +3,10 @@
 Like SUMO's ``randomTrips.py``, each trip joins two random edges; SUMO routes it at insertion
 (``<trip>`` for vehicles, ``<person><walk>`` for pedestrians), so a vehicle approaching a junction
 may turn any way its destination asks for: the future at a junction is genuinely uncertain.
+
+Drivers differ: every kind is a SUMO ``vTypeDistribution`` of :data:`DRIVER_PROFILES` variants
+drawn per network (speed factor, driver imperfection ``sigma``, headway ``tau``, acceleration,
+gap, lane-change assertiveness, impatience), and each vehicle also draws its own speed factor.
 """
 
 from __future__ import annotations
@@ -40,6 +44,48 @@ KINDS = (
 PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.75, 0.0)
 ALL_KINDS = (*KINDS, PEDESTRIAN)
 KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
+DRIVER_PROFILES = 5
+"""vType variants per vehicle kind, each with its own driving parameters."""
+TYPE_SEPARATOR = "@"
+"""A variant's vType id is ``<kind><TYPE_SEPARATOR><n>`` (the kind name is what SUMO reports)."""
+
+
+def kind_of_type(type_id: str) -> int:
+    """Index into :data:`ALL_KINDS` of a SUMO vType id (a kind name or one of its variants)."""
+    return KIND_INDEX.get(type_id.split(TYPE_SEPARATOR)[0], 0)
+
+
+def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
+    """SUMO vType attributes of one driver profile of ``kind`` (Krauss car following)."""
+    mean_speed = rng.uniform(0.85, 1.15) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
+    return (
+        f'speedFactor="normc({mean_speed:.3f},0.08,0.5,1.6)" '
+        f'sigma="{rng.uniform(0.2, 0.9):.2f}" tau="{rng.uniform(0.6, 1.6):.2f}" '
+        f'accel="{rng.uniform(0.7, 1.3) * (2.6 if kind.vclass == "passenger" else 1.3):.2f}" '
+        f'decel="{rng.uniform(3.5, 5.0):.2f}" minGap="{rng.uniform(1.5, 3.0):.2f}" '
+        f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(0.5, 3.0):.2f}" '
+        f'lcCooperative="{rng.uniform(0.3, 1.0):.2f}" impatience="{rng.uniform(0.0, 0.8):.2f}"'
+    )
+
+
+def vehicle_types(rng: np.random.Generator) -> list[str]:
+    """``<vTypeDistribution>`` elements of every vehicle kind and the pedestrian ``<vType>``."""
+    lines = []
+    for k in KINDS:
+        size = f'length="{k.length_m}" width="{k.width_m}" height="{k.height_m}"'
+        lines.append(f'    <vTypeDistribution id="{k.name}">')
+        for i in range(DRIVER_PROFILES):
+            lines.append(
+                f'        <vType id="{k.name}{TYPE_SEPARATOR}{i}" vClass="{k.vclass}" {size} '
+                f'{_driver_profile(k, rng)} {k.extra} probability="{rng.uniform(0.5, 1.5):.2f}"/>'
+            )
+        lines.append("    </vTypeDistribution>")
+    p = PEDESTRIAN
+    lines.append(
+        f'    <vType id="{p.name}" vClass="{p.vclass}" length="{p.length_m}" width="{p.width_m}" '
+        f'height="{p.height_m}" speedFactor="normc(1.0,0.15,0.5,1.5)"/>'
+    )
+    return lines
 
 
 def write_demand(
@@ -88,11 +134,7 @@ def write_demand(
                 )
             )
     rows.sort(key=lambda r: r[0])
-    types = [
-        f'    <vType id="{k.name}" vClass="{k.vclass}" length="{k.length_m}" width="{k.width_m}" '
-        f'height="{k.height_m}" speedDev="0.1" {k.extra}/>'
-        for k in ALL_KINDS
-    ]
+    types = vehicle_types(np.random.default_rng([seed, 0xD7]))
     text = "\n".join(["<routes>", *types, *(r[1] for r in rows), "</routes>", ""])
     path.write_text(text)
     return len(rows)

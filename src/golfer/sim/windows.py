@@ -7,7 +7,7 @@ still differ in what is asked; all work per window is vectorised over tracks and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,13 +24,16 @@ from golfer.geometry import wrap_angle
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
+from golfer.sim.parking import ParkedCars
+from golfer.sim.perception import add_noise, observed
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
-SCENE_RADIUS_M = 80.0
-"""Objects that never come this close to the SDC during the window are left out."""
+SCENE_RADIUS_M = 90.0
+"""Objects that never come this close to the SDC during the window are left out (the
+perception range, :data:`golfer.sim.perception.SENSOR_RANGE_M`, is shorter)."""
 MAP_RADIUS_M = 90.0
 """Map features with no point this close to the SDC's path are left out, as in WOMD."""
-MAX_TRACKS = 128
+MAX_TRACKS = 256
 MAX_STEP_DISPLACEMENT_M = 6.0
 """A larger jump between two steps is a SUMO teleport; such tracks are dropped from the window."""
 TURN_MIN_RAD = np.deg2rad(35.0)
@@ -92,6 +95,30 @@ def _densify(rec: Recording, start: int) -> _Dense:
     )
 
 
+def _with_parked(
+    d: _Dense, kind: np.ndarray, parked: ParkedCars, first_id: int
+) -> tuple[_Dense, np.ndarray]:
+    """``d`` and (A,) ``kind`` with the parked cars appended (ids from ``first_id``)."""
+    p, t = parked.num_cars, d.valid.shape[1]
+    if p == 0:
+        return d, kind
+
+    def rows(values: np.ndarray, fill: np.ndarray) -> np.ndarray:
+        return np.concatenate([values, np.broadcast_to(fill[:, None], (p, t)).astype(values.dtype)])
+
+    dense = _Dense(
+        objs=np.concatenate([d.objs, first_id + np.arange(p, dtype=d.objs.dtype)]),
+        valid=rows(d.valid, np.ones(p, np.bool_)),
+        x=rows(d.x, parked.x),
+        y=rows(d.y, parked.y),
+        heading=rows(d.heading, parked.heading),
+        speed=rows(d.speed, np.zeros(p)),
+        lane=rows(d.lane, np.full(p, -1)),
+        edge=rows(d.edge, np.full(p, -1)),
+    )
+    return dense, np.concatenate([kind, parked.kind])
+
+
 def _behaviour(d: _Dense) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A,) bool turn, lane change, stop and speed change over the future of each track."""
     c = CURRENT_TIME_INDEX
@@ -118,17 +145,21 @@ def cut_window(
     *,
     scenario_id: str,
     history_only: bool,
+    parked: ParkedCars | None = None,
 ) -> tuple[Scenario, WindowStats] | None:
     """The scenario of steps ``start .. start + 90``, or ``None`` if the window is unusable.
 
     A window is unusable without a car valid at all 91 steps (the SDC) or without any object
-    that is valid at the current step and has a future.
+    that is valid at the current step and has a future. ``parked`` cars join every window;
+    every track but the SDC's is then seen through :func:`golfer.sim.perception.observed`.
     """
     if start + NUM_STEPS > rec.num_steps:
         return None
     d = _densify(rec, start)
     c = CURRENT_TIME_INDEX
     kind = rec.kind[d.objs]
+    if parked is not None:
+        d, kind = _with_parked(d, kind, parked, first_id=len(rec.kind))
     # Teleports show as jumps; a window keeps only tracks that move continuously.
     step_dx = np.hypot(np.diff(d.x, axis=1), np.diff(d.y, axis=1))
     jumped = np.any((step_dx > MAX_STEP_DISPLACEMENT_M) & d.valid[:, 1:] & d.valid[:, :-1], axis=1)
@@ -138,6 +169,7 @@ def cut_window(
         return None
     sdc = int(rng.choice(sdc_candidates))
     gap = np.hypot(d.x - d.x[sdc], d.y - d.y[sdc])
+    d = replace(d, valid=observed(d.valid, gap, _KIND_TYPE[kind], sdc, rng))
     closest = np.where(d.valid, gap, np.inf).min(axis=1)
     keep = (closest <= SCENE_RADIUS_M) & ~jumped
     if history_only:
@@ -152,6 +184,7 @@ def cut_window(
     candidate = np.zeros(len(d.objs), dtype=np.bool_)
     candidate[keep_idx] = True
     candidate &= d.valid[:, c] & (future_steps >= MIN_FUTURE_VALID_STEPS)
+    candidate &= d.objs < len(rec.kind)  # parked cars are never asked about
     candidate[sdc] = False
     if not candidate.any():
         return None
@@ -191,18 +224,30 @@ def cut_window(
             np.float32
         )
 
+    measured = add_noise(
+        {
+            "x": d.x[sel, :steps],
+            "y": d.y[sel, :steps],
+            "heading": heading.astype(np.float64),
+            "velocity_x": speed * np.cos(heading),
+            "velocity_y": speed * np.sin(heading),
+        },
+        object_type[sel],
+        sel == sdc,
+        rng,
+    )
     tracks = Tracks(
         ids=d.objs[sel].astype(np.int64),
         object_types=object_type[sel],
-        x=np.where(valid, d.x[sel, :steps], 0.0),
-        y=np.where(valid, d.y[sel, :steps], 0.0),
+        x=np.where(valid, measured["x"], 0.0),
+        y=np.where(valid, measured["y"], 0.0),
         z=np.zeros(valid.shape, dtype=np.float64),
         length=per_step(sizes[:, 0]),
         width=per_step(sizes[:, 1]),
         height=per_step(sizes[:, 2]),
-        heading=np.where(valid, heading, 0.0).astype(np.float32),
-        velocity_x=np.where(valid, speed * np.cos(heading), 0.0).astype(np.float32),
-        velocity_y=np.where(valid, speed * np.sin(heading), 0.0).astype(np.float32),
+        heading=np.where(valid, measured["heading"], 0.0).astype(np.float32),
+        velocity_x=np.where(valid, measured["velocity_x"], 0.0).astype(np.float32),
+        velocity_y=np.where(valid, measured["velocity_y"], 0.0).astype(np.float32),
         valid=valid,
     )
     hard = turn[targets] | lane_change[targets]

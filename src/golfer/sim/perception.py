@@ -1,0 +1,96 @@
+"""What an onboard perception system reports of the simulated truth: range, dropouts, noise.
+
+Legend: A tracks, T steps. WOMD tracks come from the self-driving car's perception: objects
+appear and vanish at the edge of its range, drop out for a few steps when occluded, and carry
+measurement noise. The self-driving car's own track (localisation) keeps its exact states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from golfer.constants import ObjectType
+from golfer.geometry import wrap_angle
+
+SENSOR_RANGE_M = {ObjectType.VEHICLE: 80.0, ObjectType.PEDESTRIAN: 75.0, ObjectType.CYCLIST: 75.0}
+"""Farthest distance from the self-driving car at which an object of each type is tracked
+(the real files of ``../shared/womd`` track every type to 72-80 m)."""
+DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.002, 0.02
+"""Chance per step that a visible object drops out, right beside the car / at full range."""
+MEAN_DROPOUT_STEPS = 4.0
+POSITION_NOISE_M = {ObjectType.VEHICLE: 0.03, ObjectType.PEDESTRIAN: 0.05, ObjectType.CYCLIST: 0.04}
+VELOCITY_NOISE_MPS = {
+    ObjectType.VEHICLE: 0.12,
+    ObjectType.PEDESTRIAN: 0.25,
+    ObjectType.CYCLIST: 0.2,
+}
+HEADING_NOISE_RAD = {
+    ObjectType.VEHICLE: 0.01,
+    ObjectType.PEDESTRIAN: 0.08,
+    ObjectType.CYCLIST: 0.03,
+}
+
+
+def _per_type(table: dict[ObjectType, float], object_types: np.ndarray) -> np.ndarray:
+    """(A,) float64 value of ``table`` for each track's type (0 for other types)."""
+    out = np.zeros(len(object_types))
+    for t, value in table.items():
+        out[object_types == t] = value
+    return out
+
+
+def observed(
+    valid: np.ndarray,
+    distance_m: np.ndarray,
+    object_types: np.ndarray,
+    sdc: int,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """(A, T) bool: states the perception reports, within range and outside dropouts.
+
+    Args:
+        valid: (A, T) bool simulated states.
+        distance_m: (A, T) float64 distance to the self-driving car.
+        object_types: (A,) int8 ObjectType.
+        sdc: row of the self-driving car (always observed where valid).
+    """
+    range_m = _per_type(SENSOR_RANGE_M, object_types)[:, None]
+    seen = valid & (distance_m <= range_m)
+    a, t = valid.shape
+    p = DROPOUT_START_NEAR + (DROPOUT_START_FAR - DROPOUT_START_NEAR) * np.clip(
+        distance_m / np.where(range_m > 0, range_m, 1.0), 0.0, 1.0
+    )
+    rows, starts = np.nonzero(seen & (rng.random((a, t)) < p))
+    ends = np.minimum(starts + rng.geometric(1.0 / MEAN_DROPOUT_STEPS, len(starts)), t)
+    # A difference array marks every step of every dropout run at once.
+    marks = np.zeros((a, t + 1), dtype=np.int64)
+    np.add.at(marks, (rows, starts), 1)
+    np.add.at(marks, (rows, ends), -1)
+    out = seen & (np.cumsum(marks[:, :t], axis=1) == 0)
+    out[sdc] = valid[sdc]
+    return out
+
+
+def add_noise(
+    values: dict[str, np.ndarray],
+    object_types: np.ndarray,
+    exact: np.ndarray,
+    rng: np.random.Generator,
+) -> dict[str, np.ndarray]:
+    """``values`` (``x``, ``y``, ``heading``, ``velocity_x``, ``velocity_y``, each (A, T)) with
+    white measurement noise by object type; rows where (A,) ``exact`` is true stay exact."""
+    keep = ~exact[:, None]
+    shape = values["x"].shape
+
+    def noise(table: dict[ObjectType, float]) -> np.ndarray:
+        sigma = _per_type(table, object_types)[:, None] * keep
+        return rng.standard_normal(shape) * sigma
+
+    pos, vel, yaw = POSITION_NOISE_M, VELOCITY_NOISE_MPS, HEADING_NOISE_RAD
+    return {
+        "x": values["x"] + noise(pos),
+        "y": values["y"] + noise(pos),
+        "heading": wrap_angle(values["heading"] + noise(yaw)),
+        "velocity_x": values["velocity_x"] + noise(vel),
+        "velocity_y": values["velocity_y"] + noise(vel),
+    }

@@ -1,0 +1,57 @@
+"""Perception model: range, dropouts and noise on hand-made tracks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from golfer.constants import ObjectType
+from golfer.sim.perception import (
+    DROPOUT_START_FAR,
+    MEAN_DROPOUT_STEPS,
+    POSITION_NOISE_M,
+    SENSOR_RANGE_M,
+    add_noise,
+    observed,
+)
+
+
+def test_objects_beyond_range_are_not_observed_and_the_sdc_always_is() -> None:
+    t = 91
+    # Row 0: SDC; row 1: vehicle at 200 m; row 2: pedestrian at 90 m (range 75 m);
+    # row 3: vehicle driving away from 0 to 180 m.
+    distance = np.stack([np.zeros(t), np.full(t, 200.0), np.full(t, 90.0), np.linspace(0, 180, t)])
+    types = np.array([1, 1, 2, 1], np.int8)
+    valid = np.ones((4, t), bool)
+    seen = observed(valid, distance, types, 0, np.random.default_rng(0))
+    assert seen[0].all()
+    assert not seen[1].any() and not seen[2].any()
+    assert not seen[3][distance[3] > SENSOR_RANGE_M[ObjectType.VEHICLE]].any()
+    assert seen[3, :5].all()  # dropouts are rare right beside the car
+
+
+def test_dropout_share_at_full_range_matches_the_rates() -> None:
+    a, t = 2000, 91
+    range_m = SENSOR_RANGE_M[ObjectType.VEHICLE]
+    valid = np.ones((a, t), bool)
+    distance = np.full((a, t), range_m)
+    distance[0] = 0.0
+    seen = observed(valid, distance, np.ones(a, np.int8), 0, np.random.default_rng(1))
+    # A two-state chain: runs start with p per observed step and last L steps on average, so
+    # about p L / (1 + p L) of the steps are dropped (fewer near the start of the window).
+    p_l = DROPOUT_START_FAR * MEAN_DROPOUT_STEPS
+    dropped = 1.0 - seen[1:].mean()
+    assert 0.6 * p_l / (1 + p_l) < dropped < 1.2 * p_l / (1 + p_l)
+
+
+def test_noise_has_its_sigma_and_spares_exact_rows() -> None:
+    a, t = 400, 91
+    zeros = np.zeros((a, t))
+    values = {k: zeros for k in ("x", "y", "heading", "velocity_x", "velocity_y")}
+    types = np.full(a, ObjectType.PEDESTRIAN, np.int8)
+    exact = np.zeros(a, bool)
+    exact[0] = True
+    noisy = add_noise(values, types, exact, np.random.default_rng(2))
+    assert not noisy["x"][0].any() and not noisy["heading"][0].any()
+    sigma = POSITION_NOISE_M[ObjectType.PEDESTRIAN]
+    assert abs(noisy["x"][1:].std() / sigma - 1.0) < 0.05
+    assert np.all(np.abs(noisy["heading"]) <= np.pi)
