@@ -6,6 +6,7 @@ Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores
 
     python bench/simulate_speed.py            # 1,000 scenarios, 20 baseline scenarios
     python bench/simulate_speed.py --quick    # 100 scenarios, 6 baseline scenarios
+    python bench/simulate_speed.py --keep DIR # keep the 1,000 scenarios (bench/sim_vs_womd.py)
 
 The last line printed is one JSON object with the figures.
 """
@@ -16,11 +17,19 @@ import argparse
 import json
 import os
 import resource
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+from golfer.atomic import atomic_write_text
 from golfer.sim import runner, simulate
+
+# The provenance helper lives beside the tests, not in src/.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from golfer_testing.stamp import stamp
+
+RESULTS = Path(__file__).resolve().parents[1] / "bench" / "results" / "simulate_speed.json"
 
 
 def _cpu_s() -> float:
@@ -35,6 +44,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer scenarios (< 1 minute)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=str(RESULTS), help="result JSON (default: %(default)s)")
+    parser.add_argument(
+        "--keep", metavar="DIR", help="write golfer's scenarios to DIR and keep them (for stats)"
+    )
     args = parser.parse_args()
     n = 100 if args.quick else 1000
     n_base = 6 if args.quick else 20
@@ -45,7 +58,8 @@ def main() -> None:
         (out / "base").mkdir()
         done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
         base_s, cpu1 = time.perf_counter() - start, _cpu_s()
-        summary = simulate(out / "golfer", n, seed=args.seed, workers=args.workers, progress=False)
+        data = Path(args.keep) if args.keep else out / "golfer"
+        summary = simulate(data, n, seed=args.seed, workers=args.workers, progress=False)
         cpu2 = _cpu_s()
         size = sum(p.stat().st_size for p in summary.paths)
     rate = summary.num_scenarios / summary.seconds
@@ -53,6 +67,7 @@ def main() -> None:
     print(summary.format())
     figures = {
         "bench": "simulate_speed",
+        **stamp("bench/simulate_speed.py"),
         "workers": args.workers,
         "cpu_count": os.cpu_count(),
         "scenarios": summary.num_scenarios,
@@ -65,7 +80,7 @@ def main() -> None:
         "idle_machine_s_per_1000": round(
             (cpu2 - cpu1) * 1000.0 / summary.num_scenarios / args.workers, 1
         ),
-        "load_average_1min": round(os.getloadavg()[0], 2),
+        "load_average_1min_at_end": round(os.getloadavg()[0], 2),
         "baseline": "fresh network + SUMO run per scenario",
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),
@@ -77,7 +92,11 @@ def main() -> None:
         "share_targets_changing_lane": round(
             summary.targets_changing_lane / max(summary.targets, 1), 3
         ),
+        "share_targets_stopping": round(summary.targets_stopping / max(summary.targets, 1), 3),
     }
+    if not args.quick:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out, json.dumps(figures, indent=1) + "\n")
     print(json.dumps(figures))
 
 

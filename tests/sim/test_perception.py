@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.constants import ObjectType
+from golfer.constants import ObjectType, SignalState
 from golfer.sim.perception import (
     DROPOUT_START_FAR,
     MEAN_DROPOUT_STEPS,
     POSITION_NOISE_M,
     SENSOR_RANGE_M,
+    SIGNAL_RANGE_M,
     add_noise,
     observed,
+    observed_signals,
 )
 
 
@@ -55,3 +57,12 @@ def test_noise_has_its_sigma_and_spares_exact_rows() -> None:
     sigma = POSITION_NOISE_M[ObjectType.PEDESTRIAN]
     assert abs(noisy["x"][1:].std() / sigma - 1.0) < 0.05
     assert np.all(np.abs(noisy["heading"]) <= np.pi)
+
+
+def test_far_signals_read_unknown() -> None:
+    states = np.full((3, 2), SignalState.GO, np.int8)
+    stops = np.array([[0.0, 0.0], [SIGNAL_RANGE_M + 10.0, 0.0]])
+    sdc = np.array([[0.0, 0.0], [20.0, 0.0], [40.0, 0.0]])
+    seen = observed_signals(states, stops, sdc)
+    assert seen[:, 0].tolist() == [SignalState.GO] * 3
+    assert seen[:, 1].tolist() == [SignalState.UNKNOWN, SignalState.GO, SignalState.GO]

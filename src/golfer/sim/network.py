@@ -136,7 +136,7 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         neighbours[b].add(a)
         key = frozenset((a, b))
         if key not in road_of:
-            lanes = int(rng.choice(3, p=[0.4, 0.4, 0.2])) + 1
+            lanes = int(rng.choice(3, p=[0.25, 0.45, 0.3])) + 1
             speed = float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))])
             road_of[key] = (lanes, speed)
             parking_of[key] = bool(parking_rng.random() < parking_share)
@@ -213,6 +213,8 @@ class RoadMap:
         walk_edges: ids of normal edges with a sidewalk.
         parking_lanes: centre lines (V, 2) of the kerbside parking lanes (no map features: in
             WOMD, parked cars stand between the outer driving lane and the road edge).
+        kerb_lanes: (SUMO lane id, length in metres) of the outermost car lane of every normal
+            edge (where vehicles pull over for a short stop).
     """
 
     map: MapFeatures
@@ -228,6 +230,7 @@ class RoadMap:
     bike_edges: tuple[str, ...]
     walk_edges: tuple[str, ...]
     parking_lanes: tuple[np.ndarray, ...] = ()
+    kerb_lanes: tuple[tuple[str, float], ...] = ()
 
 
 def _allowed(lane: ET.Element) -> set[str] | None:
@@ -310,6 +313,7 @@ def read_road_map(net_path: Path) -> RoadMap:
     edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = []
     parking_lanes: list[np.ndarray] = []
     parking_width: dict[str, float] = {}
+    kerb_lanes: list[tuple[str, float]] = []
 
     for edge_number, edge in enumerate(root.iter("edge")):
         function = edge.get("function", "")
@@ -363,9 +367,11 @@ def read_road_map(net_path: Path) -> RoadMap:
             if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
                 walk_edges.append(edge_id)
             if road_lanes:
-                edge_lanes.append(
-                    (edge, sorted(road_lanes, key=lambda e: int(e.get("index", "0"))))
-                )
+                ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
+                edge_lanes.append((edge, ordered))
+                kerb = next((ln for ln in ordered if _allows(ln, "passenger")), None)
+                if kerb is not None:
+                    kerb_lanes.append((kerb.get("id", ""), float(kerb.get("length", "0"))))
 
     # Road lines and road edges along normal edges, from the lane outlines; each lane records
     # its boundaries and same-direction neighbours (point ranges are filled in after resampling).
@@ -383,8 +389,8 @@ def read_road_map(net_path: Path) -> RoadMap:
             half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
             if i == 0:
                 # The kerb lies beyond the parking lane, where there is one.
-                kerb = offset_left(shape, -half - parking_width.get(edge_id, 0.0))
-                curb = sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, kerb)
+                kerb_line = offset_left(shape, -half - parking_width.get(edge_id, 0.0))
+                curb = sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, kerb_line)
                 right_of[me].append((curb, RoadLineType.UNKNOWN))
             if i + 1 < len(lanes):
                 bike_side = _lane_kind(lane) == "bike" or _lane_kind(lanes[i + 1]) == "bike"
@@ -549,4 +555,5 @@ def read_road_map(net_path: Path) -> RoadMap:
         bike_edges=tuple(bike_edges),
         walk_edges=tuple(walk_edges),
         parking_lanes=tuple(parking_lanes),
+        kerb_lanes=tuple(kerb_lanes),
     )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.constants import ObjectType
+from golfer.constants import ObjectType, SignalState
 from golfer.geometry import wrap_angle
 
 SENSOR_RANGE_M = {ObjectType.VEHICLE: 80.0, ObjectType.PEDESTRIAN: 75.0, ObjectType.CYCLIST: 75.0}
@@ -24,6 +24,8 @@ VELOCITY_NOISE_MPS = {
     ObjectType.PEDESTRIAN: 0.25,
     ObjectType.CYCLIST: 0.2,
 }
+SIGNAL_RANGE_M = 60.0
+"""Signals whose stop point is farther than this from the self-driving car read UNKNOWN."""
 HEADING_NOISE_RAD = {
     ObjectType.VEHICLE: 0.01,
     ObjectType.PEDESTRIAN: 0.08,
@@ -94,3 +96,15 @@ def add_noise(
         "velocity_x": values["velocity_x"] + noise(vel),
         "velocity_y": values["velocity_y"] + noise(vel),
     }
+
+
+def observed_signals(states: np.ndarray, stop_xy: np.ndarray, sdc_xy: np.ndarray) -> np.ndarray:
+    """(T, L) int8 signal states as seen from the car: UNKNOWN beyond :data:`SIGNAL_RANGE_M`.
+
+    Args:
+        states: (T, L) int8 SignalState of every link.
+        stop_xy: (L, 2) stop point of every link.
+        sdc_xy: (T, 2) position of the self-driving car.
+    """
+    far = np.hypot(*(stop_xy[None, :, :] - sdc_xy[:, None, :]).transpose(2, 0, 1)) > SIGNAL_RANGE_M
+    return np.where(far, np.int8(SignalState.UNKNOWN), states).astype(np.int8)

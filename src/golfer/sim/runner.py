@@ -58,7 +58,8 @@ class SimulationSummary:
         tracks_by_type: tracks per WOMD object type name over all scenarios.
         targets_by_type: tracks_to_predict per object type name.
         targets: tracks_to_predict over all scenarios.
-        targets_turning, targets_changing_lane: targets whose future turns / changes lane.
+        targets_turning, targets_changing_lane, targets_stopping: targets whose future turns /
+            changes lane / comes to a stop from over 3 m/s.
         junction_types: junctions (3+ roads) per SUMO type over the networks used.
         layouts: networks used per layout (grid, spider, rand).
         seconds: wall time of the run.
@@ -73,6 +74,7 @@ class SimulationSummary:
     targets: int = 0
     targets_turning: int = 0
     targets_changing_lane: int = 0
+    targets_stopping: int = 0
     junction_types: Counter[str] = field(default_factory=Counter)
     layouts: Counter[str] = field(default_factory=Counter)
     seconds: float = 0.0
@@ -86,6 +88,7 @@ class SimulationSummary:
         self.targets += result.targets
         self.targets_turning += result.targets_turning
         self.targets_changing_lane += result.targets_changing_lane
+        self.targets_stopping += result.targets_stopping
         self.junction_types.update(result.junction_types)
         self.layouts[result.layout] += 1
 
@@ -107,7 +110,8 @@ class SimulationSummary:
                 f"junctions: {junctions}",
                 f"agents: {kinds}",
                 f"targets: {self.targets} ({target_kinds}); turning {share(self.targets_turning)}, "
-                f"changing lane {share(self.targets_changing_lane)}",
+                f"changing lane {share(self.targets_changing_lane)}, "
+                f"stopping {share(self.targets_stopping)}",
             ]
         )
 
@@ -133,6 +137,7 @@ class _JobResult:
     targets: int = 0
     targets_turning: int = 0
     targets_changing_lane: int = 0
+    targets_stopping: int = 0
 
 
 def _derive(*parts: object) -> int:
@@ -207,6 +212,7 @@ def _run_job(job: _Job) -> _JobResult:
                     walk_edges=road.walk_edges,
                     vehicles_per_s=veh_rate,
                     pedestrians_per_s=ped_rate,
+                    kerb_lanes=road.kerb_lanes,
                 )
                 rec = simulate_network(
                     net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
@@ -254,6 +260,7 @@ def _run_job(job: _Job) -> _JobResult:
                 result.targets += stats.targets
                 result.targets_turning += stats.targets_turning
                 result.targets_changing_lane += stats.targets_changing_lane
+                result.targets_stopping += stats.targets_stopping
             if result.num_scenarios < job.num_windows:
                 writer.abort()
                 continue

@@ -45,6 +45,11 @@ PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.7
 ALL_KINDS = (*KINDS, PEDESTRIAN)
 KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
 DRIVER_PROFILES = 5
+KERB_STOP_SHARE = 0.12
+"""Share of car and truck trips that pull over for a short stop (delivery, drop-off)."""
+KERB_STOP_S = (8.0, 40.0)
+KERB_STOP_MARGIN_M = 15.0
+"""Stops keep this far from either end of their lane (junctions)."""
 """vType variants per vehicle kind, each with its own driving parameters."""
 TYPE_SEPARATOR = "@"
 """A variant's vType id is ``<kind><TYPE_SEPARATOR><n>`` (the kind name is what SUMO reports)."""
@@ -63,7 +68,8 @@ def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
         f'sigma="{rng.uniform(0.2, 0.9):.2f}" tau="{rng.uniform(0.6, 1.6):.2f}" '
         f'accel="{rng.uniform(0.7, 1.3) * (2.6 if kind.vclass == "passenger" else 1.3):.2f}" '
         f'decel="{rng.uniform(3.5, 5.0):.2f}" minGap="{rng.uniform(1.5, 3.0):.2f}" '
-        f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(0.5, 3.0):.2f}" '
+        f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(1.0, 5.0):.2f}" '
+        f'lcKeepRight="{rng.uniform(0.5, 3.0):.2f}" '
         f'lcCooperative="{rng.uniform(0.3, 1.0):.2f}" impatience="{rng.uniform(0.0, 0.8):.2f}"'
     )
 
@@ -98,8 +104,13 @@ def write_demand(
     walk_edges: tuple[str, ...],
     vehicles_per_s: float,
     pedestrians_per_s: float,
+    kerb_lanes: tuple[tuple[str, float], ...] = (),
 ) -> int:
-    """Write a SUMO route file of random trips departing over ``duration_s``; returns the count."""
+    """Write a SUMO route file of random trips departing over ``duration_s``; returns the count.
+
+    A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on one of
+    ``kerb_lanes`` (SUMO lane id, length) on the way, blocking that lane meanwhile.
+    """
     rng = np.random.default_rng([seed, 0x7A1])
     rows: list[tuple[float, str]] = []
     n_veh = int(rng.poisson(vehicles_per_s * duration_s))
@@ -112,12 +123,22 @@ def write_demand(
         if len(edges) < 2:
             continue
         a, b = rng.choice(len(edges), size=2, replace=False)
+        stop = ""
+        if kind.name in ("car", "truck") and kerb_lanes and rng.random() < KERB_STOP_SHARE:
+            lane, length = kerb_lanes[int(rng.integers(len(kerb_lanes)))]
+            if length > 2 * KERB_STOP_MARGIN_M:
+                end = rng.uniform(KERB_STOP_MARGIN_M, length - KERB_STOP_MARGIN_M)
+                stop = (
+                    f'<stop lane={quoteattr(lane)} endPos="{end:.1f}" '
+                    f'duration="{rng.uniform(*KERB_STOP_S):.0f}"/>'
+                )
         rows.append(
             (
                 float(depart),
                 f'    <trip id="v{i}" type="{kind.name}" depart="{depart:.1f}" '
                 f"from={quoteattr(edges[a])} to={quoteattr(edges[b])} "
-                'departLane="best" departSpeed="max" departPos="random"/>',
+                'departLane="best" departSpeed="max" departPos="random"'
+                + (f">{stop}</trip>" if stop else "/>"),
             )
         )
     if len(walk_edges) >= 2:

@@ -25,7 +25,7 @@ from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offse
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
 from golfer.sim.parking import ParkedCars
-from golfer.sim.perception import add_noise, observed
+from golfer.sim.perception import add_noise, observed, observed_signals
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
 SCENE_RADIUS_M = 90.0
@@ -53,6 +53,7 @@ class WindowStats:
     targets_turning: int
     targets_changing_lane: int
     targets_by_type: dict[str, int]
+    targets_stopping: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,7 +191,7 @@ def cut_window(
         return None
     score = (
         3.0 * turn
-        + 3.0 * lane_change
+        + 5.0 * lane_change  # the rarest behaviour in SUMO traffic
         + 2.0 * stop
         + 1.0 * speed_change
         + 1.0 * (moved > 5.0)
@@ -259,7 +260,11 @@ def cut_window(
     n_links = len(links)
     signals = TrafficSignals(
         lane_ids=np.broadcast_to(road.link_lane_id[links], (steps, n_links)).copy(),
-        states=rec.signals[start : start + steps, links],
+        states=observed_signals(
+            rec.signals[start : start + steps, links],
+            road.link_stop_xyz[links, :2],
+            np.stack([d.x[sdc, :steps], d.y[sdc, :steps]], axis=1),
+        ),
         stop_points_xyz=np.broadcast_to(road.link_stop_xyz[links], (steps, n_links, 3)).copy(),
         valid=np.ones((steps, n_links), dtype=np.bool_),
     )
@@ -281,6 +286,7 @@ def cut_window(
         targets=len(targets),
         targets_turning=int(turn[targets].sum()),
         targets_changing_lane=int(lane_change[targets].sum()),
+        targets_stopping=int(stop[targets].sum()),
         targets_by_type=_count_by_type(object_type[targets]),
     )
     return scenario, stats

@@ -1,0 +1,152 @@
+"""How close the simulated default data is to the real WOMD files, by ``golfer stats``.
+
+Simulates scenarios with the simulator of this checkout (or measures existing files with
+--data), measures them and the real Scenario files of ../shared/womd with ``golfer stats``, and
+writes every distance (Wasserstein-1 for continuous statistics, Jensen-Shannon for categorical
+ones) to --out, stamped with commit, machine, load and command. With --baseline (an earlier
+result file of this script, e.g. the simulator before a change) it prints the before/after
+table that docs/data.md quotes, with each distance's ratio to the baseline.
+
+    python bench/sim_vs_womd.py                     # 1,000 scenarios, 2 workers
+    python bench/sim_vs_womd.py --quick             # 100 scenarios
+    python bench/sim_vs_womd.py --data 'DIR/*' --data-from "84342bd: golfer simulate ..." \
+        --out bench/results/sim_vs_womd_before.json
+    python bench/sim_vs_womd.py --baseline bench/results/sim_vs_womd_before.json --plots docs/data
+
+The last line printed is one JSON object with the headline figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from golfer.atomic import atomic_write_text
+from golfer.stats import STATS, Dataset, collect, dataset_paths, distances
+from golfer.stats.plots import write_plots
+
+REPO = Path(__file__).resolve().parents[1]
+# The provenance helper lives beside the tests, not in src/.
+sys.path.insert(0, str(REPO / "tests"))
+from golfer_testing.stamp import stamp  # noqa: E402
+
+REAL_FILES = ("motion_data_one_scenario.tfrecord", "womd_scenario_input.tfrecord")
+"""The real Scenario files (the third file of ../shared/womd is a tf.Example)."""
+
+
+def _simulate(out: Path, n: int, workers: int, seed: int) -> tuple[dict[str, Any], float]:
+    from golfer.sim import simulate
+
+    summary = simulate(out, n, seed=seed, workers=workers, progress=False)
+    print(summary.format(), file=sys.stderr)
+    targets = max(summary.targets, 1)
+    behaviour = {
+        "targets": summary.targets,
+        "share_targets_turning": round(summary.targets_turning / targets, 3),
+        "share_targets_changing_lane": round(summary.targets_changing_lane / targets, 3),
+        "share_targets_stopping": round(summary.targets_stopping / targets, 3),
+    }
+    return behaviour, summary.seconds
+
+
+def _table(result: dict[str, Any], baseline: dict[str, Any] | None) -> str:
+    after = result["distances"]
+    rows = [
+        "| statistic | distance | before | after | after / before |"
+        if baseline
+        else "| statistic | distance | value |",
+        "|---|---|---|---|---|" if baseline else "|---|---|---|",
+    ]
+    for spec in STATS:
+        kind = "W1 " + spec.unit if spec.kind.value == "continuous" else "JS"
+        a = after.get(spec.name)
+        if baseline is None:
+            rows.append(f"| `{spec.name}` | {kind} | {_fmt(a)} |")
+            continue
+        b = baseline["distances"].get(spec.name)
+        ratio = a / b if a is not None and b not in (None, 0) else None
+        rows.append(f"| `{spec.name}` | {kind} | {_fmt(b)} | {_fmt(a)} | {_fmt(ratio)} |")
+    return "\n".join(rows)
+
+
+def _fmt(value: float | None) -> str:
+    if value is None or not math.isfinite(value):
+        return "-"
+    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.3g}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="100 scenarios (< 1 minute idle)")
+    parser.add_argument("--scenarios", type=int, default=1000)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--data", help="measure these simulated files instead of simulating")
+    parser.add_argument(
+        "--data-from", help="with --data: the commit and command that simulated it (recorded)"
+    )
+    parser.add_argument("--womd", default=str(REPO.parent / "shared" / "womd"))
+    parser.add_argument("--baseline", help="earlier result JSON of this script (before)")
+    parser.add_argument("--out", default=str(REPO / "bench" / "results" / "sim_vs_womd.json"))
+    parser.add_argument("--plots", help="write the real-vs-simulated overlay PNGs here")
+    args = parser.parse_args()
+    n = 100 if args.quick else args.scenarios
+    start = time.perf_counter()
+    real_paths = [Path(args.womd) / name for name in REAL_FILES]
+    real, _ = collect(real_paths, workers=1)
+    behaviour: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="golfer-sim-vs-womd-") as tmp:
+        if args.data:
+            sim_paths = dataset_paths(args.data)
+            sim_seconds = None
+        else:
+            behaviour, sim_seconds = _simulate(Path(tmp), n, args.workers, args.seed)
+            sim_paths = dataset_paths(str(Path(tmp) / "*.tfrecord-*"))
+        sim, _ = collect(sim_paths, workers=args.workers)
+    datasets = [Dataset("womd", tuple(real_paths), real), Dataset("sim", tuple(sim_paths), sim)]
+    dist = distances(datasets[0], datasets[1])
+    tracks_real = real.histograms["tracks_per_scenario"].mean
+    tracks_sim = sim.histograms["tracks_per_scenario"].mean
+    result: dict[str, Any] = {
+        "bench": "sim_vs_womd",
+        **stamp("bench/sim_vs_womd.py"),
+        "data": args.data or f"simulated here: {n} scenarios, seed {args.seed}",
+        "data_from": args.data_from if args.data else f"this commit, {args.workers} workers",
+        "scenarios": {"womd": real.scenarios, "sim": sim.scenarios},
+        "simulate_seconds": None if sim_seconds is None else round(sim_seconds, 1),
+        "seconds": round(time.perf_counter() - start, 1),
+        "tracks_per_scenario": {"womd": tracks_real, "sim": round(tracks_sim, 1)},
+        "tracks_within_25_percent": abs(tracks_sim - tracks_real) <= 0.25 * tracks_real,
+        **behaviour,
+        "distances": {k: (v if math.isfinite(v) else None) for k, v in dist.items()},
+        "stats": {"womd": real.to_json(), "sim": sim.to_json()},
+    }
+    baseline = json.loads(Path(args.baseline).read_text()) if args.baseline else None
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
+    if args.plots:
+        for path in write_plots(datasets, args.plots):
+            print(path, file=sys.stderr)
+    print(_table(result, baseline))
+    headline = {k: v for k, v in result.items() if k not in ("distances", "stats")}
+    if baseline is not None:
+        ratios = [
+            result["distances"][s.name] / baseline["distances"][s.name]
+            for s in STATS
+            if result["distances"].get(s.name) is not None
+            and baseline["distances"].get(s.name) not in (None, 0)
+        ]
+        headline["statistics_at_most_half_of_before"] = sum(r <= 0.5 for r in ratios)
+        headline["statistics_compared"] = len(ratios)
+    print(json.dumps(headline))
+
+
+if __name__ == "__main__":
+    main()
