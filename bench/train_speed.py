@@ -60,6 +60,7 @@ def bench_loop(
     overrides = [
         f"train.train_cache={cache}",
         f"train.max_steps={steps + warmup}",
+        "train.warmup_steps=0",  # the learning rate does not change the speed
         "train.log_every=1",
         f"train.checkpoint_every={10**9}",
     ]

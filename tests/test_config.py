@@ -101,3 +101,15 @@ def test_load_yaml_errors(tmp_path: Path) -> None:
     bad.write_text("- 1\n- 2\n")
     with pytest.raises(ConfigError, match="mapping"):
         load_yaml(bad)
+
+
+def test_unknown_key_suggests_the_key_meant() -> None:
+    # A key of a section given at the top level names its section (issue 15, point 8).
+    with pytest.raises(ConfigError, match=r"unknown config key width; did you mean inner\.width\?"):
+        from_dict(Outer, {"width": 3})
+    # A misspelling names the closest key, with its full path.
+    with pytest.raises(ConfigError, match=r"inner\.widht; did you mean inner\.width\?"):
+        from_dict(Outer, {"inner": {"widht": 3}})
+    with pytest.raises(ConfigError) as info:
+        from_dict(Outer, {"zzz": 3})
+    assert "did you mean" not in str(info.value)

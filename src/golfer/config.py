@@ -9,6 +9,7 @@ values are checked against the field's annotated type.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -99,8 +100,12 @@ def from_dict(cls: type[T], data: Mapping[str, Any], *, _prefix: str = "") -> T:
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
+        key = str(unknown[0])
+        hint = suggest_key(cls, key)
         raise ConfigError(
-            f"unknown config key {_prefix}{unknown[0]!s} (known: {', '.join(sorted(fields))})"
+            f"unknown config key {_prefix}{key}"
+            + (f"; did you mean {_prefix}{hint}?" if hint else "")
+            + f" (known: {', '.join(sorted(fields))})"
         )
     kwargs = {name: _coerce(value, hints[name], _prefix + name) for name, value in data.items()}
     try:
@@ -109,6 +114,40 @@ def from_dict(cls: type[T], data: Mapping[str, Any], *, _prefix: str = "") -> T:
         if _prefix and not str(exc).startswith(_prefix):
             raise ConfigError(f"{_prefix}{exc}") from None
         raise
+
+
+def _dotted_keys(cls: type, prefix: str = "") -> list[str]:
+    """Every dotted key of config dataclass ``cls``, sections included (``train``, ``train.lr``)."""
+    keys: list[str] = []
+    hints = _type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        keys.append(prefix + f.name)
+        tp = hints[f.name]
+        if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+            keys.extend(_dotted_keys(tp, prefix + f.name + "."))
+    return keys
+
+
+def suggest_key(cls: type, key: str) -> str | None:
+    """The dotted key of ``cls`` that an unknown ``key`` most likely meant, or ``None``.
+
+    A key that exists one section down is named with its section (``max_steps`` ->
+    ``train.max_steps``); otherwise the closest spelling (``lrr`` -> ``lr``).
+    """
+    keys = _dotted_keys(cls)
+    nested = [k for k in keys if k.rsplit(".", 1)[-1] == key and "." in k]
+    if len(nested) == 1:
+        return nested[0]
+    if nested:
+        return " or ".join(nested)
+    close = difflib.get_close_matches(key, keys, n=1, cutoff=0.6)
+    if close:
+        return close[0]
+    leaves = {k.rsplit(".", 1)[-1]: k for k in keys if "." in k}
+    close = difflib.get_close_matches(key, list(leaves), n=1, cutoff=0.75)
+    return leaves[close[0]] if close else None
 
 
 def to_dict(config: Any) -> dict[str, Any]:

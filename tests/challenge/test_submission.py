@@ -15,6 +15,7 @@ from golfer.challenge.submission import (
     SubmissionMetadata,
     build_submission,
     format_parameter_count,
+    parse_parameter_count,
     parse_shard,
     read_submission,
     scenario_messages,
@@ -204,3 +205,28 @@ def test_interrupted_write_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Mo
         write_submission(out, preds, SubmissionMetadata(account_name="b", unique_method_name="c"))
     assert out.read_bytes() == before  # the earlier file is untouched
     assert [p.name for p in tmp_path.iterdir()] == ["s.tar.gz"]  # no temporary left
+
+
+@pytest.mark.parametrize(
+    ("text", "want"),
+    [
+        ("279k", "279K"),
+        ("279K", "279K"),
+        ("1.2M", "1.2M"),
+        ("1.2m", "1.2M"),
+        ("278913", "279K"),
+        ("278,913", "279K"),
+        (" 12 B ", "12B"),
+        ("999", "1K"),
+    ],
+)
+def test_parameter_counts_as_users_write_them(text: str, want: str) -> None:
+    # The README's `--num-model-parameters 279k` was refused (issue 15, point 1).
+    assert parse_parameter_count(text) == want
+    SubmissionMetadata(account_name="a", unique_method_name="m", num_model_parameters=want)
+
+
+@pytest.mark.parametrize("text", ["", "12.5", "k", "12Q", "-3K", "1e6"])
+def test_bad_parameter_counts_name_the_value(text: str) -> None:
+    with pytest.raises(ConfigError, match=r"num_model_parameters.*279K"):
+        parse_parameter_count(text)

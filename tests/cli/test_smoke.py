@@ -188,6 +188,20 @@ def test_commands_on_demo_data(
     minimal = ("--account-name", "a", "--method-name", "m", "--num-model-parameters", "1K")
     assert _submit(partial, test, bad, *minimal) == 2
     assert "required targets have no prediction" in capsys.readouterr().err and not bad.exists()
+    # The parameter count as users write it, or counted from the checkpoints (issue 15, point 1).
+    account = ("--account-name", "a", "--method-name", "m")
+    assert _submit(test_pred, test, sub, *account, "--num-model-parameters", "279k") == 0
+    assert read_submission(sub)[0].num_model_parameters == "279K"
+    assert (
+        _submit(test_pred, test, sub, *account, "--checkpoint", run_a, "--checkpoint", run_b) == 0
+    )
+    from golfer.submission import format_parameter_count
+    from golfer.train import load_checkpoint
+
+    count = 2 * sum(p.numel() for p in load_checkpoint(run_a).model.parameters())
+    assert read_submission(sub)[0].num_model_parameters == format_parameter_count(count)
+    assert _submit(test_pred, test, bad, *account) == 2
+    assert "--num-model-parameters COUNT" in capsys.readouterr().err and not bad.exists()
 
     viz = tmp_path / "viz"
     viz_args = ("--data", val, "--predictions", ens, "--out", viz, "--max-scenarios", "1")

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import shlex
 from pathlib import Path
 
 import pytest
 
 from golfer.cli.main import main
 from golfer.data import CacheDataset, FeatureConfig
+from golfer.errors import GolferError
 from golfer.io import write_scenarios
 from golfer.scenario import Scenario
 
@@ -41,3 +43,38 @@ def test_cli_writes_resumes_and_rejects_other_config(
     assert "bogus" in capsys.readouterr().err
     assert main(["preprocess", "--data", str(tmp_path / "none*"), "--out", str(out)]) == 2
     assert "no files match" in capsys.readouterr().err
+
+
+def test_config_takes_the_training_presets_and_train_says_how_to_rebuild(
+    tmp_path: Path, scenario: Scenario, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # issue 15, point 2: `--config demo` was "cannot read config"; a cache of the default
+    # features was refused by `train --config demo` without saying how to rebuild it.
+    from golfer.train import experiment_preset, load_experiment_config
+    from golfer.train.data import open_train_dataset
+
+    write_scenarios(tmp_path / "a.tfrecord", [scenario])
+    data = str(tmp_path / "*.tfrecord")
+    demo = experiment_preset("demo")
+    common = ["--data", data, "--no-progress", "--workers", "1"]
+    assert main(["preprocess", *common, "--out", str(tmp_path / "demo"), "--config", "demo"]) == 0
+    assert CacheDataset(tmp_path / "demo").config == demo.features
+    open_train_dataset(load_experiment_config("demo", [f"train.train_cache={tmp_path / 'demo'}"]))
+
+    assert main(["preprocess", *common, "--out", str(tmp_path / "default")]) == 0
+    capsys.readouterr()
+    config = load_experiment_config("demo", [f"train.train_cache={tmp_path / 'default'}"])
+    with pytest.raises(GolferError) as info:
+        open_train_dataset(config)
+    message = str(info.value)
+    assert "max_agents: 16 != 64" in message
+    # The command in the message, with its placeholders filled in, builds a cache train takes.
+    command = message.split("`")[1]
+    assert command.startswith("golfer preprocess --data 'TRAINING_FILES' --out NEW_CACHE --set")
+    argv = shlex.split(command)[1:]
+    argv[argv.index("TRAINING_FILES")] = data
+    argv[argv.index("NEW_CACHE")] = str(tmp_path / "rebuilt")
+    assert main([*argv, "--no-progress", "--workers", "1"]) == 0
+    open_train_dataset(
+        load_experiment_config("demo", [f"train.train_cache={tmp_path / 'rebuilt'}"])
+    )

@@ -21,7 +21,7 @@ def tiny_experiment(*overrides: str, **train: object) -> ExperimentConfig:
         train=TrainConfig(
             batch_size=8,
             max_steps=6,
-            warmup_steps=2,
+            warmup_steps=1,
             num_workers=0,
             checkpoint_every=3,
             log_every=1,

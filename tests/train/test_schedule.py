@@ -6,6 +6,7 @@ import math
 import pytest
 import torch
 
+from golfer.errors import ConfigError
 from golfer.train import TrainConfig, lr_factor
 from golfer.train.schedule import make_scheduler
 
@@ -43,6 +44,22 @@ def test_scheduler_state_is_plain_numbers() -> None:
 def test_epochs_give_the_number_of_steps() -> None:
     from golfer.train.trainer import total_steps_of
 
-    assert total_steps_of(TrainConfig(max_steps=None, epochs=2.5), 10) == 25
-    assert total_steps_of(TrainConfig(max_steps=7), 10) == 7
-    assert total_steps_of(TrainConfig(max_steps=None, epochs=0.01), 10) == 1
+    assert total_steps_of(TrainConfig(max_steps=None, epochs=2.5, warmup_steps=0), 10) == 25
+    assert total_steps_of(TrainConfig(max_steps=7, warmup_steps=0), 10) == 7
+    assert total_steps_of(TrainConfig(max_steps=None, epochs=0.01, warmup_steps=0), 10) == 1
+
+
+def test_a_run_shorter_than_its_warm_up_is_refused() -> None:
+    # It would end at the peak learning rate (issue 15, point 4); the error names the fix.
+    from golfer.train import load_experiment_config
+    from golfer.train.trainer import total_steps_of
+
+    with pytest.raises(ConfigError, match=r"train\.warmup_steps \(50\) must be below the run's 50"):
+        load_experiment_config("demo", ["train.max_steps=50"])
+    with pytest.raises(ConfigError, match=r"train\.warmup_steps=3"):
+        TrainConfig(max_steps=30, warmup_steps=31)
+    assert TrainConfig(max_steps=51, warmup_steps=50).max_steps == 51
+    assert TrainConfig(max_steps=5, warmup_steps=0).warmup_steps == 0
+    # With epochs the length is known only with the data.
+    with pytest.raises(ConfigError, match=r"train\.warmup_steps \(100\).*2\.0 epochs of 10"):
+        total_steps_of(TrainConfig(max_steps=None, epochs=2.0, warmup_steps=100), 10)

@@ -41,7 +41,9 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     assert _cli("--config", path, "--out", tmp_path / "b", "--stop-after-step", 2) == 0
     assert read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")["step"] == 2
     stopped = json.loads((tmp_path / "b" / "summary.json").read_text())
-    assert stopped["stop_reason"] == "stop_after_step" and stopped["interrupted"] is True
+    # A planned stop is not an interruption (issue 15, point 7).
+    assert stopped["stop_reason"] == "stop_after_step" and stopped["interrupted"] is False
+    assert stopped["step"] == 2 < stopped["total_steps"]
     assert _cli("--resume", tmp_path / "b") == 0
     a = read_checkpoint(tmp_path / "a" / "checkpoints" / "last.pt")
     b = read_checkpoint(tmp_path / "b" / "checkpoints" / "last.pt")
@@ -64,7 +66,8 @@ def test_an_existing_run_is_never_overwritten(
     tmp_path: Path, train_cache: Path, capsys: Any
 ) -> None:
     path = write_config(
-        tmp_path / "t.yaml", tiny_experiment(f"train.train_cache={train_cache}", max_steps=1)
+        tmp_path / "t.yaml",
+        tiny_experiment(f"train.train_cache={train_cache}", max_steps=1, warmup_steps=0),
     )
     assert _cli("--config", path, "--out", tmp_path / "r") == 0
     assert _cli("--config", path, "--out", tmp_path / "r") == 2

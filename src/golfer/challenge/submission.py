@@ -37,7 +37,7 @@ from golfer.constants import (
     NUM_SUBMISSION_STEPS,
     SUBMISSION_TRACK_STEPS,
 )
-from golfer.errors import DataError
+from golfer.errors import ConfigError, DataError
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 
@@ -63,6 +63,28 @@ def format_parameter_count(count: int) -> str:
         if count >= scale:
             return f"{round(count / scale)}{suffix}"
     return f"{round(count / 10**3)}K"
+
+
+_PARAMETER_TEXT = re.compile(r"^(\d+(?:\.\d+)?)\s*([kmbt])?$", re.IGNORECASE)
+
+
+def parse_parameter_count(text: str) -> str:
+    """A parameter count as a user writes it, in the challenge's form.
+
+    ``"279k"`` -> ``"279K"``, ``"1.2M"`` -> ``"1.2M"``, ``"278913"`` or ``"278,913"`` ->
+    ``"279K"`` (a plain integer is rounded to K/M/B/T as by :func:`format_parameter_count`).
+    """
+    cleaned = text.strip().replace(",", "").replace("_", "")
+    match = _PARAMETER_TEXT.match(cleaned)
+    if match is None or (match.group(2) is None and "." in match.group(1)):
+        raise ConfigError(
+            f"num_model_parameters: expected an integer or a number with suffix K/M/B/T "
+            f"(e.g. 278913, 279K, 1.2M), got {text!r}"
+        )
+    number, suffix = match.groups()
+    if suffix is None:
+        return format_parameter_count(int(number))
+    return f"{number}{suffix.upper()}"
 
 
 @dataclass(frozen=True)

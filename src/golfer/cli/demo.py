@@ -15,14 +15,14 @@ a challenge submission for the testing split. Prints where everything is.
 
 OUT (default ./golfer-demo) receives metrics.json ({"golfer": ..., "constant_velocity": ...}),
 report.md (tables, timings, machine), viz/*.png, submission.tar.gz, and the data, cache, run
-and predictions of every stage. The full demo takes about 2.5 minutes on an idle 2-core CPU
-(docs/benchmarks.md); --quick (tiny data, a few training steps; numbers are not meaningful)
-about 15 seconds.
+and predictions of every stage. --quick runs the same stages on tiny data with a few training
+steps (its numbers are not meaningful), for smoke tests. How long each takes, measured, and on
+which machine: docs/benchmarks.md.
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--quick", action="store_true", help="tiny run (< 3 min), for smoke tests")
+    parser.add_argument("--quick", action="store_true", help="tiny data, a few steps: a smoke test")
     parser.add_argument("--out", type=Path, default=Path("golfer-demo"), help="output directory")
     parser.add_argument("--workers", type=int, default=2, help="processes for simulate/preprocess")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")

@@ -57,7 +57,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="constant-velocity: one mode per factor (repeatable; default one mode, factor 1)",
     )
     parser.add_argument("--batch-size", type=int, default=64, help="targets per forward pass")
-    parser.add_argument("--device", default=None, help="torch device (default: cuda if available)")
+    parser.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        default="auto",
+        help="where the models run (default auto: cuda if available)",
+    )
     parser.add_argument(
         "--no-fill-missing",
         action="store_true",
@@ -90,7 +95,9 @@ def run(args: argparse.Namespace) -> int:
         from golfer.experiment import load_checkpoint
         from golfer.predict import predict_checkpoints
 
-        device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
+        device = args.device
+        if device == "auto":
+            device = "cuda" if torch.cuda.is_available() else "cpu"
         checkpoints = [load_checkpoint(p, device=device) for p in args.checkpoint]
         result = predict_checkpoints(
             checkpoints,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 
 HELP = "turn scenario files into a compact sample cache for training"
 DESCRIPTION = """\
@@ -12,10 +13,13 @@ Build agent-centric samples (one per target agent) from WOMD-format scenario fil
 them to a sharded cache: one shard per input file, fp16 point tokens, memory-mapped at
 training time. Rerunning the same command skips finished shards.
 
-The feature sizes come from --config (a YAML FeatureConfig mapping, or a training config's
-`features:` section) and --set overrides; training, prediction and this cache must agree.
+The feature sizes come from --config and --set overrides; training, prediction and this cache
+must agree, so give the --config you train with: a preset name (demo, womd_8gpu) or the training
+YAML (its `features:` section). Without --config the FeatureConfig defaults (those of womd_8gpu)
+apply, which the demo's model does not accept.
 
 Examples:
+  golfer preprocess --data 'sim/training/*' --out cache/train --config demo --all-agents
   golfer preprocess --data 'womd/training/*.tfrecord*' --out cache/train --workers 8 --all-agents
   golfer preprocess --data 'womd/validation/*' --out cache/val --split validation
   # Slurm array: each task takes every 16th file, all write into the same cache
@@ -48,7 +52,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="training: also every agent valid now with enough future, not only tracks_to_predict",
     )
-    parser.add_argument("--config", help="YAML with the feature config (or a `features:` section)")
+    parser.add_argument(
+        "--config",
+        help="the features of a training config: a preset name (demo, womd_8gpu), a config YAML "
+        "(its features: section) or a FeatureConfig YAML; default: FeatureConfig's defaults",
+    )
     parser.add_argument(
         "--set",
         action="append",
@@ -61,11 +69,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from golfer.config import from_dict, load_yaml, merge_overrides
+    from golfer.config import from_dict, load_yaml, merge_overrides, to_dict
     from golfer.data import FeatureConfig, preprocess
+    from golfer.experiment.config import PRESET_NAMES, experiment_preset
 
     data: dict[str, object] = {}
-    if args.config:
+    if args.config and not Path(args.config).is_file() and args.config in PRESET_NAMES:
+        data = to_dict(experiment_preset(args.config).features)
+    elif args.config:
         loaded = load_yaml(args.config)
         section = loaded.get("features", loaded)
         if not isinstance(section, dict):

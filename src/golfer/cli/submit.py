@@ -15,10 +15,13 @@ A validator runs first. With --data (the testing split), it refuses when a requi
 track) is missing and drops predictions of other tracks; always, when a value is not finite or a
 size is off. The archive is written atomically: never half a submission.
 
+--num-model-parameters takes 279K, 279k, 1.2M or a plain integer (278913 -> 279K); left out,
+the parameters of the --checkpoint(s) the predictions came from are counted.
+
 example:
   golfer submit --predictions test_preds.npz --data 'womd/testing/*' --out submission.tar.gz \\
       --account-name me@example.com --method-name golfer --authors 'A. Author' \\
-      --affiliation 'My Lab' --num-model-parameters 480K
+      --affiliation 'My Lab' --checkpoint runs/demo
 """
 
 
@@ -64,8 +67,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--num-model-parameters",
-        required=True,
-        help="parameter count, e.g. 480K, 12M, or a plain integer (rounded to K/M/B/T)",
+        default=None,
+        metavar="COUNT",
+        help="parameter count: 279K, 279k, 1.2M or a plain integer (rounded to K/M/B/T); "
+        "default: counted from --checkpoint",
+    )
+    parser.add_argument(
+        "--checkpoint",
+        action="append",
+        default=[],
+        metavar="CKPT",
+        help="checkpoint file or run directory the predictions came from (repeat for an "
+        "ensemble: their parameters add up); gives --num-model-parameters",
     )
     parser.add_argument(
         "--max-scenarios-per-shard",
@@ -81,21 +94,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _parameter_count(args: argparse.Namespace) -> str:
+    """``--num-model-parameters`` in the challenge's form, else the checkpoints' count."""
+    from golfer.errors import ConfigError
+    from golfer.challenge.submission import format_parameter_count, parse_parameter_count
+
+    if args.num_model_parameters is not None:
+        return parse_parameter_count(args.num_model_parameters)
+    if not args.checkpoint:
+        raise ConfigError(
+            "give --num-model-parameters COUNT (e.g. 279K) or --checkpoint CKPT to count them"
+        )
+    from golfer.train import load_checkpoint
+
+    count = 0
+    for path in args.checkpoint:
+        model = load_checkpoint(path, device="cpu").model
+        count += sum(p.numel() for p in model.parameters())
+    params = format_parameter_count(count)
+    print(f"num_model_parameters: {params} ({count:,} in {len(args.checkpoint)} checkpoint(s))")
+    return params
+
+
 def run(args: argparse.Namespace) -> int:
     from golfer.challenge.submission import (
         PROTOBUF_MAX_MESSAGE_BYTES,
         RequiredTargets,
         SubmissionMetadata,
-        format_parameter_count,
         write_submission,
     )
     from golfer.constants import MAX_TRAJECTORIES
     from golfer.errors import DataError
     from golfer.predictions import Predictions
 
-    params = args.num_model_parameters.strip()
-    if params.isdigit():
-        params = format_parameter_count(int(params))
+    params = _parameter_count(args)
     metadata = SubmissionMetadata(
         account_name=args.account_name,
         unique_method_name=args.method_name,

@@ -7,6 +7,7 @@ error (:func:`config_difference` names the fields that differ).
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -70,3 +71,16 @@ def config_difference(expected: FeatureConfig, actual: FeatureConfig) -> list[st
         if a != b:
             out.append(f"{f.name}: {a!r} != {b!r}")
     return out
+
+
+def preprocess_command(config: FeatureConfig, *, all_agents: bool) -> str:
+    """The ``golfer preprocess`` command that builds a cache with ``config`` (placeholders for
+    the data and the output), each field that differs from the default as a ``--set``."""
+    default = FeatureConfig()
+    sets = [
+        f"--set {f.name}={json.dumps(getattr(config, f.name))}"
+        for f in fields(FeatureConfig)
+        if getattr(config, f.name) != getattr(default, f.name)
+    ]
+    flags = [*sets, *(["--all-agents"] if all_agents else [])]
+    return " ".join(["golfer preprocess --data 'TRAINING_FILES' --out NEW_CACHE", *flags])

@@ -95,6 +95,8 @@ class TrainConfig:
             "set exactly one of max_steps and epochs (the other to null)",
         )
         check(self.max_steps is None or self.max_steps >= 0, "max_steps must be >= 0")
+        if self.max_steps is not None:
+            check_warmup(self.warmup_steps, self.max_steps)
         check(self.epochs is None or self.epochs > 0, "epochs must be > 0")
         check(self.grad_clip_norm >= 0, "grad_clip_norm must be >= 0 (0 disables clipping)")
         check(self.num_workers >= 0, "num_workers must be >= 0")
@@ -102,6 +104,17 @@ class TrainConfig:
         check(self.checkpoint_every >= 1, "checkpoint_every must be >= 1")
         check(self.validate_every >= 0, "validate_every must be >= 0")
         check(self.log_every >= 1, "log_every must be >= 1")
+
+
+def check_warmup(warmup_steps: int, total_steps: int) -> None:
+    """Refuse a warm-up that does not end before the run does (it would end at the peak lr)."""
+    if warmup_steps == 0 or total_steps == 0 or warmup_steps < total_steps:
+        return
+    raise ConfigError(
+        f"warmup_steps ({warmup_steps}) must be below the run's {total_steps} steps, else "
+        "training ends at the peak learning rate without decaying; lower it, e.g. "
+        f"train.warmup_steps={total_steps // 10}"
+    )
 
 
 @dataclass(frozen=True)

@@ -226,7 +226,7 @@ def run_demo(
         val_data=None,
         max_steps=steps,
         epochs=None,
-        warmup_steps=min(base.train.warmup_steps, max(1, steps // 10)),
+        warmup_steps=min(base.train.warmup_steps, max(1, steps // 10), steps - 1),
         checkpoint_every=steps,
         validate_every=0,
         seed=config.seed,

@@ -18,6 +18,8 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
         DataError: no path set, no cache there, an empty cache, or a cache built with another
             feature config (the message names the fields that differ).
     """
+    from golfer.data.cache import CacheMeta
+    from golfer.data.config import config_difference, preprocess_command
     from golfer.data.loader import CacheDataset
 
     raw = config.train.train_cache
@@ -27,6 +29,15 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
     if not path.exists():
         raise DataError(f"train.train_cache {path}: no cache there (run golfer preprocess first)")
     try:
+        meta = CacheMeta.read(path)
+        diffs = config_difference(config.features, meta.feature_config)
+        if diffs:
+            raise DataError(
+                f"{path}: the cache was built with other features than this run's (run != cache: "
+                f"{'; '.join(diffs)}); rebuild it with the run's features, "
+                f"`{preprocess_command(config.features, all_agents=meta.all_agents)}`, "
+                "and pass train.train_cache=NEW_CACHE"
+            )
         dataset = CacheDataset(path, config.features)
     except DataError as exc:
         raise DataError(f"train.train_cache: {exc}") from None

@@ -45,7 +45,7 @@ from golfer.experiment.checkpoint import (
     restore_rng_state,
     save_checkpoint,
 )
-from golfer.experiment.config import ExperimentConfig, TrainConfig, changed_keys
+from golfer.experiment.config import ExperimentConfig, TrainConfig, changed_keys, check_warmup
 from golfer.model import GolferModel
 from golfer.model.step import step
 from golfer.train.data import open_train_dataset
@@ -98,8 +98,8 @@ class TrainSummary:
 
     @property
     def interrupted(self) -> bool:
-        """Stopped before ``total_steps`` (by a signal or ``stop_after_step``)."""
-        return self.stop_reason != "finished"
+        """Stopped by a signal (Ctrl-C / SIGTERM); a planned ``stop_after_step`` is not one."""
+        return self.stop_reason == "signal"
 
     def to_dict(self) -> dict[str, Any]:
         out = {**self.__dict__, "interrupted": self.interrupted}
@@ -174,7 +174,12 @@ def total_steps_of(config: TrainConfig, batches_per_epoch: int) -> int:
     if config.max_steps is not None:
         return config.max_steps
     assert config.epochs is not None
-    return max(1, math.ceil(config.epochs * batches_per_epoch))
+    total = max(1, math.ceil(config.epochs * batches_per_epoch))
+    try:
+        check_warmup(config.warmup_steps, total)
+    except ConfigError as exc:
+        raise ConfigError(f"train.{exc} ({config.epochs} epochs of {batches_per_epoch})") from None
+    return total
 
 
 def make_train_loader(
