@@ -59,4 +59,5 @@ train:
   cpu_threads: 1
   checkpoint_every: 200
   validate_every: 0
+  val_pictures: 2
   log_every: 20

@@ -61,4 +61,5 @@ train:
   cpu_threads: 0
   checkpoint_every: 1000
   validate_every: 5000
+  val_pictures: 2
   log_every: 50

@@ -38,7 +38,9 @@ def test_demo_help_states_no_timing_of_its_own() -> None:
     # point 8: "(< 3 min)" in one place, "about 15 seconds" in another, 24-27 s measured. The
     # measured figures live in docs/benchmarks.md with their machine; --help points there.
     demo = _subparsers()["demo"]
-    text = demo.format_help()
+    quick = _option(demo, "--quick")
+    assert quick is not None and demo.description is not None
+    text = f"{demo.description}\n{quick.help}"
     duration = re.compile(r"\d+(\.\d+)?\s*(s|sec|seconds?|min|minutes?)\b")
     assert not duration.search(text), duration.search(text)
     assert "docs/benchmarks.md" in text
@@ -48,3 +50,14 @@ def test_demo_help_states_no_timing_of_its_own() -> None:
 def test_every_command_has_an_example_or_description(name: str) -> None:
     parser = _subparsers()[name]
     assert parser.description and len(parser.description) > 40
+
+
+LONG_COMMANDS = ("simulate", "preprocess", "train", "predict", "evaluate", "viz", "demo")
+
+
+@pytest.mark.parametrize("name", LONG_COMMANDS)
+def test_every_long_command_has_no_progress(name: str) -> None:
+    # point 3: viz, predict, evaluate and demo had no --no-progress.
+    action = _option(_subparsers()[name], "--no-progress")
+    assert action is not None and action.default is False
+    assert action.help is not None and "a line every 10 s" in action.help

@@ -10,6 +10,7 @@ errors for a corrupted checkpoint.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -106,7 +107,11 @@ def test_commands_on_demo_data(
     one = tmp_path / "one.npz"
     ens = tmp_path / "ens.npz"
     cv = tmp_path / "cv.npz"
+    capsys.readouterr()
     assert _predict(val, one, run_a, extra=("--device", "cpu")) == 0
+    # It names the checkpoint file it used (issue 15, point 6).
+    said = capsys.readouterr().out
+    assert re.search(r"checkpoint \S+/run/checkpoints/(best|last)\.pt \(step \d+\)", said), said
     ens_flags = ("--ensemble", "kmeans", "--batch-size", "7", "--device", "cpu")
     assert _predict(val, ens, run_a, run_b, extra=ens_flags) == 0
     assert _predict(val, cv, extra=("--baseline", "constant-velocity")) == 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -202,3 +203,46 @@ def test_tiny_model_overfits_a_handful_of_samples(
     first, last = sum(losses[:5]) / 5, sum(losses[-5:]) / 5
     assert summary.step == 30
     assert last < 0.1 * first, (first, last)
+
+
+def test_run_directory_has_a_text_log_curves_and_pictures(
+    tmp_path: Path, train_samples: list[Sample], val_glob: str
+) -> None:
+    # issue 15, point 10: TensorBoard held scalars only and there was no text log.
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    config = tiny_experiment(
+        f"train.val_data={val_glob}", max_steps=4, validate_every=2, log_every=2
+    )
+    run = tmp_path / "r"
+    summary = train(config, run, dataset=train_samples, progress=False, device="cpu")
+    assert summary.best_checkpoint is not None and summary.best_checkpoint.is_file()
+    text = (run / "train.log").read_text()
+    assert "training on cpu x1" in text and f"validation: {val_glob}" in text
+    assert re.search(r"step 2/4 epoch 0 loss \d+\.\d+ lr \S+ grad_norm \d+\.\d+", text)
+    assert text.count(" validation: soft_map ") == 2  # steps 2 and 4
+    assert "wrote " in text and "stopped (finished) at step 4 of 4" in text
+    events = EventAccumulator(str(run / "tb"), size_guidance={"images": 0}).Reload()
+    scalars = set(events.Tags()["scalars"])
+    assert {"train/lr", "train/grad_norm", "train/loss", "val/soft_map", "val/min_ade"} <= scalars
+    assert [e.step for e in events.Scalars("val/soft_map")] == [2, 4]
+    images = events.Tags()["images"]
+    assert sorted(images) == ["val/prediction_0", "val/prediction_1"]
+    first = events.Images("val/prediction_0")[0]
+    assert first.step == 2 and first.width > 100 and first.height > 100
+
+
+def test_a_diverged_run_says_so_in_its_text_log(
+    tmp_path: Path, train_samples: list[Sample], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real_step = trainer_module.step
+
+    def poisoned(*args: Any, **kwargs: Any) -> Any:
+        result = real_step(*args, **kwargs)
+        result.loss.total.data.fill_(float("inf"))
+        return result
+
+    monkeypatch.setattr(trainer_module, "step", poisoned)
+    with pytest.raises(trainer_module.TrainingDivergedError):
+        train(tiny_experiment(max_steps=3), tmp_path / "r", dataset=train_samples, progress=False)
+    assert "ERROR loss is inf at step 1" in (tmp_path / "r" / "train.log").read_text()

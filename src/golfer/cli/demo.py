@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 HELP = "run the whole pipeline end to end on simulated data (simulate ... submit)"
@@ -28,6 +27,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--seed", type=int, default=0, help="simulation and training seed")
     parser.add_argument("--train-steps", type=int, default=None, help="override the training steps")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         config,
         workers=args.workers,
         device=args.device,
-        progress=sys.stderr.isatty(),
+        progress=not args.no_progress,
     )
     g, c = result.metrics["golfer"], result.metrics["constant_velocity"]
     print()
@@ -56,6 +60,14 @@ def run(args: argparse.Namespace) -> int:
         )
     print()
     print(f"demo finished in {result.timings_s['total']:.0f} s; everything is in {result.out_dir}/")
-    for name in ("report", "metrics", "viz", "submission", "predictions", "checkpoint"):
+    for name in (
+        "report",
+        "metrics",
+        "viz",
+        "submission",
+        "predictions",
+        "checkpoint",
+        "tensorboard",
+    ):
         print(f"  {name:12s} {result.paths[name]}")
     return 0

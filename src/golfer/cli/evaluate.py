@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 HELP = "compute the WOMD challenge metrics (soft mAP, mAP, minADE, ...) of predictions"
 DESCRIPTION = """\
@@ -51,6 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", action="store_true", help="print one JSON object instead of tables"
     )
     parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
+    parser.add_argument(
         "--allow-missing",
         action="store_true",
         help="skip required targets without predictions (counted) instead of failing",
@@ -83,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
             predictions.sorted_by_score(MAX_TRAJECTORIES),
             read_scenarios(args.data),
             allow_missing=args.allow_missing,
-            progress=sys.stderr.isatty() and not args.json,
+            progress=not args.no_progress,
             per_target=want_rows,
         )
     if args.per_target:

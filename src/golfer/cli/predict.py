@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 HELP = "predict trajectories with trained checkpoints (ensemble of several) or a baseline"
@@ -64,6 +63,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="where the models run (default auto: cuda if available)",
     )
     parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
+    parser.add_argument(
         "--no-fill-missing",
         action="store_true",
         help="fail instead of predicting targets the features skip with constant velocity",
@@ -88,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
 
         config = ConstantVelocityConfig(tuple(args.speed_factor or (1.0,)))
         result = predict_baseline(args.data, config)
-        what = f"constant velocity ({config.speed_factors})"
+        factors = ", ".join(f"{f:g}" for f in config.speed_factors)
+        what = f"constant velocity, speed factor(s) {factors}"
     else:
         import torch
 
@@ -106,10 +111,13 @@ def run(args: argparse.Namespace) -> int:
             device=device,
             num_clusters=args.num_modes,
             fill_missing=not args.no_fill_missing,
-            progress=sys.stderr.isatty(),
+            progress=not args.no_progress,
         )
-        what = f"{len(checkpoints)} checkpoint(s)" + (
-            f", {args.ensemble} ensemble" if len(checkpoints) > 1 else ""
+        used = ", ".join(f"{c.path} (step {c.step})" for c in checkpoints)
+        what = (
+            f"checkpoint {used}"
+            if len(checkpoints) == 1
+            else (f"{args.ensemble} ensemble of {len(checkpoints)} checkpoints: {used}")
         )
     p = result.predictions
     p.save(args.out)

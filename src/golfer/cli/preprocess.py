@@ -65,7 +65,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="feature config override, e.g. max_agents=32 (features.max_agents=32, as in train, works too)",
     )
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

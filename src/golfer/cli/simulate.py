@@ -61,7 +61,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="W",
         help="parallel SUMO processes (default: %(default)s)",
     )
-    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -96,8 +96,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _parameter_count(args: argparse.Namespace) -> str:
     """``--num-model-parameters`` in the challenge's form, else the checkpoints' count."""
-    from golfer.errors import ConfigError
     from golfer.challenge.submission import format_parameter_count, parse_parameter_count
+    from golfer.errors import ConfigError
 
     if args.num_model_parameters is not None:
         return parse_parameter_count(args.num_model_parameters)

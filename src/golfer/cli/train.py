@@ -42,7 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="end this invocation after global step N with a checkpoint (for time-limited jobs); "
         "the schedule still spans the whole run",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 HELP = "draw scenarios and predictions (PNG per scenario, GIF on request)"
 DESCRIPTION = """\
@@ -43,6 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--gif", action="store_true", help="also write an animated GIF per scenario"
     )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (default: a bar on a terminal, else a line every 10 s)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         scenario_ids=args.scenario_id,
         max_scenarios=args.max_scenarios,
         gif=args.gif,
-        progress=sys.stderr.isatty(),
+        progress=not args.no_progress,
     )
     print(f"wrote {len(written)} files to {args.out}")
     return 0

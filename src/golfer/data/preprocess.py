@@ -11,7 +11,6 @@ import hashlib
 import multiprocessing as mp
 import queue
 import shutil
-import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -199,14 +198,10 @@ def preprocess(
                 shutil.rmtree(stale, ignore_errors=True)  # left by a killed run of this shard
             todo.append((p, name))
 
-    from tqdm import tqdm
+    from golfer.progress import Progress
 
-    bar = tqdm(
-        total=len(todo),
-        unit="shard",
-        desc="preprocess",
-        disable=not progress or not sys.stderr.isatty(),
-        file=sys.stderr,
+    bar: Progress[Any] = Progress(
+        total=len(todo), unit="shard", desc="preprocess", enabled=progress
     )
     results: list[ShardStats] = []
     try:

@@ -53,6 +53,8 @@ class TrainConfig:
             torch's default (all cores). Small models on few shared cores run faster with 1.
         checkpoint_every: write ``checkpoints/last.pt`` every this many steps (and at the end).
         validate_every: validate every this many steps (0: only at the end).
+        val_pictures: at each validation, pictures of the predictions of this many validation
+            scenarios go to TensorBoard (``val/prediction_*``; needs the viz extra).
         log_every: log loss, learning rate and throughput every this many steps.
     """
 
@@ -76,6 +78,7 @@ class TrainConfig:
     cpu_threads: int = 0
     checkpoint_every: int = 500
     validate_every: int = 0
+    val_pictures: int = 2
     log_every: int = 10
 
     def __post_init__(self) -> None:
@@ -103,6 +106,7 @@ class TrainConfig:
         check(self.cpu_threads >= 0, "cpu_threads must be >= 0 (0: torch's default)")
         check(self.checkpoint_every >= 1, "checkpoint_every must be >= 1")
         check(self.validate_every >= 0, "validate_every must be >= 0")
+        check(self.val_pictures >= 0, "val_pictures must be >= 0")
         check(self.log_every >= 1, "log_every must be >= 1")
 
 

@@ -20,7 +20,7 @@ from golfer.metrics.accumulator import MotionMetricsAccumulator
 from golfer.metrics.config import CHALLENGE_CONFIG, MetricsConfig
 from golfer.metrics.measurements import measure_groups, validate_op_inputs
 from golfer.metrics.per_target import TargetMetrics, target_metrics
-from golfer.metrics.result import LeaderboardSummary, MotionMetricsResult
+from golfer.metrics.result import TABLE_LEGEND, LeaderboardSummary, MotionMetricsResult
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 
@@ -85,7 +85,8 @@ class EvaluationResult:
         counts = f"{self.num_scenarios} scenarios, {self.num_targets} targets"
         if self.num_missing:
             counts += f", {self.num_missing} required tracks without predictions skipped"
-        return f"{self.metrics.format_table()}\n\n{self.summary.format_table()}\n{counts}"
+        tables = f"{self.metrics.format_table()}\n\n{self.summary.format_table()}"
+        return f"{tables}\n{counts}\n\n{TABLE_LEGEND}"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the per-breakdown arrays, ``summary`` and the counts."""
@@ -120,7 +121,7 @@ def evaluate_predictions(
         config: metric configuration.
         allow_missing: skip required tracks without predictions instead of failing.
         chunk_size: scenarios per vectorised batch.
-        progress: show a tqdm bar on stderr.
+        progress: show progress on stderr (:mod:`golfer.progress`).
         per_target: also keep one row per target (``EvaluationResult.targets``).
 
     Raises:
@@ -143,8 +144,10 @@ def evaluate_predictions(
     missing: list[tuple[str, int]] = []
     num_scenarios = num_targets = num_missing = 0
     chunk: list[tuple[Scenario, np.ndarray]] = []
+    data_ids: set[str] = set()
     for scenario in _progress(scenarios, progress):
         _check_scenario(scenario, config)
+        data_ids.add(scenario.scenario_id)
         rows, absent = _target_rows(scenario, lookup)
         num_scenarios += 1
         if absent:
@@ -159,15 +162,23 @@ def evaluate_predictions(
         if len(chunk) >= chunk_size:
             _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
             chunk = []
+    if num_scenarios == 0:
+        raise DataError("no scenarios to evaluate")
+    no_match = _no_match(predictions, data_ids, num_scenarios)
     if missing:
         listed = ", ".join(f"({s}, {t})" for s, t in missing[:_MAX_LISTED_MISSING])
         more = len(missing) - _MAX_LISTED_MISSING
         raise DataError(
             f"predictions do not cover {len(missing)} required (scenario_id, track_id) pairs: "
             f"{listed}{f' and {more} more' if more > 0 else ''}"
+            + (f"; {no_match}" if no_match else "")
         )
-    if num_scenarios == 0:
-        raise DataError("no scenarios to evaluate")
+    if num_targets == 0:
+        # With allow_missing everything may have been skipped: a table of '-' is no answer.
+        raise DataError(
+            "no required target of the data has a prediction, nothing to evaluate"
+            + (f"; {no_match}" if no_match else "")
+        )
     if chunk:
         _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
     return EvaluationResult(
@@ -180,13 +191,23 @@ def evaluate_predictions(
     )
 
 
-def _progress(scenarios: Iterable[Scenario], enabled: bool) -> Iterator[Scenario]:
-    if not enabled:
-        yield from scenarios
-        return
-    from tqdm import tqdm
+def _no_match(predictions: Predictions, data_ids: set[str], num_scenarios: int) -> str:
+    """A sentence when no scenario of ``predictions`` is in the data (wrong file or split)."""
+    predicted = set(predictions.scenario_ids.tolist())
+    if predicted & data_ids:
+        return ""
+    example = sorted(predicted)[0] if predicted else "none"
+    return (
+        f"no scenario id matched at all: the predictions hold {len(predicted)} scenario(s) "
+        f"(e.g. {example}), none of them among the {num_scenarios} of the data "
+        "(predictions of another file or split?)"
+    )
 
-    yield from tqdm(scenarios, desc="evaluate", unit="scenario")
+
+def _progress(scenarios: Iterable[Scenario], enabled: bool) -> Iterator[Scenario]:
+    from golfer.progress import progress
+
+    yield from progress(scenarios, desc="evaluate", unit="scenario", enabled=enabled)
 
 
 def _future_indices(config: MetricsConfig, predictions: Predictions) -> np.ndarray:

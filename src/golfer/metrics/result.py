@@ -103,6 +103,18 @@ class LeaderboardSummary:
         return _table(_TABLE_HEADER, rows)
 
 
+TABLE_LEGEND = (
+    "TYPE_<object type>_<step>: the official breakdown name; <step> counts the 2 Hz future "
+    "points (5 = 3 s, 9 = 5 s, 15 = 8 s ahead).\n"
+    "minADE and minFDE in metres; MissRate and OverlapRate are fractions of targets; mAP and "
+    "Soft mAP lie in [0, 1]; '-' marks an object type absent from the data.\n"
+    "Soft mAP differs from mAP only where a target has more than one prediction within the miss "
+    "threshold: soft mAP drops the later ones where mAP counts them as false positives. With one "
+    "mode (the constant-velocity baseline) or well separated modes the two are equal."
+)
+"""What the columns and row labels of :meth:`MotionMetricsResult.format_table` mean."""
+
+
 def _fmt(value: float) -> str:
     return "-" if value == -1.0 else f"{value:.4f}"
 
@@ -166,9 +178,13 @@ class MotionMetricsResult:
         return out
 
     def format_table(self) -> str:
-        """Per-breakdown rows, then the leaderboard averages."""
+        """Per-breakdown rows (labelled with their horizon), then the leaderboard averages."""
+        ns = len(self.time_names)
         rows = [
-            (name, *(_fmt(float(getattr(self, m)[i])) for m in _SUMMARY_KEYS.values()))
+            (
+                f"{name} ({self.time_names[i % ns]})",
+                *(_fmt(float(getattr(self, m)[i])) for m in _SUMMARY_KEYS.values()),
+            )
             for i, name in enumerate(self.breakdown_names)
         ]
         s = self.summary

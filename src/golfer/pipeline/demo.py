@@ -9,7 +9,8 @@ challenge submission for the simulated testing split. Every stage calls the same
 
     data/{training,validation,testing}/   simulated WOMD-format TFRecords
     cache/                                preprocessed training samples
-    run/                                  training run (config.yaml, checkpoints/, tb/, ...)
+    run/                                  training run (config.yaml, checkpoints/last.pt and
+                                          best.pt, tb/, train.log, metrics.jsonl, ...)
     predictions/{golfer,constant_velocity,testing}.npz
     metrics.json                          {"golfer": {...}, "constant_velocity": {...}}
     report.md                             tables, timings, machine
@@ -223,12 +224,14 @@ def run_demo(
     tc = replace(
         base.train,
         train_cache=str(cache),
-        val_data=None,
+        # Validation curves, prediction pictures and best.pt in TensorBoard; it does not change
+        # the training itself (the data order and goal masking are seeded per step).
+        val_data=val_glob,
         max_steps=steps,
         epochs=None,
         warmup_steps=min(base.train.warmup_steps, max(1, steps // 10), steps - 1),
         checkpoint_every=steps,
-        validate_every=0,
+        validate_every=max(1, steps // 3),
         seed=config.seed,
         num_workers=min(base.train.num_workers, workers),
     )
@@ -236,6 +239,7 @@ def run_demo(
     summary = train(experiment, out / "run", device=dev, progress=progress)
     checkpoint = load_checkpoint(summary.last_checkpoint, device=dev)
     paths["checkpoint"] = summary.last_checkpoint
+    paths["tensorboard"] = out / "run" / "tb"
     done()
 
     # 4. predict the validation split, and the baseline
@@ -272,7 +276,11 @@ def run_demo(
     viz_dir = out / "viz"
     if config.viz_scenarios:
         render_scenarios(
-            read_scenarios(val_glob), viz_dir, golfer_pred, max_scenarios=config.viz_scenarios
+            read_scenarios(val_glob),
+            viz_dir,
+            golfer_pred,
+            max_scenarios=config.viz_scenarios,
+            progress=progress,
         )
     paths["viz"] = viz_dir
     paths.update(
@@ -324,7 +332,9 @@ def run_demo(
             f"{config.val_scenarios} validation ({n_files} file(s)), {config.test_scenarios} testing "
             f"(seed {config.seed}). Model: the `demo` experiment (configs/demo.yaml), "
             f"{n_params:,} parameters, {summary.step} steps on {dev}, final training loss "
-            f"{summary.final_loss:.3f}.",
+            f"{summary.final_loss:.3f}. The tables are of the last checkpoint; training "
+            f"validated every {tc.validate_every} steps (curves and pictures: "
+            "`tensorboard --logdir run/tb`; the best one is run/checkpoints/best.pt).",
             "",
             "## Validation split: golfer against the constant-velocity baseline",
             "",

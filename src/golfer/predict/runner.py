@@ -134,12 +134,11 @@ def predict_checkpoints(
         device: torch device for inference.
         num_clusters: output modes of the ensemble (several checkpoints only).
         fill_missing: predict targets the features skip with the constant-velocity baseline.
-        progress: tqdm bar per checkpoint on stderr.
+        progress: show progress per checkpoint on stderr (:mod:`golfer.progress`).
     """
-    from tqdm import tqdm
-
     from golfer.data import iter_scenario_batches
     from golfer.predict.inference import predict_batches
+    from golfer.progress import progress as show_progress
 
     if not checkpoints:
         raise DataError("predict: no checkpoint given")
@@ -155,7 +154,7 @@ def predict_checkpoints(
             scenarios, ckpt.config.features, batch_size, skipped=skipped
         )
         desc = f"predict {i + 1}/{len(checkpoints)}" if len(checkpoints) > 1 else "predict"
-        bar = tqdm(batches, desc=desc, unit="batch", disable=not progress)
+        bar = show_progress(batches, desc=desc, unit="batch", enabled=progress)
         try:
             part = predict_batches(ckpt.model, bar, device)
         except DataError:

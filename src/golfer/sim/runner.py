@@ -348,7 +348,7 @@ def simulate(
             :data:`WINDOWS_PER_NETWORK` scenarios use one process). Worker processes are
             spawned, so a script calling this with ``workers > 1`` needs the usual
             ``if __name__ == "__main__":`` guard.
-        progress: show a tqdm progress bar on stderr.
+        progress: show progress on stderr (:mod:`golfer.progress`).
 
     Returns:
         the :class:`SimulationSummary` with the shard paths.
@@ -361,7 +361,7 @@ def simulate(
     out = Path(out_dir)
     _check_args(out, num_scenarios, split, workers)
     _sumo.require_sumo()
-    from tqdm import tqdm
+    from golfer.progress import Progress
 
     start = time.perf_counter()
     jobs = _plan(out, num_scenarios, split, seed)
@@ -377,7 +377,9 @@ def simulate(
             stale[0].name,
         )
     summary = SimulationSummary(paths=[job.path for job in jobs])
-    bar = tqdm(total=num_scenarios, unit="scenario", desc="simulate", disable=not progress)
+    bar: Progress[None] = Progress(
+        total=num_scenarios, unit="scenario", desc="simulate", enabled=progress
+    )
     try:
         for result in run_jobs(jobs, workers):
             summary.add(result)

@@ -1,4 +1,9 @@
-"""The one import site of TensorBoard: a writer when it is installed, a no-op otherwise."""
+"""The one import site of TensorBoard: a writer when it is installed, a no-op otherwise.
+
+The trainer writes ``train/*`` (loss, nll, ce, lr, grad_norm, samples_per_s,
+data_wait_fraction) every ``log_every`` steps, ``val/*`` (the leaderboard summary and the loss)
+at each validation, and ``val/prediction_*`` pictures of a few validation scenarios.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +18,9 @@ _warned = False
 class ScalarWriter(Protocol):
     def add_scalar(self, tag: str, value: float, step: int) -> Any: ...
 
+    def add_image(self, tag: str, img_tensor: Any, global_step: int, *, dataformats: str) -> Any:
+        """An (H, W, 3) uint8 picture with ``dataformats="HWC"``."""
+
     def flush(self) -> Any: ...
 
     def close(self) -> Any: ...
@@ -23,6 +31,9 @@ class NullWriter:
 
     def add_scalar(self, tag: str, value: float, step: int) -> None:
         del tag, value, step
+
+    def add_image(self, tag: str, img_tensor: Any, global_step: int, *, dataformats: str) -> None:
+        del tag, img_tensor, global_step, dataformats
 
     def flush(self) -> None:
         pass

@@ -20,7 +20,7 @@ import signal
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import AbstractContextManager, nullcontext
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -48,6 +48,7 @@ from golfer.experiment.checkpoint import (
 from golfer.experiment.config import ExperimentConfig, TrainConfig, changed_keys, check_warmup
 from golfer.model import GolferModel
 from golfer.model.step import step
+from golfer.progress import Progress
 from golfer.train.data import open_train_dataset
 from golfer.train.distributed import (
     DistContext,
@@ -56,6 +57,7 @@ from golfer.train.distributed import (
     init_distributed,
     shutdown,
 )
+from golfer.train.pictures import log_prediction_pictures
 from golfer.train.sampler import EpochBatchSampler
 from golfer.train.schedule import make_scheduler
 from golfer.train.tensorboard import NullWriter, ScalarWriter, open_writer
@@ -212,6 +214,48 @@ def _check_resume_config(config: ExperimentConfig, state: dict[str, Any]) -> Non
         )
 
 
+TEXT_LOG_NAME = "train.log"
+
+
+class _TextLog:
+    """``RUN_DIR/train.log``: what the run did, in plain lines (rank 0).
+
+    The trainer writes the start, every logged step, each validation and checkpoint, and the
+    end; :func:`_warnings_into` adds the warnings and errors of every golfer logger.
+    """
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+
+    def write(self, message: str) -> None:
+        if self.path is None:
+            return
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+        with self.path.open("a", encoding="utf-8") as fh:
+            fh.write(f"{stamp} {message}\n")
+
+
+@contextmanager
+def _warnings_into(path: Path | None) -> Iterator[None]:
+    """Copy golfer's warnings, and the error that ends a run, into the text log at ``path``."""
+    if path is None:
+        yield
+        return
+    handler = logging.FileHandler(path, encoding="utf-8", delay=True)
+    handler.setLevel(logging.WARNING)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    logger = logging.getLogger("golfer")
+    logger.addHandler(handler)
+    try:
+        yield
+    except TrainingDivergedError as exc:
+        _TextLog(path).write(f"ERROR {exc}")
+        raise
+    finally:
+        logger.removeHandler(handler)
+        handler.close()
+
+
 class _JsonlLog:
     """``RUN_DIR/metrics.jsonl``: one JSON object per logged step or validation (rank 0)."""
 
@@ -238,7 +282,7 @@ def train(
     """Train (or, with ``resume``, continue) the run in ``run_dir``.
 
     Under ``torchrun`` every rank calls this; rank 0 writes ``config.yaml``, ``checkpoints/``,
-    ``metrics.jsonl``, ``summary.json`` and ``tb/``. ``stop_after_step`` ends this invocation
+    ``metrics.jsonl``, ``summary.json``, ``train.log`` and ``tb/``. ``stop_after_step`` ends this invocation
     after that global step with a checkpoint, like a preemption, without changing the schedule.
 
     Raises:
@@ -253,8 +297,10 @@ def train(
     """
     ctx = init_distributed(device)
     threads = torch.get_num_threads()
+    text_log = Path(run_dir) / TEXT_LOG_NAME if ctx.is_main else None
     try:
-        return _train(config, Path(run_dir), ctx, resume, stop_after_step, progress, dataset)
+        with _warnings_into(text_log):
+            return _train(config, Path(run_dir), ctx, resume, stop_after_step, progress, dataset)
     finally:
         torch.set_num_threads(threads)
         shutdown(ctx)
@@ -349,19 +395,21 @@ def _train(
     # --- outputs (rank 0) --------------------------------------------------------------------
     writer: ScalarWriter = NullWriter()
     jsonl = _JsonlLog(None)
+    text = _TextLog(None)
     if ctx.is_main:
         run_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(run_dir / "config.yaml", dump_yaml(config))
         writer = open_writer(run_dir / "tb")
         jsonl = _JsonlLog(run_dir / "metrics.jsonl")
-        log.info(
-            "training on %s x%d: %d samples, %d steps/epoch, %d steps, global batch %d",
-            dev,
-            ctx.world_size,
-            num_samples,
-            batches_per_epoch,
-            total_steps,
-            tc.batch_size,
+        text = _TextLog(run_dir / "train.log")
+        started = (
+            f"training on {dev} x{ctx.world_size}: {num_samples} samples, "
+            f"{batches_per_epoch} steps/epoch, {total_steps} steps, global batch {tc.batch_size}"
+        )
+        log.info("%s", started)
+        text.write(
+            (f"resumed at step {step_index}; " if state is not None else "")
+            + f"{started}; validation: {tc.val_data or 'none'}"
         )
 
     def checkpoint_state() -> dict[str, Any]:
@@ -388,33 +436,36 @@ def _train(
     def write_checkpoint(path: Path) -> None:
         if ctx.is_main:
             save_checkpoint(path, checkpoint_state())
+            text.write(f"step {step_index}: wrote {path}")
         barrier(ctx)
 
     def run_validation() -> None:
         nonlocal best_soft_map, last_val
         result: ValidationResult | None = validate(model, config, ctx, autocast=_autocast(tc, dev))
-        model.train()
         if result is None:
+            model.train()
             return
         last_val = result.to_dict()
         if ctx.is_main:
             for key, value in last_val.items():
                 writer.add_scalar(f"val/{key}", value, step_index)
+            if not isinstance(writer, NullWriter):
+                log_prediction_pictures(writer, model, config, step_index, dev)
             jsonl.write({"split": "val", "step": step_index, **last_val})
             log.info("step %d validation: %s", step_index, result.format_line())
+            text.write(f"step {step_index} validation: {result.format_line()}")
+        model.train()
         if result.summary.get("soft_map", -math.inf) > best_soft_map:
             best_soft_map = result.summary["soft_map"]
             write_checkpoint(best_path)
 
     # --- the loop --------------------------------------------------------------------------
-    from tqdm import tqdm
-
-    bar = tqdm(
+    bar: Progress[None] = Progress(
         total=total_steps,
         initial=step_index,
+        desc="train",
         unit="step",
-        disable=not (ctx.is_main and progress) or None,
-        dynamic_ncols=True,
+        enabled=ctx.is_main and progress,
     )
     start_step = step_index
     final_loss = math.nan
@@ -503,7 +554,11 @@ def _train(
                         if key not in ("split", "step", "epoch", "elapsed_s", "data_wait_s"):
                             writer.add_scalar(f"train/{key}", value, step_index)
                     jsonl.write(record)
-                    if bar.disable:
+                    text.write(
+                        f"step {step_index}/{total_steps} epoch {epoch} loss {mean_loss:.4f} "
+                        f"lr {lr:.3e} grad_norm {grad_norm:.3f} {samples_per_s:.0f} samples/s"
+                    )
+                    if not (bar.enabled and bar.terminal):
                         log.info(
                             "step %d/%d loss %.4f lr %.2e %.0f samples/s",
                             step_index,
@@ -548,4 +603,8 @@ def _train(
     )
     if ctx.is_main:
         atomic_write_text(run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n")
+        text.write(
+            f"stopped ({stop_reason}) at step {step_index} of {total_steps}; "
+            f"final loss {final_loss:.4f}; best: {summary.best_checkpoint or 'none (no validation)'}"
+        )
     return summary

@@ -492,6 +492,17 @@ def _figure_rgb(fig: Any) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
+def render_rgb(
+    scenario: Scenario,
+    predictions: Predictions | None = None,
+    *,
+    config: VizConfig = VizConfig(),
+) -> np.ndarray:
+    """The picture of ``scenario`` at its current step as an (H, W, 3) uint8 array."""
+    _require()
+    return _figure_rgb(render_scenario(scenario, predictions, config=config))
+
+
 def save_png(
     scenario: Scenario,
     path: str | Path,

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -11,6 +12,8 @@ from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 from golfer.viz.animation import save_gif
 from golfer.viz.draw import DEFAULT_CONFIG, VizConfig, _require, save_png
+
+log = logging.getLogger(__name__)
 
 
 def safe_name(scenario_id: str) -> str:
@@ -34,13 +37,15 @@ def render_scenarios(
         DataError: ``scenario_ids`` were asked for and some are not in the data.
     """
     _require()
-    from tqdm import tqdm
+    from golfer.progress import Progress
 
     out = Path(out_dir)
     wanted = set(scenario_ids) if scenario_ids else None
     found: set[str] = set()
     written: list[Path] = []
-    bar = tqdm(total=max_scenarios, desc="viz", unit="scenario", disable=not progress)
+    bar: Progress[None] = Progress(
+        total=max_scenarios, desc="viz", unit="scenario", enabled=progress
+    )
     for sc in scenarios:
         if wanted is not None and sc.scenario_id not in wanted:
             continue
@@ -57,4 +62,11 @@ def render_scenarios(
     bar.close()
     if wanted is not None and wanted - found:
         raise DataError(f"scenarios not found in the data: {sorted(wanted - found)}")
+    if predictions is not None and found and not found & set(predictions.scenario_ids.tolist()):
+        log.warning(
+            "the predictions hold none of the %d drawn scenario(s) (e.g. %s): drawn without "
+            "predictions (predictions of another file or split?)",
+            len(found),
+            sorted(found)[0],
+        )
     return written
