@@ -76,3 +76,14 @@ def page(browser):  # type: ignore[no-untyped-def]
     pg.errors = errors
     yield pg
     context.close()
+
+
+@pytest.fixture(scope="session")
+def quick_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The output directory of one ``golfer demo --quick`` run (data, cache, run, predictions),
+    shared by the end-to-end smoke test and the README test; read it, never write into it."""
+    from golfer.cli.main import main
+
+    out = tmp_path_factory.mktemp("demo") / "golfer-demo"
+    assert main(["demo", "--quick", "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    return out

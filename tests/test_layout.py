@@ -23,6 +23,7 @@ ROOT_MODULES = {
     "errors",
     "geometry",
     "predictions",
+    "progress",
     "scenario",
 }
 """The shared types: the only modules allowed at the package root (besides ``__main__``)."""

@@ -16,6 +16,16 @@ from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> object:
+    # golfer.Predictor loads the inference stage (and torch) only when it is asked for.
+    if name == "Predictor":
+        from golfer.predict.predictor import Predictor
+
+        return Predictor
+    raise AttributeError(f"module 'golfer' has no attribute {name!r}")
+
+
 __all__ = [
     "CheckpointError",
     "ConfigError",
@@ -24,6 +34,7 @@ __all__ = [
     "MapFeatures",
     "MissingDependencyError",
     "Predictions",
+    "Predictor",
     "RecordError",
     "Scenario",
     "Tracks",

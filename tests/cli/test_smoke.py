@@ -25,10 +25,8 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("demo") / "out"
-    assert main(["demo", "--quick", "--out", str(out), "--workers", "1"]) == 0
-    return out
+def demo_dir(quick_demo: Path) -> Path:
+    return quick_demo
 
 
 def test_demo_outputs(demo_dir: Path) -> None:
@@ -200,8 +198,8 @@ def test_commands_on_demo_data(
     assert (
         _submit(test_pred, test, sub, *account, "--checkpoint", run_a, "--checkpoint", run_b) == 0
     )
-    from golfer.submission import format_parameter_count
-    from golfer.train import load_checkpoint
+    from golfer.challenge import format_parameter_count
+    from golfer.experiment import load_checkpoint
 
     count = 2 * sum(p.numel() for p in load_checkpoint(run_a).model.parameters())
     assert read_submission(sub)[0].num_model_parameters == format_parameter_count(count)

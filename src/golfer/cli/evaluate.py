@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 HELP = "compute the WOMD challenge metrics (soft mAP, mAP, minADE, ...) of predictions"
 DESCRIPTION = """\

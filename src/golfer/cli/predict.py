@@ -10,7 +10,8 @@ DESCRIPTION = """\
 Predict the tracks_to_predict of every scenario in DATA and write a predictions file (.npz,
 world frame, 10 Hz, K trajectories and scores per target; see docs/predictions.md).
 
-Features are built on the fly with each checkpoint's own feature config. With several
+This is golfer.Predictor on the command line (see the README): features are built on the fly
+with each checkpoint's own feature config. With several
 --checkpoint, all modes of all models are clustered per target by weighted k-means (weights =
 mode probabilities) into --num-modes modes: the paper's ensemble. --baseline constant-velocity
 writes the classic baseline in the same format instead (no checkpoint needed).
@@ -86,39 +87,20 @@ def run(args: argparse.Namespace) -> int:
         raise DataError("--batch-size must be >= 1")
     if args.speed_factor and not args.baseline:
         raise DataError("--speed-factor needs --baseline constant-velocity")
+    from golfer.predict.predictor import Predictor
+
     if args.baseline:
-        from golfer.predict import predict_baseline
-        from golfer.predict.baseline import ConstantVelocityConfig
-
-        config = ConstantVelocityConfig(tuple(args.speed_factor or (1.0,)))
-        result = predict_baseline(args.data, config)
-        factors = ", ".join(f"{f:g}" for f in config.speed_factors)
-        what = f"constant velocity, speed factor(s) {factors}"
+        predictor = Predictor.constant_velocity(args.speed_factor or (1.0,))
     else:
-        import torch
-
-        from golfer.experiment import load_checkpoint
-        from golfer.predict import predict_checkpoints
-
-        device = args.device
-        if device == "auto":
-            device = "cuda" if torch.cuda.is_available() else "cpu"
-        checkpoints = [load_checkpoint(p, device=device) for p in args.checkpoint]
-        result = predict_checkpoints(
-            checkpoints,
-            args.data,
+        predictor = Predictor.from_runs(
+            args.checkpoint,
+            num_modes=args.num_modes,
+            device=args.device,
             batch_size=args.batch_size,
-            device=device,
-            num_clusters=args.num_modes,
             fill_missing=not args.no_fill_missing,
-            progress=not args.no_progress,
         )
-        used = ", ".join(f"{c.path} (step {c.step})" for c in checkpoints)
-        what = (
-            f"checkpoint {used}"
-            if len(checkpoints) == 1
-            else (f"{args.ensemble} ensemble of {len(checkpoints)} checkpoints: {used}")
-        )
+    result = predictor.run(args.data, progress=not args.no_progress)
+    what = predictor.describe()
     p = result.predictions
     p.save(args.out)
     n_scen = len(set(p.scenario_ids.tolist()))

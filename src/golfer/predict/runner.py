@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -38,7 +38,8 @@ if TYPE_CHECKING:  # the checkpoint type imports torch; predicting the baseline 
 
 log = logging.getLogger(__name__)
 
-DataSpec = str | Path | Sequence[str | Path]
+DataSpec = str | Path | Sequence[str | Path] | Iterable[Scenario]
+"""Scenario files (a path, glob or list of them), or scenarios (read once per checkpoint)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,9 +61,13 @@ class PredictResult:
 
 
 def _scenarios(data: DataSpec) -> Iterator[Scenario]:
-    from golfer.io import read_scenarios
+    if isinstance(data, (str, Path)) or (
+        isinstance(data, Sequence) and all(isinstance(d, (str, Path)) for d in data)
+    ):
+        from golfer.io import read_scenarios
 
-    return read_scenarios(data)
+        return read_scenarios(data)  # type: ignore[arg-type]
+    return iter(data)  # type: ignore[arg-type]
 
 
 def _pad_modes(p: Predictions, k: int) -> Predictions:

@@ -8,7 +8,7 @@ import logging
 import torch
 
 from golfer.errors import DataError, MissingDependencyError
-from golfer.train.config import ExperimentConfig
+from golfer.experiment.config import ExperimentConfig
 from golfer.train.tensorboard import ScalarWriter
 
 log = logging.getLogger(__name__)
@@ -31,9 +31,9 @@ def log_prediction_pictures(
     if not n or not config.train.val_data:
         return 0
     from golfer.data import iter_scenario_batches
-    from golfer.inference import predict_batches
     from golfer.io import read_scenarios
-    from golfer.viz import render_rgb
+    from golfer.predict.inference import predict_batches
+    from golfer.viz.draw import render_rgb
 
     scenarios = list(itertools.islice(read_scenarios(config.train.val_data), n))
     batches = iter_scenario_batches(scenarios, config.features, config.train.val_batch_size)
