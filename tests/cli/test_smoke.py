@@ -38,6 +38,10 @@ def test_demo_outputs(demo_dir: Path) -> None:
         assert summary["min_ade"] > 0
     report = (demo_dir / "report.md").read_text()
     assert "constant_velocity" in report and "Machine:" in report and "| train |" in report
+    # The demo validates: TensorBoard curves and pictures, best.pt, a text log (issue 15).
+    run = demo_dir / "run"
+    assert (run / "checkpoints" / "best.pt").is_file() and list((run / "tb").iterdir())
+    assert "validation: soft_map" in (run / "train.log").read_text()
     pngs = sorted((demo_dir / "viz").glob("*.png"))
     assert len(pngs) == 2 and all(p.stat().st_size > 10_000 for p in pngs)
     from golfer.challenge.submission import RequiredTargets, read_submission, validate_submission

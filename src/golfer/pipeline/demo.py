@@ -46,6 +46,8 @@ class DemoConfig:
         train_scenarios, val_scenarios, test_scenarios: simulated scenarios per split.
         train_steps: optimizer steps (the ``demo`` experiment's schedule is stretched to them).
         viz_scenarios: validation scenarios drawn.
+        validations: validations of the model during training, evenly spaced, the last at the
+            end (validation curves and pictures in TensorBoard, ``best.pt``).
         seed: simulation and training seed.
     """
 
@@ -54,17 +56,24 @@ class DemoConfig:
     test_scenarios: int = 50
     train_steps: int = 600
     viz_scenarios: int = 4
+    validations: int = 3
     seed: int = 0
 
     def __post_init__(self) -> None:
         for name in ("train_scenarios", "val_scenarios", "test_scenarios", "train_steps"):
             check(getattr(self, name) >= 1, f"demo.{name} must be >= 1")
         check(self.viz_scenarios >= 0, "demo.viz_scenarios must be >= 0")
+        check(self.validations >= 1, "demo.validations must be >= 1")
 
 
 FULL = DemoConfig()
 QUICK = DemoConfig(
-    train_scenarios=80, val_scenarios=16, test_scenarios=8, train_steps=8, viz_scenarios=2
+    train_scenarios=80,
+    val_scenarios=16,
+    test_scenarios=8,
+    train_steps=8,
+    viz_scenarios=2,
+    validations=1,
 )
 
 
@@ -231,7 +240,7 @@ def run_demo(
         epochs=None,
         warmup_steps=min(base.train.warmup_steps, max(1, steps // 10), steps - 1),
         checkpoint_every=steps,
-        validate_every=max(1, steps // 3),
+        validate_every=max(1, steps // config.validations),
         seed=config.seed,
         num_workers=min(base.train.num_workers, workers),
     )
