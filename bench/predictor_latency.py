@@ -4,7 +4,8 @@ One real WOMD scenario (``../shared/womd/womd_scenario_input.tfrecord``, 257 tra
 ``tracks_to_predict`` set to 8 agents valid at the current step is predicted again and again:
 
 - ``predictor``: ``Predictor.from_run(RUN).predict(scenario)`` (features, model, world frame,
-  modes sorted by score), for the ``demo`` model and the ``womd_8gpu`` (``base``) model;
+  modes sorted by score), for the ``demo`` model and (not with ``--quick``) the ``womd_8gpu``
+  (``base``) model;
 - ``three_calls`` (the baseline, same run, same model): ``iter_scenario_batches`` +
   ``predict_batches`` + ``sorted_by_score``, what a user wrote before the Predictor existed;
 - ``ensemble_2``: ``Predictor.from_runs([a, b])`` of two demo models (k-means into 6 modes);
@@ -115,18 +116,25 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer repeats (< 1 minute)")
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="a scenario file")
     parser.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
-    parser.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch CPU threads (default 1: on a shared 2-core machine it is faster and steadier "
+        "than 2; 0 keeps torch's default)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    warmup, repeats = (2, 10) if args.quick else (5, 50)
+    warmup, repeats = (1, 5) if args.quick else (3, 30)
+    presets = ("demo",) if args.quick else ("demo", "womd_8gpu")
     scenario = eight_targets(next(iter(read_scenarios(args.data))))
 
     figures: dict[str, Any] = {"bench": "predictor_latency", "targets": NUM_TARGETS}
     with tempfile.TemporaryDirectory(prefix="golfer-bench-") as tmp:
         root = Path(tmp)
-        for preset in ("demo", "womd_8gpu"):
+        for preset in presets:
             predictor = Predictor.from_run(fresh_run(root, preset, 0), device=args.device)
             model = predictor.checkpoints[0].model
             features = predictor.checkpoints[0].config.features
