@@ -44,6 +44,12 @@ def _rgb(hex_color: str) -> tuple[int, int, int]:
     return int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16)
 
 
+def _over_white(rgba: tuple[float, float, float, float]) -> tuple[int, int, int]:
+    """An RGBA (0..1) colour drawn over white, as 0..255 RGB."""
+    r, g, b, a = rgba
+    return tuple(round(255 * (a * c + 1.0 - a)) for c in (r, g, b))  # type: ignore[return-value]
+
+
 @dataclass(frozen=True)
 class _Canvas:
     """The static frame and the world -> pixel map of its axes.
@@ -62,7 +68,7 @@ class _Canvas:
     offset: np.ndarray
     px_per_pt: float
     image: Any  # the background as a PIL image
-    axes_rgba: Any  # its axes box as an RGBA PIL image
+    axes_rgb: Any  # its axes box as a PIL image
 
     def px(self, xy: np.ndarray) -> np.ndarray:
         """(..., 2) world metres -> (..., 2) pixels relative to the axes box."""
@@ -94,7 +100,7 @@ def _static_canvas(
         offset=np.array([x0, h - y0]),
         px_per_pt=fig.dpi / 72.0,
         image=image.fromarray(rgb),
-        axes_rgba=image.fromarray(rgb[box[1] : box[3], box[0] : box[2]]).convert("RGBA"),
+        axes_rgb=image.fromarray(rgb[box[1] : box[3], box[0] : box[2]]),
     )
 
 
@@ -125,7 +131,8 @@ class _Scene:
     fill: list[tuple[int, int, int]]
     is_target: np.ndarray  # (A,)
     modes: np.ndarray  # (N, K, 80, 2)
-    mode_colors: list[list[tuple[int, int, int, int]]]
+    mode_colors: list[list[tuple[int, int, int]]]  # over white
+    mode_order: np.ndarray  # (N, K) modes by rising probability
     mode_widths: np.ndarray  # (N, K)
     signal_xy: np.ndarray  # (T, S, 2)
     truth: list[tuple[float, tuple[float, float, float, float]]]  # GT dashes from the current step
@@ -148,17 +155,16 @@ def _scene(scenario: Scenario, predictions: Predictions | None, canvas: _Canvas)
     is_target = np.zeros(a, bool)
     is_target[scenario.tracks_to_predict] = True
     modes = np.zeros((0, 0, 80, 2))
-    colors: list[list[tuple[int, int, int, int]]] = []
+    colors: list[list[tuple[int, int, int]]] = []
     widths = np.zeros((0, 0))
+    order = np.zeros((0, 0), np.int64)
     if predictions is not None and predictions.num_targets:
         p = predictions.scores.astype(np.float64)
         p = p / np.maximum(p.sum(axis=1, keepdims=True), 1e-12)
         hues = target_hues(scenario, predictions)
         modes = canvas.px(predictions.trajectories_xy.astype(np.float64))
-        colors = [
-            [tuple(round(255 * c) for c in mode_rgba(h, q)) for q in row.tolist()]  # type: ignore[misc]
-            for h, row in zip(hues, p)
-        ]
+        colors = [[_over_white(mode_rgba(h, q)) for q in row.tolist()] for h, row in zip(hues, p)]
+        order = np.argsort(p, axis=1, kind="stable")
         widths = np.maximum(1, np.round((1.0 + 2.0 * p) * canvas.px_per_pt)).astype(int)
     sig = scenario.signals
     sig_xy = canvas.px(sig.stop_points_xyz[..., :2]) if sig.num_steps else np.zeros((0, 0, 2))
@@ -175,6 +181,7 @@ def _scene(scenario: Scenario, predictions: Predictions | None, canvas: _Canvas)
         is_target=is_target,
         modes=modes,
         mode_colors=colors,
+        mode_order=order,
         mode_widths=widths,
         signal_xy=sig_xy,
         truth=truth,
@@ -191,8 +198,10 @@ def _draw_frame(
     history: int,
 ) -> Any:
     """The frame at ``step``: the static picture with what moves drawn on its axes."""
-    left, top, right, bottom = canvas.box
-    layer = image.new("RGBA", (right - left, bottom - top), (0, 0, 0, 0))
+    left, top = canvas.box[:2]
+    # Opaque drawing on an RGB copy of the axes box (translucency is pre-blended over white in
+    # the colours): no alpha compositing per frame, and nothing drawn spills onto the legend.
+    layer = canvas.axes_rgb.copy()
     d = draw_module.Draw(layer)
     w = max(1, round(1.2 * canvas.px_per_pt))
     cur = scenario.current_time_index
@@ -206,10 +215,10 @@ def _draw_frame(
     # Ground truth of the targets from the current step (the part still ahead at this frame).
     for at, dash in s.truth:
         if at >= step - 1:
-            d.line(dash, fill=(0, 0, 0, 255), width=w)
+            d.line(dash, fill=(0, 0, 0), width=w)
     k = step - cur - 1  # future index of this frame
     for n in range(s.modes.shape[0]):
-        for m in np.argsort([c[3] for c in s.mode_colors[n]]).tolist():  # likeliest on top
+        for m in s.mode_order[n].tolist():  # likeliest on top
             color, width = s.mode_colors[n][m], int(s.mode_widths[n, m])
             d.line(
                 [tuple(p) for p in s.modes[n, m].tolist()], fill=color, width=width, joint="curve"
@@ -217,20 +226,19 @@ def _draw_frame(
             if 0 <= k < s.modes.shape[2]:
                 x, y = s.modes[n, m, k]
                 r = 2 + width
-                d.ellipse([x - r, y - r, x + r, y + r], fill=color, outline=(255, 255, 255, 255))
+                d.ellipse([x - r, y - r, x + r, y + r], fill=color, outline=(255, 255, 255))
     on = np.flatnonzero(s.valid[:, step]).tolist() if step < s.valid.shape[1] else []
     h0 = max(0, step - history + 1)
     for i in on:
         trail = np.flatnonzero(s.valid[i, h0 : step + 1]) + h0
         if len(trail) > 1:
-            d.line([tuple(p) for p in s.xy[i, trail].tolist()], fill=(64, 64, 64, 200), width=w)
+            d.line([tuple(p) for p in s.xy[i, trail].tolist()], fill=(64, 64, 64), width=w)
     for i in on:
         poly = [tuple(p) for p in s.boxes[i, step].tolist()]
-        edge = (214, 39, 40, 255) if s.is_target[i] else (0, 0, 0, 255)
-        d.polygon(poly, fill=(*s.fill[i], 217), outline=edge, width=2 if s.is_target[i] else 1)
-    axes = image.alpha_composite(canvas.axes_rgba, layer)
+        edge = (214, 39, 40) if s.is_target[i] else (0, 0, 0)
+        d.polygon(poly, fill=s.fill[i], outline=edge, width=2 if s.is_target[i] else 1)
     frame = canvas.image.copy()
-    frame.paste(axes.convert("RGB"), (left, top))
+    frame.paste(layer, (left, top))
     t_s = float(scenario.timestamps_seconds[min(step, scenario.num_steps - 1)])
     draw_module.Draw(frame).text((left + 6, top + 4), f"t = {t_s:.1f} s", fill=(0, 0, 0))
     return frame
