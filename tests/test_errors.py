@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pickle
 
-from golfer.errors import ConfigError, GolferError, RecordError
+from golfer.errors import ConfigError, GolferError, RecordError, ShapeError
 
 
 def test_record_error_names_file_and_record() -> None:
@@ -21,3 +21,9 @@ def test_errors_pickle_round_trip() -> None:
     assert str(err) == "a.tfrecord, record 3: truncated"
     cfg = pickle.loads(pickle.dumps(ConfigError("model.x: bad")))
     assert isinstance(cfg, ConfigError) and str(cfg) == "model.x: bad"
+
+
+def test_a_shape_error_is_a_bug_not_a_user_error() -> None:
+    # The CLI prints GolferErrors as one line; a ShapeError must show its traceback instead.
+    assert not isinstance(ShapeError("batch.x: expected shape (2,)"), GolferError)
+    assert isinstance(ShapeError("batch.x"), ValueError)

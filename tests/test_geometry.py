@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.geometry import agent_to_world, rotate_vectors, world_to_agent, wrap_angle
+from golfer.geometry import (
+    agent_to_world,
+    rotate_into_frame,
+    rotate_vectors,
+    world_to_agent,
+    wrap_angle,
+)
 
 
 def test_target_pose_maps_to_origin() -> None:
@@ -33,3 +39,13 @@ def test_rotate_vectors_and_wrap() -> None:
     assert np.allclose(
         wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi / 2])), [-np.pi, -np.pi, -np.pi / 2]
     )
+
+
+def test_rotate_into_frame_by_hand_and_in_the_inputs_dtype() -> None:
+    # A frame heading north (+y): a world vector pointing north is its +x, east is its -y.
+    c, s = np.float32(0.0), np.float32(1.0)
+    x, y = rotate_into_frame(np.float32([0.0, 3.0]), np.float32([2.0, 0.0]), c, s)
+    assert x.tolist() == [2.0, 0.0] and y.tolist() == [0.0, -3.0]
+    assert x.dtype == np.float32 and y.dtype == np.float32
+    back_x, back_y = rotate_into_frame(x, y, c, -s)
+    assert back_x.tolist() == [0.0, 3.0] and back_y.tolist() == [2.0, 0.0]

@@ -66,3 +66,13 @@ def test_concatenate_and_select() -> None:
     both = Predictions.concatenate([p.select(np.arange(2)), p.select(np.arange(2, 4))])
     assert np.array_equal(both.trajectories_xy, p.trajectories_xy)
     assert both.num_targets == 4 and both.num_modes == 2
+
+
+def test_challenge_modes_keep_the_six_best_by_score() -> None:
+    p = make(n=2, k=8)
+    scores = np.array([[0.1, 0.9, 0.3, 0.8, 0.2, 0.7, 0.05, 0.6]] * 2, np.float32)
+    p = Predictions(p.scenario_ids, p.track_ids, p.object_types, p.trajectories_xy, scores)
+    cut = p.challenge_modes()
+    assert cut.num_modes == 6
+    assert cut.scores[0].tolist() == pytest.approx([0.9, 0.8, 0.7, 0.6, 0.3, 0.2])
+    np.testing.assert_array_equal(cut.trajectories_xy[:, 0], p.trajectories_xy[:, 1])

@@ -10,6 +10,7 @@ from golfer.errors import (
     GolferError,
     MissingDependencyError,
     RecordError,
+    ShapeError,
 )
 from golfer.predictions import Predictions
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
@@ -37,6 +38,7 @@ __all__ = [
     "Predictor",
     "RecordError",
     "Scenario",
+    "ShapeError",
     "Tracks",
     "TrafficSignals",
     "__version__",

@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 
 import yaml
 
+from golfer.constants import SPLITS
 from golfer.errors import ConfigError
 
 T = TypeVar("T")
@@ -222,6 +223,35 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
 def dump_yaml(config: Any) -> str:
     """YAML text of a config dataclass, loadable back with :func:`load_yaml` + :func:`from_dict`."""
     return yaml.safe_dump(to_dict(config), sort_keys=False)
+
+
+def config_differences(a: Any, b: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
+    """Dotted key -> (value in ``a``, value in ``b``) for each field that differs between two
+    config dataclasses of one type, nested ones field by field."""
+    out: dict[str, tuple[Any, Any]] = {}
+    for f in dataclasses.fields(a):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if dataclasses.is_dataclass(va) and dataclasses.is_dataclass(vb):
+            out.update(config_differences(va, vb, f"{prefix}{f.name}."))
+        elif va != vb:
+            out[f"{prefix}{f.name}"] = (va, vb)
+    return out
+
+
+def describe_differences(a: Any, b: Any) -> list[str]:
+    """``"key: value in a != value in b"`` for each of :func:`config_differences`."""
+    return [f"{key}: {va!r} != {vb!r}" for key, (va, vb) in config_differences(a, b).items()]
+
+
+def changed_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
+    """The dotted keys of :func:`config_differences`."""
+    return list(config_differences(a, b, prefix))
+
+
+def check_split(split: str) -> str:
+    """``split`` if it names a dataset split (:data:`~golfer.constants.SPLITS`), else ConfigError."""
+    check(split in SPLITS, f"split must be one of {', '.join(SPLITS)}, got {split!r}")
+    return split
 
 
 def check(condition: bool, message: str) -> None:

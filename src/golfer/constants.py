@@ -22,6 +22,9 @@ NUM_FUTURE_STEPS = 80
 NUM_STEPS = NUM_HISTORY_STEPS + NUM_FUTURE_STEPS
 """Steps of a training/validation scenario (91); testing scenarios hold only the history."""
 
+SPLITS = ("training", "validation", "testing")
+"""The dataset's splits; testing scenarios hold only the history."""
+
 # --- challenge / submission ------------------------------------------------------------------
 MAX_PREDICTION_AGENTS = 8
 """At most this many tracks_to_predict per scenario."""

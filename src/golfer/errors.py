@@ -42,6 +42,14 @@ class RecordError(DataError):
         return (type(self), (self.path, self.index, self.reason))
 
 
+class ShapeError(ValueError):
+    """An internal array has the wrong shape, dtype or count.
+
+    A bug in golfer or in the code calling it, not a mistake in the user's input: deliberately
+    not a :class:`GolferError`, so that the command line shows the traceback.
+    """
+
+
 class CheckpointError(GolferError):
     """A checkpoint is missing, corrupted or belongs to another configuration."""
 

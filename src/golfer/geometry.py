@@ -14,10 +14,15 @@ def wrap_angle(angle: np.ndarray) -> np.ndarray:
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def rotation_matrices(heading: np.ndarray) -> np.ndarray:
-    """(..., 2, 2) matrices rotating vectors by ``heading`` radians (agent -> world)."""
-    c, s = np.cos(heading), np.sin(heading)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+def rotate_into_frame(
+    x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame vector components (x, y) in a frame whose +x axis has heading (cos_h, sin_h).
+
+    The one place the rotation is written; the arithmetic stays in the inputs' dtype (the
+    feature pipeline rotates float32 road points). With ``-sin_h`` it rotates back to the world.
+    """
+    return cos_h * x + sin_h * y, cos_h * y - sin_h * x
 
 
 def world_to_agent(xy_world: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
@@ -29,8 +34,7 @@ def world_to_agent(xy_world: np.ndarray, origin_xy: np.ndarray, heading: np.ndar
     c = np.cos(h).reshape(shape)
     s = np.sin(h).reshape(shape)
     d = xy_world - origin.reshape((*shape, 2))
-    x, y = d[..., 0], d[..., 1]
-    return np.stack([c * x + s * y, -s * x + c * y], axis=-1)
+    return np.stack(rotate_into_frame(d[..., 0], d[..., 1], c, s), axis=-1)
 
 
 def agent_to_world(xy_agent: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
@@ -41,9 +45,8 @@ def agent_to_world(xy_agent: np.ndarray, origin_xy: np.ndarray, heading: np.ndar
     shape = origin.shape[:-1] + (1,) * extra
     c = np.cos(h).reshape(shape)
     s = np.sin(h).reshape(shape)
-    x, y = xy_agent[..., 0], xy_agent[..., 1]
-    out = np.stack([c * x - s * y, s * x + c * y], axis=-1)
-    return out + origin.reshape((*shape, 2))
+    x_world, y_world = rotate_into_frame(xy_agent[..., 0], xy_agent[..., 1], c, -s)
+    return np.stack([x_world, y_world], axis=-1) + origin.reshape((*shape, 2))
 
 
 def rotate_vectors(v_world: np.ndarray, heading: np.ndarray) -> np.ndarray:

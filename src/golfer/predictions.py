@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from golfer.atomic import atomic_open
-from golfer.constants import NUM_FUTURE_STEPS
+from golfer.constants import MAX_TRAJECTORIES, NUM_FUTURE_STEPS
 from golfer.errors import DataError
 
 FORMAT_VERSION = 1
@@ -115,6 +115,11 @@ class Predictions:
             trajectories_xy=np.ascontiguousarray(self.trajectories_xy[rows, order]),
             scores=np.ascontiguousarray(self.scores[rows, order]),
         )
+
+    def challenge_modes(self) -> Predictions:
+        """The modes the challenge scores: the :data:`~golfer.constants.MAX_TRAJECTORIES` (6)
+        highest by score, sorted (evaluation, validation and the demo all cut here)."""
+        return self.sorted_by_score(MAX_TRAJECTORIES)
 
     def save(self, path: str | Path) -> None:
         """Write atomically (temporary file in the same directory, then rename)."""

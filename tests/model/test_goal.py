@@ -15,7 +15,7 @@ from golfer.data.batch import (
     ROAD_X,
     ROAD_Y,
 )
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 from golfer.model import (
     GoalConditioning,
     GolferModel,
@@ -93,7 +93,7 @@ def test_goal_tokens_by_hand() -> None:
     too_many[0, 10] = True
     future_mask[0, 10] = True
     batch = dataclasses.replace(batch, target_future_mask=future_mask)
-    with pytest.raises(DataError, match="more than 1 visible"):
+    with pytest.raises(ShapeError, match="more than 1 visible"):
         build_goal_tokens(batch, GoalConditioning(too_many, torch.tensor([True, False])), 1)
 
 
@@ -127,9 +127,9 @@ def test_visible_goal_changes_the_prediction(
 
 
 def test_goal_conditioning_validates_shapes() -> None:
-    with pytest.raises(DataError, match="visible_mask"):
+    with pytest.raises(ShapeError, match="visible_mask"):
         GoalConditioning(torch.zeros(2, 80), torch.zeros(2, dtype=torch.bool))
-    with pytest.raises(DataError, match="join_agents"):
+    with pytest.raises(ShapeError, match="join_agents"):
         GoalConditioning(torch.zeros(2, 80, dtype=torch.bool), torch.zeros(3, dtype=torch.bool))
 
 

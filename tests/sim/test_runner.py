@@ -8,7 +8,7 @@ import pytest
 
 from golfer.cli.main import main
 from golfer.constants import CURRENT_TIME_INDEX, NUM_STEPS, MapFeatureKind, ObjectType
-from golfer.errors import DataError, MissingDependencyError
+from golfer.errors import ConfigError, DataError, MissingDependencyError
 from golfer.scenario import Scenario
 from golfer.sim import SimulationError, SimulationSummary, runner, simulate
 
@@ -138,7 +138,7 @@ def test_bad_count_is_a_data_error(tmp_path: Path, count: int) -> None:
 
 
 def test_bad_split_and_workers(tmp_path: Path) -> None:
-    with pytest.raises(DataError, match="split"):
+    with pytest.raises(ConfigError, match="split must be one of training, validation, testing"):
         simulate(tmp_path, 1, split="train")
     with pytest.raises(DataError, match="workers"):
         simulate(tmp_path, 1, workers=0)

@@ -73,7 +73,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from golfer.cli.view import named_predictions
-    from golfer.constants import MAX_TRAJECTORIES
     from golfer.errors import DataError
     from golfer.io import read_scenarios
     from golfer.metrics import evaluate_predictions
@@ -85,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     results = {}
     for name, predictions in named.items():
         results[name] = evaluate_predictions(
-            predictions.sorted_by_score(MAX_TRAJECTORIES),
+            predictions.challenge_modes(),
             read_scenarios(args.data),
             allow_missing=args.allow_missing,
             progress=not args.no_progress,

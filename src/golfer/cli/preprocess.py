@@ -7,6 +7,8 @@ import json
 import os
 from pathlib import Path
 
+from golfer.constants import SPLITS
+
 HELP = "turn scenario files into a compact sample cache for training"
 DESCRIPTION = """\
 Build agent-centric samples (one per target agent) from WOMD-format scenario files and write
@@ -43,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--shard-index", type=int, default=0, help="this machine's share, 0..N-1")
     parser.add_argument(
         "--split",
-        choices=("training", "validation", "testing"),
+        choices=SPLITS,
         default="training",
         help="dataset split (recorded in the cache; testing has no futures)",
     )

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from golfer.constants import SPLITS
+
 HELP = "simulate WOMD-format scenario TFRecords with Eclipse SUMO"
 DESCRIPTION = """\
 Simulate traffic with Eclipse SUMO and write it as WOMD Scenario TFRecords, readable by every
@@ -49,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--split",
         default="training",
-        choices=("training", "validation", "testing"),
+        choices=SPLITS,
         help="training/validation keep 91 steps, testing only the 11 history steps "
         "(default: %(default)s)",
     )

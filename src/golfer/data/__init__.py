@@ -3,7 +3,7 @@
 from golfer.data.batch import Batch
 from golfer.data.cache import CacheMeta
 from golfer.data.collate import agent_context, collate, road_context
-from golfer.data.config import FeatureConfig, config_difference
+from golfer.data.config import FeatureConfig
 from golfer.data.features import RoadSegments, build_samples, road_segments, select_targets
 from golfer.data.loader import (
     CacheDataset,
@@ -31,7 +31,6 @@ __all__ = [
     "agent_context",
     "build_samples",
     "collate",
-    "config_difference",
     "iter_scenario_batches",
     "iter_scenario_samples",
     "make_loader",

@@ -24,7 +24,7 @@ from golfer.constants import (
     RoadEdgeType,
     RoadLineType,
 )
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 
 # --- agent point tokens: one per history step --------------------------------------------------
 AGENT_X, AGENT_Y = 0, 1  # position, m
@@ -128,7 +128,7 @@ class Batch:
         for name, shape in expect.items():
             actual = tuple(getattr(self, name).shape)
             if actual != shape:
-                raise DataError(f"batch.{name}: expected shape {shape}, got {actual}")
+                raise ShapeError(f"batch.{name}: expected shape {shape}, got {actual}")
         for name in (
             "agent_token_mask",
             "agent_mask",
@@ -137,9 +137,9 @@ class Batch:
             "target_future_mask",
         ):
             if getattr(self, name).dtype != torch.bool:
-                raise DataError(f"batch.{name}: expected a bool tensor")
+                raise ShapeError(f"batch.{name}: expected a bool tensor")
         if len(self.scenario_id) != b:
-            raise DataError(f"batch.scenario_id: expected {b} ids, got {len(self.scenario_id)}")
+            raise ShapeError(f"batch.scenario_id: expected {b} ids, got {len(self.scenario_id)}")
 
     @property
     def batch_size(self) -> int:

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from golfer.atomic import atomic_write_text
-from golfer.config import from_dict, to_dict
+from golfer.config import describe_differences, from_dict, to_dict
 from golfer.constants import NUM_FUTURE_STEPS, STEP_S
 from golfer.data.batch import (
     AGENT_POINT_DIM,
@@ -54,7 +54,7 @@ from golfer.data.batch import (
     ROAD_X,
     ROAD_Y,
 )
-from golfer.data.config import FeatureConfig, config_difference
+from golfer.data.config import FeatureConfig
 from golfer.data.sample import Sample
 from golfer.errors import ConfigError, DataError
 
@@ -149,7 +149,7 @@ class CacheMeta:
 
     def check_compatible(self, other: CacheMeta, where: Path) -> None:
         """:class:`DataError` naming every difference between two caches' settings."""
-        diffs = config_difference(self.feature_config, other.feature_config)
+        diffs = describe_differences(self.feature_config, other.feature_config)
         if self.all_agents != other.all_agents:
             diffs.append(f"all_agents: {self.all_agents} != {other.all_agents}")
         if self.split != other.split:

@@ -2,16 +2,15 @@
 
 A cache stores the :class:`FeatureConfig` it was built with; a model trained on a cache is only
 valid for inputs built with the same configuration, so loading a cache with another one is an
-error (:func:`config_difference` names the fields that differ).
+error (:func:`golfer.config.config_differences` names the fields that differ).
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
-from golfer.config import check
+from golfer.config import check, config_differences
 from golfer.constants import NUM_HISTORY_STEPS
 
 
@@ -62,25 +61,10 @@ class FeatureConfig:
         )
 
 
-def config_difference(expected: FeatureConfig, actual: FeatureConfig) -> list[str]:
-    """``"name: expected != actual"`` for each field that differs (empty when equal)."""
-    out = []
-    for f in fields(FeatureConfig):
-        a: Any = getattr(expected, f.name)
-        b: Any = getattr(actual, f.name)
-        if a != b:
-            out.append(f"{f.name}: {a!r} != {b!r}")
-    return out
-
-
 def preprocess_command(config: FeatureConfig, *, all_agents: bool) -> str:
     """The ``golfer preprocess`` command that builds a cache with ``config`` (placeholders for
     the data and the output), each field that differs from the default as a ``--set``."""
-    default = FeatureConfig()
-    sets = [
-        f"--set {f.name}={json.dumps(getattr(config, f.name))}"
-        for f in fields(FeatureConfig)
-        if getattr(config, f.name) != getattr(default, f.name)
-    ]
+    changed = config_differences(FeatureConfig(), config)
+    sets = [f"--set {key}={json.dumps(value)}" for key, (_, value) in changed.items()]
     flags = [*sets, *(["--all-agents"] if all_agents else [])]
     return " ".join(["golfer preprocess --data 'TRAINING_FILES' --out NEW_CACHE", *flags])

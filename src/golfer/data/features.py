@@ -54,7 +54,7 @@ from golfer.data.sample import (
     Sample,
     SampleSet,
 )
-from golfer.geometry import world_to_agent
+from golfer.geometry import rotate_into_frame, world_to_agent
 from golfer.scenario import MapFeatures, Scenario
 
 
@@ -297,10 +297,8 @@ def build_samples(
     vx, vy = window[..., 2], window[..., 3]
     rel_heading = window[..., 4] - heading[:, None, None]
     tokens = np.empty((*tok_mask.shape, AGENT_POINT_DIM), np.float32)
-    tokens[..., AGENT_X] = cos_h * dx + sin_h * dy
-    tokens[..., AGENT_Y] = cos_h * dy - sin_h * dx
-    tokens[..., AGENT_VX] = cos_h * vx + sin_h * vy
-    tokens[..., AGENT_VY] = cos_h * vy - sin_h * vx
+    tokens[..., AGENT_X], tokens[..., AGENT_Y] = rotate_into_frame(dx, dy, cos_h, sin_h)
+    tokens[..., AGENT_VX], tokens[..., AGENT_VY] = rotate_into_frame(vx, vy, cos_h, sin_h)
     tokens[..., AGENT_SIN_HEADING] = np.sin(rel_heading)
     tokens[..., AGENT_COS_HEADING] = np.cos(rel_heading)
     tokens[..., AGENT_LENGTH] = window[..., 5]
@@ -343,10 +341,10 @@ def build_samples(
     rdy = (pts[..., 1] - origin[:, 1, None, None]).astype(np.float32)
     c32, s32 = cos_h.astype(np.float32), sin_h.astype(np.float32)
     road_tokens = np.empty((*road_mask.shape, ROAD_POINT_DIM), np.float32)
-    road_tokens[..., ROAD_X] = c32 * rdx + s32 * rdy
-    road_tokens[..., ROAD_Y] = c32 * rdy - s32 * rdx
-    road_tokens[..., ROAD_DIR_X] = c32 * dirs[..., 0] + s32 * dirs[..., 1]
-    road_tokens[..., ROAD_DIR_Y] = c32 * dirs[..., 1] - s32 * dirs[..., 0]
+    road_tokens[..., ROAD_X], road_tokens[..., ROAD_Y] = rotate_into_frame(rdx, rdy, c32, s32)
+    road_tokens[..., ROAD_DIR_X], road_tokens[..., ROAD_DIR_Y] = rotate_into_frame(
+        dirs[..., 0], dirs[..., 1], c32, s32
+    )
     road_tokens *= road_mask[..., None]
 
     # --- future -------------------------------------------------------------------------------

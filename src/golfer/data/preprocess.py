@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from golfer.config import check_split
 from golfer.data.cache import (
     SHARD_META,
     SHARDS_DIR,
@@ -31,8 +32,6 @@ from golfer.data.config import FeatureConfig
 from golfer.data.features import build_samples
 from golfer.data.sample import SKIP_CORRUPT_RECORD
 from golfer.errors import ConfigError, DataError
-
-SPLITS = ("training", "validation", "testing")
 
 
 @dataclass
@@ -173,8 +172,7 @@ def preprocess(
     from golfer.io import expand_paths
 
     config = config if config is not None else FeatureConfig()
-    if split not in SPLITS:
-        raise ConfigError(f"split must be one of {', '.join(SPLITS)}, got {split!r}")
+    check_split(split)
     if all_agents and split != "training":
         raise ConfigError("all_agents is for the training split only")
     if workers < 1:

@@ -15,7 +15,7 @@ import numpy as np
 
 from golfer.constants import NUM_FUTURE_STEPS
 from golfer.data.batch import AGENT_POINT_DIM, ROAD_POINT_DIM
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 
 NO_SIGNAL = -1
 """``road_signal_states`` code of a segment no traffic signal controls at the current step."""
@@ -88,9 +88,9 @@ class Sample:
         for name, shape in expect.items():
             actual = tuple(getattr(self, name).shape)
             if actual != shape:
-                raise DataError(f"sample.{name}: expected shape {shape}, got {actual}")
+                raise ShapeError(f"sample.{name}: expected shape {shape}, got {actual}")
         if a < 1:
-            raise DataError("sample: needs at least the target agent")
+            raise ShapeError("sample: needs at least the target agent")
 
     @property
     def num_agents(self) -> int:

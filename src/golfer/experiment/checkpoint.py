@@ -38,9 +38,9 @@ import numpy as np
 import torch
 
 from golfer.atomic import atomic_open
-from golfer.config import from_dict
+from golfer.config import changed_keys, from_dict
 from golfer.errors import CheckpointError, ConfigError
-from golfer.experiment.config import ExperimentConfig, changed_keys
+from golfer.experiment.config import ExperimentConfig
 from golfer.model import GolferModel
 
 CHECKPOINT_FORMAT = "golfer-checkpoint"

@@ -8,7 +8,6 @@ model and its feature pipeline.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -211,15 +210,3 @@ def load_experiment_config(source: str | Path, overrides: Sequence[str] = ()) ->
     except ConfigError as exc:
         # The file alone is valid, so the overrides are at fault.
         raise ConfigError(f"{path} with overrides {' '.join(overrides)}: {exc}") from None
-
-
-def changed_keys(a: Any, b: Any, prefix: str = "") -> list[str]:
-    """Dotted keys whose values differ between two config dataclasses of the same type."""
-    out: list[str] = []
-    for f in dataclasses.fields(a):
-        va, vb = getattr(a, f.name), getattr(b, f.name)
-        if dataclasses.is_dataclass(va) and dataclasses.is_dataclass(vb):
-            out.extend(changed_keys(va, vb, f"{prefix}{f.name}."))
-        elif va != vb:
-            out.append(f"{prefix}{f.name}")
-    return out

@@ -19,12 +19,18 @@ from golfer.metrics.distributed import all_gather_accumulator
 from golfer.metrics.evaluate import EvaluationResult, evaluate_predictions
 from golfer.metrics.motion_metrics import motion_metrics
 from golfer.metrics.per_target import TargetMetrics, target_metrics
-from golfer.metrics.result import METRIC_NAMES, LeaderboardSummary, MotionMetricsResult
+from golfer.metrics.result import (
+    LEADERBOARD_KEYS,
+    METRIC_NAMES,
+    LeaderboardSummary,
+    MotionMetricsResult,
+)
 from golfer.metrics.trajectory_type import TrajectoryType, classify_trajectories
 
 __all__ = [
     "CHALLENGE_2022_CONFIG",
     "CHALLENGE_CONFIG",
+    "LEADERBOARD_KEYS",
     "METRICS_CONFIG_PRESETS",
     "METRIC_NAMES",
     "REPORTED_OBJECT_TYPES",

@@ -31,6 +31,8 @@ _SUMMARY_KEYS = {
     "overlap_rate": "overlap_rate",
 }
 """Leaderboard key -> per-breakdown metric, in the column order of the tables."""
+LEADERBOARD_KEYS = tuple(_SUMMARY_KEYS)
+"""The leaderboard's figures (:class:`LeaderboardSummary` fields), ranking metric first."""
 _TABLE_HEADER = ("", "Soft mAP", "mAP", "minADE", "minFDE", "MissRate", "OverlapRate")
 
 

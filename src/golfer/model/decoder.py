@@ -13,7 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 from golfer.model.config import ActivationKind, ModelConfig
 from golfer.model.layers import make_activation
 
@@ -45,7 +45,7 @@ class ModelOutput:
         for name, shape in expect.items():
             actual = tuple(getattr(self, name).shape)
             if actual != shape:
-                raise DataError(f"output.{name}: expected shape {shape}, got {actual}")
+                raise ShapeError(f"output.{name}: expected shape {shape}, got {actual}")
 
     @property
     def probabilities(self) -> torch.Tensor:

@@ -34,7 +34,7 @@ from golfer.data.batch import (
     ROAD_Y,
     Batch,
 )
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 from golfer.model.config import ModelConfig
 
 
@@ -52,13 +52,13 @@ class GoalConditioning:
 
     def __post_init__(self) -> None:
         if self.visible_mask.dim() != 2 or self.visible_mask.dtype != torch.bool:
-            raise DataError(
+            raise ShapeError(
                 f"goal.visible_mask: expected a (B, T) bool tensor, got "
                 f"{tuple(self.visible_mask.shape)} {self.visible_mask.dtype}"
             )
         b = self.visible_mask.shape[0]
         if tuple(self.join_agents.shape) != (b,) or self.join_agents.dtype != torch.bool:
-            raise DataError(
+            raise ShapeError(
                 f"goal.join_agents: expected a ({b},) bool tensor, got "
                 f"{tuple(self.join_agents.shape)} {self.join_agents.dtype}"
             )
@@ -154,18 +154,18 @@ def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> 
         num_tokens: G, token slots per goal set (the config's ``goal_max_visible``, at least 1).
 
     Raises:
-        DataError: on shape mismatch, or more visible states than ``num_tokens``.
+        ShapeError: on shape mismatch, or more visible states than ``num_tokens``.
     """
     visible = goal.visible_mask & batch.target_future_mask
     b, t = visible.shape
     if tuple(goal.visible_mask.shape) != tuple(batch.target_future_mask.shape):
-        raise DataError(
+        raise ShapeError(
             f"goal.visible_mask: expected shape {tuple(batch.target_future_mask.shape)}, "
             f"got {tuple(goal.visible_mask.shape)}"
         )
     g = max(1, min(num_tokens, t))
     if num_tokens < t and bool((visible.sum(dim=1) > g).any()):
-        raise DataError(f"goal: more than {g} visible future states in a sample")
+        raise ShapeError(f"goal: more than {g} visible future states in a sample")
     # A stable sort of "not visible" puts each sample's visible steps first, in time order.
     order = torch.sort((~visible).to(torch.int8), dim=1, stable=True).indices[:, :g]
     token_mask = torch.gather(visible, 1, order)  # (B, G)

@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 
 from golfer.data.batch import Batch
-from golfer.errors import DataError
+from golfer.errors import ShapeError
 from golfer.model.decoder import ModelOutput
 from golfer.model.goal import GoalConditioning
 
@@ -95,7 +95,7 @@ def golfer_loss(
     mask = batch.target_future_mask
     b, _, t, _ = means.shape
     if tuple(mask.shape) != (b, t):
-        raise DataError(
+        raise ShapeError(
             f"loss: batch future mask has shape {tuple(mask.shape)}, the output needs {(b, t)}"
         )
     if goal is not None:

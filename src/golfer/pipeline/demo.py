@@ -34,8 +34,8 @@ from typing import Any
 
 from golfer.atomic import atomic_write_text
 from golfer.config import check
-from golfer.constants import MAX_TRAJECTORIES
 from golfer.errors import ConfigError
+from golfer.metrics.result import LEADERBOARD_KEYS
 
 
 @dataclass(frozen=True)
@@ -98,14 +98,11 @@ def _machine() -> str:
     )
 
 
-_KEYS = ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate")
-
-
 def _comparison_table(metrics: dict[str, dict[str, Any]]) -> str:
-    header = "| model | " + " | ".join(_KEYS) + " |"
-    rule = "|" + "---|" * (len(_KEYS) + 1)
+    header = "| model | " + " | ".join(LEADERBOARD_KEYS) + " |"
+    rule = "|" + "---|" * (len(LEADERBOARD_KEYS) + 1)
     rows = [
-        f"| {name} | " + " | ".join(f"{m[k]:.4f}" for k in _KEYS) + " |"
+        f"| {name} | " + " | ".join(f"{m[k]:.4f}" for k in LEADERBOARD_KEYS) + " |"
         for name, m in metrics.items()
     ]
     return "\n".join([header, rule, *rows])
@@ -121,12 +118,13 @@ def _html_report(
 ) -> dict[str, Path]:
     """The HTML report and the viewer of the validation split (``OUT/report``)."""
     from golfer.io import expand_paths, read_scenarios
+    from golfer.model import count_parameters
     from golfer.pipeline.report import default_provenance, write_report
 
     provenance = default_provenance(
         expand_paths(val_glob), {n: out / "predictions" / f"{n}.npz" for n in predictions}
     )
-    n_params = sum(p.numel() for p in checkpoint.model.parameters())
+    n_params = count_parameters(checkpoint.model, trainable_only=False)
     provenance["model"] = (
         f"the demo experiment (configs/demo.yaml), {n_params:,} parameters, {summary.step} "
         f"training steps, checkpoint {summary.last_checkpoint}"
@@ -165,6 +163,7 @@ def run_demo(
     from golfer.experiment import experiment_preset, load_checkpoint
     from golfer.io import expand_paths, read_scenarios
     from golfer.metrics import evaluate_predictions
+    from golfer.model import count_parameters
     from golfer.predict import predict_baseline, predict_checkpoints
     from golfer.sim import simulate
     from golfer.train import train
@@ -267,7 +266,7 @@ def run_demo(
     done = stage("evaluate")
     results = {
         "golfer": evaluate_predictions(
-            golfer_pred.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val_glob), per_target=True
+            golfer_pred.challenge_modes(), read_scenarios(val_glob), per_target=True
         ),
         "constant_velocity": evaluate_predictions(
             cv_pred, read_scenarios(val_glob), per_target=True
@@ -310,7 +309,7 @@ def run_demo(
         [checkpoint], test_glob, device=dev, progress=progress
     ).predictions
     test_pred.save(pred_dir / "testing.npz")
-    n_params = sum(p.numel() for p in checkpoint.model.parameters())
+    n_params = count_parameters(checkpoint.model, trainable_only=False)
     sub = write_submission(
         out / "submission.tar.gz",
         test_pred,

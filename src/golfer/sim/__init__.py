@@ -4,6 +4,7 @@ Importing this package does not import SUMO; :func:`simulate` reports a missing 
 as :class:`~golfer.errors.MissingDependencyError`.
 """
 
-from golfer.sim.runner import SPLITS, SimulationError, SimulationSummary, shard_paths, simulate
+from golfer.constants import SPLITS
+from golfer.sim.runner import SimulationError, SimulationSummary, shard_paths, simulate
 
 __all__ = ["SPLITS", "SimulationError", "SimulationSummary", "shard_paths", "simulate"]

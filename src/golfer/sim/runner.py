@@ -22,13 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from golfer.config import check_split
 from golfer.constants import NUM_STEPS, STEPS_PER_SECOND
 from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
 
 log = logging.getLogger(__name__)
 
-SPLITS = ("training", "validation", "testing")
 WINDOWS_PER_NETWORK = 50
 WINDOW_STRIDE_STEPS = 20
 """Steps between the starts of consecutive windows of one recording (2 s)."""
@@ -303,8 +303,7 @@ def _plan(
 def _check_args(out_dir: Path, num_scenarios: int, split: str, workers: int) -> None:
     if isinstance(num_scenarios, bool) or not isinstance(num_scenarios, int) or num_scenarios <= 0:
         raise DataError(f"number of scenarios must be a positive integer, got {num_scenarios!r}")
-    if split not in SPLITS:
-        raise DataError(f"split must be one of {', '.join(SPLITS)}, got {split!r}")
+    check_split(split)
     if workers < 1:
         raise DataError(f"workers must be at least 1, got {workers}")
     try:

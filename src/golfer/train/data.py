@@ -18,8 +18,9 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
         DataError: no path set, no cache there, an empty cache, or a cache built with another
             feature config (the message names the fields that differ).
     """
+    from golfer.config import describe_differences
     from golfer.data.cache import CacheMeta
-    from golfer.data.config import config_difference, preprocess_command
+    from golfer.data.config import preprocess_command
     from golfer.data.loader import CacheDataset
 
     raw = config.train.train_cache
@@ -30,7 +31,7 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
         raise DataError(f"train.train_cache {path}: no cache there (run golfer preprocess first)")
     try:
         meta = CacheMeta.read(path)
-        diffs = config_difference(config.features, meta.feature_config)
+        diffs = describe_differences(config.features, meta.feature_config)
         if diffs:
             raise DataError(
                 f"{path}: the cache was built with other features than this run's (run != cache: "

@@ -31,7 +31,7 @@ import torch
 from torch.utils.data import DataLoader, Dataset
 
 from golfer.atomic import atomic_write_text
-from golfer.config import dump_yaml, to_dict
+from golfer.config import changed_keys, dump_yaml, to_dict
 from golfer.data import Batch, collate
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
 from golfer.experiment.checkpoint import (
@@ -45,7 +45,7 @@ from golfer.experiment.checkpoint import (
     restore_rng_state,
     save_checkpoint,
 )
-from golfer.experiment.config import ExperimentConfig, TrainConfig, changed_keys, check_warmup
+from golfer.experiment.config import ExperimentConfig, TrainConfig, check_warmup
 from golfer.model import GolferModel
 from golfer.model.step import step
 from golfer.progress import Progress

@@ -19,7 +19,7 @@ import torch
 from golfer.data import iter_scenario_batches
 from golfer.errors import DataError
 from golfer.experiment.config import ExperimentConfig
-from golfer.metrics import LeaderboardSummary, evaluate_predictions
+from golfer.metrics import LEADERBOARD_KEYS, LeaderboardSummary, evaluate_predictions
 from golfer.model.step import step
 from golfer.predict.inference import output_to_predictions
 from golfer.predictions import Predictions
@@ -58,8 +58,9 @@ class ValidationResult:
         }
 
     def format_line(self) -> str:
-        keys = ("soft_map", "map", "min_ade", "min_fde", "miss_rate")
-        shown = " ".join(f"{k} {self.summary[k]:.4f}" for k in keys if k in self.summary)
+        shown = " ".join(
+            f"{k} {self.summary[k]:.4f}" for k in LEADERBOARD_KEYS if k in self.summary
+        )
         return f"{shown} loss {self.loss:.4f} ({self.num_targets} targets)"
 
 
@@ -122,7 +123,7 @@ def validate(
         all_parts = [p for rank_parts in gathered for p in rank_parts]
         if not all_parts:
             raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
-        predictions = Predictions.concatenate(all_parts)
+        predictions = Predictions.concatenate(all_parts).challenge_modes()
         # Streamed a second time rather than kept: a validation set need not fit in memory.
         # Targets the feature pipeline skips (e.g. invalid at the current step) have no prediction.
         evaluation = evaluate_predictions(predictions, _scenarios(config), allow_missing=True)
