@@ -105,18 +105,8 @@ def collate(
             f"collate: samples need {a_max} agents and {p_max} polylines, "
             f"fixed sizes are {a_n} and {p_n}"
         )
-    agent_tokens = np.zeros((b, a_n, t, AGENT_POINT_DIM), np.float32)
-    agent_token_mask = np.zeros((b, a_n, t), bool)
-    agent_types = np.zeros((b, a_n), np.int8)
-    agent_is_sdc = np.zeros((b, a_n), bool)
-    agent_mask = np.zeros((b, a_n), bool)
-    road_tokens = np.zeros((b, p_n, v, ROAD_POINT_DIM), np.float32)
-    road_token_mask = np.zeros((b, p_n, v), bool)
-    road_kinds = np.zeros((b, p_n), np.int8)
-    road_types = np.zeros((b, p_n), np.int8)
-    road_signals = np.full((b, p_n), NO_SIGNAL, np.int8)
-    road_speed = np.zeros((b, p_n), np.float32)
-    road_mask = np.zeros((b, p_n), bool)
+    agents = _pad_agents(samples, a_n, t)
+    roads = _pad_roads(samples, p_n, v)
     future_xy = np.zeros((b, NUM_FUTURE_STEPS, 2), np.float32)
     future_mask = np.zeros((b, NUM_FUTURE_STEPS), bool)
     origin = np.zeros((b, 2), np.float64)
@@ -124,36 +114,15 @@ def collate(
     track_id = np.zeros(b, np.int64)
     object_type = np.zeros(b, np.int64)
     for i, s in enumerate(samples):  # per sample: slice copies only
-        a, p = s.num_agents, s.num_polylines
-        agent_tokens[i, :a] = s.agent_tokens
-        agent_token_mask[i, :a] = s.agent_token_mask
-        agent_types[i, :a] = s.agent_types
-        agent_is_sdc[i, :a] = s.agent_is_sdc
-        agent_mask[i, :a] = True
-        road_tokens[i, :p] = s.road_tokens
-        road_token_mask[i, :p] = s.road_token_mask
-        road_kinds[i, :p] = s.road_kinds
-        road_types[i, :p] = s.road_types
-        road_signals[i, :p] = s.road_signal_states
-        road_speed[i, :p] = s.road_speed_limit_mps
-        road_mask[i, :p] = True
         future_xy[i] = s.future_xy
         future_mask[i] = s.future_mask
         origin[i] = s.origin_xy
         heading[i] = s.heading
         track_id[i] = s.track_id
         object_type[i] = s.object_type
+    tensors = {name: torch.from_numpy(a) for name, a in {**agents, **roads}.items()}
     return Batch(
-        agent_tokens=torch.from_numpy(agent_tokens),
-        agent_token_mask=torch.from_numpy(agent_token_mask),
-        agent_context=torch.from_numpy(agent_context(agent_types, agent_is_sdc, agent_mask)),
-        agent_mask=torch.from_numpy(agent_mask),
-        road_tokens=torch.from_numpy(road_tokens),
-        road_token_mask=torch.from_numpy(road_token_mask),
-        road_context=torch.from_numpy(
-            road_context(road_kinds, road_types, road_signals, road_speed, road_mask)
-        ),
-        road_mask=torch.from_numpy(road_mask),
+        **tensors,
         target_future_xy=torch.from_numpy(future_xy),
         target_future_mask=torch.from_numpy(future_mask),
         origin_xy=torch.from_numpy(origin),
@@ -162,3 +131,53 @@ def collate(
         object_type=torch.from_numpy(object_type),
         scenario_id=tuple(s.scenario_id for s in samples),
     )
+
+
+def _pad_agents(samples: Sequence[Sample], a_n: int, t: int) -> dict[str, np.ndarray]:
+    """The agent fields of a :class:`Batch`, padded to ``a_n`` agents (numpy)."""
+    b = len(samples)
+    agent_tokens = np.zeros((b, a_n, t, AGENT_POINT_DIM), np.float32)
+    agent_token_mask = np.zeros((b, a_n, t), bool)
+    agent_types = np.zeros((b, a_n), np.int8)
+    agent_is_sdc = np.zeros((b, a_n), bool)
+    agent_mask = np.zeros((b, a_n), bool)
+    for i, s in enumerate(samples):
+        a = s.num_agents
+        agent_tokens[i, :a] = s.agent_tokens
+        agent_token_mask[i, :a] = s.agent_token_mask
+        agent_types[i, :a] = s.agent_types
+        agent_is_sdc[i, :a] = s.agent_is_sdc
+        agent_mask[i, :a] = True
+    return {
+        "agent_tokens": agent_tokens,
+        "agent_token_mask": agent_token_mask,
+        "agent_context": agent_context(agent_types, agent_is_sdc, agent_mask),
+        "agent_mask": agent_mask,
+    }
+
+
+def _pad_roads(samples: Sequence[Sample], p_n: int, v: int) -> dict[str, np.ndarray]:
+    """The road fields of a :class:`Batch`, padded to ``p_n`` polylines (numpy)."""
+    b = len(samples)
+    road_tokens = np.zeros((b, p_n, v, ROAD_POINT_DIM), np.float32)
+    road_token_mask = np.zeros((b, p_n, v), bool)
+    road_kinds = np.zeros((b, p_n), np.int8)
+    road_types = np.zeros((b, p_n), np.int8)
+    road_signals = np.full((b, p_n), NO_SIGNAL, np.int8)
+    road_speed = np.zeros((b, p_n), np.float32)
+    road_mask = np.zeros((b, p_n), bool)
+    for i, s in enumerate(samples):
+        p = s.num_polylines
+        road_tokens[i, :p] = s.road_tokens
+        road_token_mask[i, :p] = s.road_token_mask
+        road_kinds[i, :p] = s.road_kinds
+        road_types[i, :p] = s.road_types
+        road_signals[i, :p] = s.road_signal_states
+        road_speed[i, :p] = s.road_speed_limit_mps
+        road_mask[i, :p] = True
+    return {
+        "road_tokens": road_tokens,
+        "road_token_mask": road_token_mask,
+        "road_context": road_context(road_kinds, road_types, road_signals, road_speed, road_mask),
+        "road_mask": road_mask,
+    }

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from golfer.constants import NUM_OBJECT_TYPES
+from golfer.geometry import rotate_into_frame
 from golfer.metrics.boxes import bounding_radius, boxes_overlap, trajectory_box_headings
 from golfer.metrics.config import MetricsConfig
 from golfer.metrics.trajectory_type import (
@@ -112,6 +113,30 @@ def validate_op_inputs(
     )
     otype = _as_array("object_type", object_type, "i", (b, a))
 
+    _check_values(pred, score, gt, valid, idx, mask, otype)
+    return OpInputs(
+        prediction_trajectory=pred.astype(np.float64, copy=False),
+        prediction_score=score.astype(np.float64, copy=False),
+        ground_truth_trajectory=gt.astype(np.float64, copy=False),
+        ground_truth_is_valid=valid,
+        prediction_ground_truth_indices=idx.astype(np.int64, copy=False),
+        prediction_ground_truth_indices_mask=mask,
+        object_type=otype.astype(np.int64, copy=False),
+    )
+
+
+def _check_values(
+    pred: np.ndarray,
+    score: np.ndarray,
+    gt: np.ndarray,
+    valid: np.ndarray,
+    idx: np.ndarray,
+    mask: np.ndarray,
+    otype: np.ndarray,
+) -> None:
+    """ValueError naming the argument for non-finite values, unknown types or bad indices."""
+    b, a = gt.shape[:2]
+    n = idx.shape[-1]
     if not np.isfinite(pred).all():
         raise ValueError("prediction_trajectory: expected finite values, found NaN or inf")
     if not np.isfinite(score).all():
@@ -145,15 +170,6 @@ def validate_op_inputs(
             raise ValueError(
                 "prediction_ground_truth_indices: an agent occurs twice in one prediction group"
             )
-    return OpInputs(
-        prediction_trajectory=pred.astype(np.float64, copy=False),
-        prediction_score=score.astype(np.float64, copy=False),
-        ground_truth_trajectory=gt.astype(np.float64, copy=False),
-        ground_truth_is_valid=valid,
-        prediction_ground_truth_indices=idx.astype(np.int64, copy=False),
-        prediction_ground_truth_indices_mask=mask,
-        object_type=otype.astype(np.int64, copy=False),
-    )
 
 
 @dataclass(frozen=True)
@@ -196,8 +212,6 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
     gb, gm = np.nonzero(mask_bm.any(axis=-1))  # groups in use, scenario order
     slot = mask_bm[gb, gm]  # (G, N)
     agent = np.where(slot, inputs.prediction_ground_truth_indices[gb, gm], 0)  # (G, N)
-    n_agents = slot.sum(axis=-1)  # (G,) >= 1
-    cur = config.current_step
     track_steps = config.prediction_track_steps()  # (P,)
     meas = config.measurement_steps()  # (S,)
     kc = min(inputs.prediction_score.shape[-1], config.max_predictions)
@@ -214,58 +228,18 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
     prio = np.where(slot, _TYPE_PRIORITY[types], 0).max(axis=-1)
     group_type = _TYPE_BY_PRIORITY[prio]
 
-    # Displacements [§5].
-    diff = pred - gt_p[:, None, :, :, _X : _Y + 1]  # (G, Kc, N, P, 2)
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    valid_k = valid_p[:, None]  # (G, 1, N, P)
-    cum_dist = np.cumsum(np.where(valid_k, dist, 0.0), axis=-1)[..., meas]  # (G, Kc, N, S)
-    cum_cnt = np.cumsum(valid_p, axis=-1)[..., meas]  # (G, N, S)
-    slot_s = slot[:, :, None]
-    ade_agent = cum_dist / np.maximum(cum_cnt, 1)[:, None]
-    ade_joint = np.where(slot_s[:, None], ade_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
-    ade_measured = ((cum_cnt > 0) | ~slot_s).all(axis=1)  # (G, S)
-    valid_s = valid_p[..., meas]  # (G, N, S)
-    measured = (valid_s | ~slot_s).all(axis=1)  # (G, S)
-    fde_agent = dist[..., meas]  # (G, Kc, N, S)
-    fde_joint = np.where(slot_s[:, None], fde_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
-    min_ade = ade_joint.min(axis=1)
-    best_mode = fde_joint.argmin(axis=1)  # (G, S)
-    min_fde = np.take_along_axis(fde_joint, best_mode[:, None], axis=1)[:, 0]
-
-    # Match in the GT frame at the measurement step, thresholds scaled by current speed [§6].
-    speed = np.hypot(gt[:, :, cur, _VX], gt[:, :, cur, _VY])  # (G, N), validity not checked
-    lo, hi = config.as_float32("speed_lower_bound"), config.as_float32("speed_upper_bound")
-    s_lo, s_hi = config.as_float32("speed_scale_lower"), config.as_float32("speed_scale_upper")
-    ramp = s_lo + (s_hi - s_lo) * (speed - lo) / max(hi - lo, np.finfo(np.float64).tiny)
-    scale = np.where(speed < lo, s_lo, np.where(speed > hi, s_hi, ramp))
-    heading_s = gt_p[:, :, meas, _HEADING]  # (G, N, S)
-    c, s = np.cos(heading_s)[:, None], np.sin(heading_s)[:, None]
-    d = diff[:, :, :, meas]  # (G, Kc, N, S, 2)
-    lon = d[..., 0] * c + d[..., 1] * s
-    lat = -d[..., 0] * s + d[..., 1] * c
-    lat_thr, lon_thr = config.thresholds_float32()
-    scale_k = scale[:, None, :, None]
-    agent_miss = (np.abs(lat) / scale_k > lat_thr) | (np.abs(lon) / scale_k > lon_thr)
-    is_match = ~(agent_miss & slot_s[:, None]).any(axis=2)  # (G, Kc, S)
-    is_match &= measured[:, None]
-    miss = ~is_match.any(axis=1)
+    min_ade, ade_measured, min_fde, measured, best_mode = _displacements(
+        pred, gt_p, valid_p, slot, meas
+    )
+    is_match = _matches(pred, gt, gt_p, slot, measured, config)
+    miss = ~np.asarray(is_match.any(axis=1))
 
     scores = score_all[:, :kc]
     masked = np.where(is_match, scores[:, :, None], -np.inf)
     first = np.argmax(masked, axis=1)  # (G, S)
     is_first_match = (np.arange(kc)[None, :, None] == first[:, None]) & is_match
 
-    # mAP bucket from the GT of the group's agents [§8].
-    classes = classify_trajectories(
-        gt[..., _X : _Y + 1],
-        gt[..., _HEADING],
-        gt[..., _VX : _VY + 1],
-        gt_valid,
-        cur,
-        config.trajectory_classifier,
-    )
-    bucket = joint_trajectory_bucket(np.where(slot, classes, UNCLASSIFIABLE), slot)
-
+    bucket = _bucket(gt, gt_valid, slot, config)
     overlap = _overlap(inputs, config, gb, gm, slot, agent, gt_p, score_all)
     return GroupMeasurements(
         object_type=group_type,
@@ -282,6 +256,79 @@ def measure_groups(inputs: OpInputs, config: MetricsConfig) -> GroupMeasurements
         is_first_match=is_first_match,
         best_mode=best_mode,
     )
+
+
+def _bucket(
+    gt: np.ndarray, gt_valid: np.ndarray, slot: np.ndarray, config: MetricsConfig
+) -> np.ndarray:
+    """(G,) mAP bucket of each group from the ground truth of its agents [§8]."""
+    classes = classify_trajectories(
+        gt[..., _X : _Y + 1],
+        gt[..., _HEADING],
+        gt[..., _VX : _VY + 1],
+        gt_valid,
+        config.current_step,
+        config.trajectory_classifier,
+    )
+    return joint_trajectory_bucket(np.where(slot, classes, UNCLASSIFIABLE), slot)
+
+
+def _displacements(
+    pred: np.ndarray, gt_p: np.ndarray, valid_p: np.ndarray, slot: np.ndarray, meas: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """minADE, where it is measured, minFDE, where that is measured, and the mode behind minFDE,
+    (G, S) each [§5].
+
+    Args: pred (G, Kc, N, P, 2); gt_p (G, N, P, 7) ground truth at the prediction steps;
+    valid_p (G, N, P); slot (G, N) agents of the group; meas (S,) measurement indices into P.
+    """
+    n_agents = slot.sum(axis=-1)  # (G,) >= 1
+    diff = pred - gt_p[:, None, :, :, _X : _Y + 1]  # (G, Kc, N, P, 2)
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    valid_k = valid_p[:, None]  # (G, 1, N, P)
+    cum_dist = np.cumsum(np.where(valid_k, dist, 0.0), axis=-1)[..., meas]  # (G, Kc, N, S)
+    cum_cnt = np.cumsum(valid_p, axis=-1)[..., meas]  # (G, N, S)
+    slot_s = slot[:, :, None]
+    ade_agent = cum_dist / np.maximum(cum_cnt, 1)[:, None]
+    ade_joint = np.where(slot_s[:, None], ade_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
+    ade_measured = ((cum_cnt > 0) | ~slot_s).all(axis=1)  # (G, S)
+    valid_s = valid_p[..., meas]  # (G, N, S)
+    measured = (valid_s | ~slot_s).all(axis=1)  # (G, S)
+    fde_agent = dist[..., meas]  # (G, Kc, N, S)
+    fde_joint = np.where(slot_s[:, None], fde_agent, 0.0).sum(axis=2) / n_agents[:, None, None]
+    best_mode = fde_joint.argmin(axis=1)  # (G, S)
+    min_fde = np.take_along_axis(fde_joint, best_mode[:, None], axis=1)[:, 0]
+    return ade_joint.min(axis=1), ade_measured, min_fde, measured, best_mode
+
+
+def _matches(
+    pred: np.ndarray,
+    gt: np.ndarray,
+    gt_p: np.ndarray,
+    slot: np.ndarray,
+    measured: np.ndarray,
+    config: MetricsConfig,
+) -> np.ndarray:
+    """(G, Kc, S) bool: the joint prediction is within the speed-scaled thresholds [§6].
+
+    Errors are taken in the ground truth's frame at the measurement step; the thresholds scale
+    with the current speed. gt is (G, N, T, 7), the other arguments as in :func:`_displacements`.
+    """
+    cur, meas = config.current_step, config.measurement_steps()
+    speed = np.hypot(gt[:, :, cur, _VX], gt[:, :, cur, _VY])  # (G, N), validity not checked
+    lo, hi = config.as_float32("speed_lower_bound"), config.as_float32("speed_upper_bound")
+    s_lo, s_hi = config.as_float32("speed_scale_lower"), config.as_float32("speed_scale_upper")
+    ramp = s_lo + (s_hi - s_lo) * (speed - lo) / max(hi - lo, np.finfo(np.float64).tiny)
+    scale = np.where(speed < lo, s_lo, np.where(speed > hi, s_hi, ramp))
+    heading_s = gt_p[:, :, meas, _HEADING]  # (G, N, S)
+    c, s = np.cos(heading_s)[:, None], np.sin(heading_s)[:, None]
+    d = (pred - gt_p[:, None, :, :, _X : _Y + 1])[:, :, :, meas]  # (G, Kc, N, S, 2)
+    lon, lat = rotate_into_frame(d[..., 0], d[..., 1], c, s)
+    lat_thr, lon_thr = config.thresholds_float32()
+    scale_k = scale[:, None, :, None]
+    agent_miss = (np.abs(lat) / scale_k > lat_thr) | (np.abs(lon) / scale_k > lon_thr)
+    is_match = ~(agent_miss & slot[:, :, None][:, None]).any(axis=2)  # (G, Kc, S)
+    return is_match & measured[:, None]
 
 
 def _path_extent(
@@ -307,65 +354,90 @@ def _overlap(
 ) -> np.ndarray:
     """(G, S) bool: the top-confidence joint prediction overlaps a GT box up to the step [§7]."""
     g_count, n = slot.shape
-    cur = config.current_step
     track_steps = config.prediction_track_steps()
-    p_steps = track_steps.size
-    k_all = score_all.shape[-1]
+    box_xy = _top_prediction(inputs, config, gb, gm, score_all)  # (G, N, P, 2)
+    box_heading = trajectory_box_headings(box_xy)  # (G, N, P)
+    box_length, box_width = gt_p[..., _LENGTH], gt_p[..., _WIDTH]  # own GT size, valid or not
+    box_r = bounding_radius(box_length, box_width)  # (G, N, P)
 
+    # Candidates: agents valid at the current step, of the group's batch row, at the P steps.
+    cand_b, cand_a = np.nonzero(inputs.ground_truth_is_valid[:, :, config.current_step])
+    cand = inputs.ground_truth_trajectory[cand_b[:, None], cand_a[:, None], track_steps]
+    cand_ok = inputs.ground_truth_is_valid[cand_b[:, None], cand_a[:, None], track_steps]
+    cand_r = bounding_radius(cand[..., _LENGTH], cand[..., _WIDTH])  # (C, P)
+    pair_g, pair_c = _near_pairs(
+        gb,
+        slot,
+        box_xy,
+        box_r,
+        cand_b,
+        cand,
+        cand_ok,
+        cand_r,
+        inputs.ground_truth_is_valid.shape[0],
+    )
+    hit = np.zeros((g_count, n, track_steps.size), dtype=bool)
+    # Skip unused slots, the agent itself, and candidates invalid at the step.
+    live = slot[pair_g] & (agent[pair_g] != cand_a[pair_c][:, None])
+    live = live[:, :, None] & cand_ok[pair_c][:, None, :]
+    dx = cand[pair_c, None, :, _X] - box_xy[pair_g, :, :, 0]
+    dy = cand[pair_c, None, :, _Y] - box_xy[pair_g, :, :, 1]
+    reach = box_r[pair_g] + cand_r[pair_c, None]
+    live &= dx * dx + dy * dy < reach * reach
+    qi, ni, pi = np.nonzero(live)
+    if qi.size:
+        gi, ci = pair_g[qi], pair_c[qi]
+        over = boxes_overlap(
+            box_xy[gi, ni, pi],
+            box_heading[gi, ni, pi],
+            box_length[gi, ni, pi],
+            box_width[gi, ni, pi],
+            cand[ci, pi, _X : _Y + 1],
+            cand[ci, pi, _HEADING],
+            cand[ci, pi, _LENGTH],
+            cand[ci, pi, _WIDTH],
+        )
+        hit[gi[over], ni[over], pi[over]] = True
+    cumulative = np.logical_or.accumulate(hit.any(axis=1), axis=-1)  # (G, P)
+    return cumulative[:, config.measurement_steps()]
+
+
+def _top_prediction(
+    inputs: OpInputs, config: MetricsConfig, gb: np.ndarray, gm: np.ndarray, score_all: np.ndarray
+) -> np.ndarray:
+    """(G, N, P, 2) the joint prediction of highest normalised confidence among the counted."""
+    k_all = score_all.shape[-1]
     total = score_all.sum(axis=-1, keepdims=True)
     safe_total = np.where(total == 0, 1.0, total)
     normalized = np.where(total == 0, 1.0 / k_all, score_all / safe_total)
     chosen = np.argmax(normalized[:, : min(k_all, config.max_predictions)], axis=-1)  # (G,)
-    box_xy = inputs.prediction_trajectory[gb, gm, chosen]  # (G, N, P, 2)
-    box_heading = trajectory_box_headings(box_xy)  # (G, N, P)
-    box_length, box_width = gt_p[..., _LENGTH], gt_p[..., _WIDTH]  # own GT size, valid or not
+    return inputs.prediction_trajectory[gb, gm, chosen]
 
-    # Candidates: agents valid at the current step, of the group's batch row, at the P steps.
-    cand_b, cand_a = np.nonzero(inputs.ground_truth_is_valid[:, :, cur])
-    cand = inputs.ground_truth_trajectory[cand_b[:, None], cand_a[:, None], track_steps]
-    cand_ok = inputs.ground_truth_is_valid[cand_b[:, None], cand_a[:, None], track_steps]
-    cand_r = bounding_radius(cand[..., _LENGTH], cand[..., _WIDTH])  # (C, P)
-    box_r = bounding_radius(box_length, box_width)  # (G, N, P)
-    b_count = inputs.ground_truth_is_valid.shape[0]
+
+def _near_pairs(
+    gb: np.ndarray,
+    slot: np.ndarray,
+    box_xy: np.ndarray,
+    box_r: np.ndarray,
+    cand_b: np.ndarray,
+    cand: np.ndarray,
+    cand_ok: np.ndarray,
+    cand_r: np.ndarray,
+    b_count: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(group, candidate) index pairs Q of one batch row whose whole paths' bounding
+    rectangles meet: the cheap pair-level prefilter before the per-step tests."""
+    g_count = slot.shape[0]
     per_row = np.bincount(cand_b, minlength=b_count)
     row_start = np.cumsum(per_row) - per_row
     pairs_per_group = per_row[gb]
     q = int(pairs_per_group.sum())
-    hit = np.zeros((g_count, n, p_steps), dtype=bool)
-    if q:
-        # (group, candidate) pairs Q, then a dense (Q, N, P) bounding-circle prefilter.
-        pair_g = np.repeat(np.arange(g_count), pairs_per_group)
-        within = np.arange(q) - np.repeat(
-            np.cumsum(pairs_per_group) - pairs_per_group, pairs_per_group
-        )
-        pair_c = row_start[gb[pair_g]] + within  # (Q,) index into the candidates
-        # Cheap pair-level prefilter: bounding rectangles of the whole predicted and GT paths.
-        box_lo, box_hi = _path_extent(box_xy, box_r, slot[:, :, None], axes=(1, 2))
-        cand_lo, cand_hi = _path_extent(cand[..., _X : _Y + 1], cand_r, cand_ok, axes=(1,))
-        near = (box_lo[pair_g] < cand_hi[pair_c]).all(-1) & (cand_lo[pair_c] < box_hi[pair_g]).all(
-            -1
-        )
-        pair_g, pair_c = pair_g[near], pair_c[near]
-        # Skip unused slots, the agent itself, and candidates invalid at the step.
-        live = slot[pair_g] & (agent[pair_g] != cand_a[pair_c][:, None])
-        live = live[:, :, None] & cand_ok[pair_c][:, None, :]
-        dx = cand[pair_c, None, :, _X] - box_xy[pair_g, :, :, 0]
-        dy = cand[pair_c, None, :, _Y] - box_xy[pair_g, :, :, 1]
-        reach = box_r[pair_g] + cand_r[pair_c, None]
-        live &= dx * dx + dy * dy < reach * reach
-        qi, ni, pi = np.nonzero(live)
-        if qi.size:
-            gi, ci = pair_g[qi], pair_c[qi]
-            over = boxes_overlap(
-                box_xy[gi, ni, pi],
-                box_heading[gi, ni, pi],
-                box_length[gi, ni, pi],
-                box_width[gi, ni, pi],
-                cand[ci, pi, _X : _Y + 1],
-                cand[ci, pi, _HEADING],
-                cand[ci, pi, _LENGTH],
-                cand[ci, pi, _WIDTH],
-            )
-            hit[gi[over], ni[over], pi[over]] = True
-    cumulative = np.logical_or.accumulate(hit.any(axis=1), axis=-1)  # (G, P)
-    return cumulative[:, config.measurement_steps()]
+    if not q:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    pair_g = np.repeat(np.arange(g_count), pairs_per_group)
+    within = np.arange(q) - np.repeat(np.cumsum(pairs_per_group) - pairs_per_group, pairs_per_group)
+    pair_c = row_start[gb[pair_g]] + within  # (Q,) index into the candidates
+    box_lo, box_hi = _path_extent(box_xy, box_r, slot[:, :, None], axes=(1, 2))
+    cand_lo, cand_hi = _path_extent(cand[..., _X : _Y + 1], cand_r, cand_ok, axes=(1,))
+    near = (box_lo[pair_g] < cand_hi[pair_c]).all(-1) & (cand_lo[pair_c] < box_hi[pair_g]).all(-1)
+    return pair_g[near], pair_c[near]

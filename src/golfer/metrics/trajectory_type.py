@@ -11,6 +11,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from golfer.geometry import rotate_into_frame
+
 UNCLASSIFIABLE = -1
 """Class of an agent without a valid current state or without a valid future state."""
 
@@ -59,6 +61,26 @@ def classify_trajectories(
     Returns:
         (...) int64 :class:`TrajectoryType` values, :data:`UNCLASSIFIABLE` where undefined.
     """
+    ok, max_speed, final_disp, dx, dy, raw_diff = _motion(
+        xy, heading, velocity_xy, valid, current_step
+    )
+    rules = _rules(version, max_speed, final_disp, dx, dy, raw_diff)
+    out = np.full(np.shape(ok), int(TrajectoryType.LEFT_TURN), dtype=np.int64)
+    # First matching rule wins: apply them in reverse so earlier rules overwrite later ones.
+    for cond, cls in reversed(rules):
+        out = np.where(cond, int(cls), out)
+    return np.where(ok, out, UNCLASSIFIABLE)
+
+
+def _motion(
+    xy: np.ndarray,
+    heading: np.ndarray,
+    velocity_xy: np.ndarray,
+    valid: np.ndarray,
+    current_step: int,
+) -> tuple[np.ndarray, ...]:
+    """From the current step to the last valid one: where defined, max speed, displacement
+    (length, and x/y in the current frame) and the raw heading change (float32 as official)."""
     t = valid.shape[-1]
     future_valid = valid[..., current_step + 1 :]
     has_future = future_valid.any(-1)
@@ -84,12 +106,20 @@ def classify_trajectories(
 
     dx0, dy0 = x1 - x0, y1 - y0
     final_disp = np.hypot(dx0, dy0)
-    c, s = np.cos(h0), np.sin(h0)
-    dx = dx0 * c + dy0 * s
-    dy = -dx0 * s + dy0 * c
+    dx, dy = rotate_into_frame(dx0, dy0, np.cos(h0), np.sin(h0))  # in the current frame
     raw_diff = (np.asarray(h1, np.float32) - np.asarray(h0, np.float32)).astype(np.float64)
+    return ok, max_speed, final_disp, dx, dy, raw_diff
 
-    out = np.full(np.shape(ok), int(TrajectoryType.LEFT_TURN), dtype=np.int64)
+
+def _rules(
+    version: str,
+    max_speed: np.ndarray,
+    final_disp: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    raw_diff: np.ndarray,
+) -> list[tuple[np.ndarray, TrajectoryType]]:
+    """(condition, class) in priority order, with the thresholds of the classifier version."""
     if version == "2024":
         heading_diff = (raw_diff + np.pi) % (2.0 * np.pi) - np.pi
         straight = np.abs(heading_diff) < _MAX_HEADING_DIFF_STRAIGHT_RAD
@@ -123,10 +153,7 @@ def classify_trajectories(
         ]
     else:
         raise ValueError(f"version: expected '2024' or '2022', got {version!r}")
-    # First matching rule wins: apply them in reverse so earlier rules overwrite later ones.
-    for cond, cls in reversed(rules):
-        out = np.where(cond, int(cls), out)
-    return np.where(ok, out, UNCLASSIFIABLE)
+    return rules
 
 
 def joint_trajectory_bucket(classes: np.ndarray, agent_mask: np.ndarray) -> np.ndarray:
