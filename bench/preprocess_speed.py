@@ -8,11 +8,12 @@ and on scenarios simulated with golfer.sim (SUMO), in the same run:
   shared). Baseline: the bare read + convert of the same records (golfer.io).
 * cache bytes per scenario over raw TFRecord bytes per scenario (target <= 0.5).
 * fp16: the largest rounding error of stored coordinates against a fresh float32 build.
-* loader samples/s (CacheDataset + make_loader with the training config's default workers)
-  against samples/s of one training step (forward, loss, backward, AdamW) of the default model
+* loader samples/s of the trainer's own loader (CacheDataset, EpochBatchSampler and
+  golfer.train.data.make_train_loader with the training config's default workers) against samples/s of one training step (forward, loss, backward, AdamW) of the default model
   (``ModelConfig()``, features ``FeatureConfig()``) and of the demo preset, on batches already in
-  memory. Target: loader >= 2x the step rate. Also the on-the-fly loader (ScenarioSampleDataset:
-  parse + build in the workers), which decides cache vs on the fly.
+  memory. Target: loader >= 2x the step rate. Also the on-the-fly path of validation and
+  prediction (golfer.data.iter_scenario_batches: parse + build + collate in the calling process),
+  which decides cache vs on the fly.
 
 Usage: python bench/preprocess_speed.py [--quick] [--out-json FILE]; one JSON object last.
 """
@@ -34,12 +35,14 @@ import torch
 from golfer.data import (
     CacheDataset,
     FeatureConfig,
-    ScenarioSampleDataset,
     build_samples,
-    make_loader,
+    iter_scenario_batches,
     preprocess,
 )
-from golfer.io import iter_records, parse_scenario, write_records
+from golfer.experiment import TrainConfig
+from golfer.io import iter_records, parse_scenario, read_scenarios, write_records
+from golfer.train import EpochBatchSampler
+from golfer.train.data import make_train_loader
 
 REPO = Path(__file__).resolve().parents[1]
 WOMD = Path(os.environ.get("GOLFER_SHARED_DIR", REPO.parent / "shared")) / "womd"
@@ -113,23 +116,47 @@ def measure_preprocess(
     return out
 
 
+def _train_loader(dataset: Any, batch_size: int, workers: int) -> tuple[Any, EpochBatchSampler]:
+    """The loader ``golfer train`` builds (its sampler, collate, workers, prefetch)."""
+    sampler = EpochBatchSampler(len(dataset), batch_size, seed=0)
+    config = TrainConfig(batch_size=batch_size, num_workers=workers, seed=0)
+    return make_train_loader(dataset, sampler, config, torch.device("cpu")), sampler
+
+
 def loader_rate(
-    dataset: Any, batch_size: int, workers: int, min_samples: int, shuffle: bool
+    dataset: Any, batch_size: int, workers: int, min_samples: int
 ) -> tuple[float, float]:
-    """(samples/s wall, samples/s per CPU second of this process) over epochs until
-    ``min_samples``; the first batch (worker start-up) is not counted."""
-    loader = make_loader(dataset, batch_size, shuffle=shuffle, seed=0, num_workers=workers)
+    """(samples/s wall, samples/s per CPU second of this process) of the trainer's loader over
+    epochs until ``min_samples``; the first batch (worker start-up) is not counted."""
+    loader, sampler = _train_loader(dataset, batch_size, workers)
     it = iter(loader)
     next(it)
+    epoch = 0
     n, wall, cpu = 0, time.perf_counter(), time.process_time()
     while n < min_samples:
         for batch in it:
             n += batch.batch_size
             if n >= min_samples:
                 break
+        epoch += 1
+        sampler.set_epoch(epoch)
         it = iter(loader)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     del it, loader
+    return n / wall, (n / cpu if cpu > 0 else float("nan"))
+
+
+def on_the_fly_rate(
+    paths: list[Path], config: FeatureConfig, batch_size: int, min_samples: int
+) -> tuple[float, float]:
+    """(samples/s wall, per CPU second) of iter_scenario_batches, in this process."""
+    n, wall, cpu = 0, time.perf_counter(), time.process_time()
+    while n < min_samples:
+        for batch in iter_scenario_batches(read_scenarios(paths), config, batch_size):
+            n += batch.batch_size
+            if n >= min_samples:
+                break
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     return n / wall, (n / cpu if cpu > 0 else float("nan"))
 
 
@@ -178,7 +205,7 @@ def main() -> None:
     n_sim = args.sim_scenarios or (12 if quick else 200)
     config = FeatureConfig()
     device = torch.device(args.device or ("cuda" if torch.cuda.is_available() else "cpu"))
-    from golfer.experiment.config import TrainConfig, experiment_preset
+    from golfer.experiment.config import experiment_preset
 
     default_workers = TrainConfig().num_workers
     result: dict[str, Any] = {
@@ -221,11 +248,9 @@ def main() -> None:
         ds = CacheDataset(cache_dir, config)
         bs = 32
         n_samples = 640 if quick else 6400
-        wall_w, _ = loader_rate(ds, bs, default_workers, n_samples, True)
-        wall_0, core_0 = loader_rate(ds, bs, 0, n_samples, True)
-        otf = ScenarioSampleDataset(datasets[source], config)
-        otf_w, _ = loader_rate(otf, bs, default_workers, n_samples // 4, False)
-        _, otf_core = loader_rate(otf, bs, 0, n_samples // 4, False)
+        wall_w, _ = loader_rate(ds, bs, default_workers, n_samples)
+        wall_0, core_0 = loader_rate(ds, bs, 0, n_samples)
+        otf_wall, otf_core = on_the_fly_rate(datasets[source], config, bs, n_samples // 4)
         loader = {
             "source": source,
             "batch_size": bs,
@@ -233,12 +258,12 @@ def main() -> None:
             "cache_samples_per_s_default_workers": round(wall_w, 1),
             "cache_samples_per_s_0_workers": round(wall_0, 1),
             "cache_samples_per_s_per_core": round(core_0, 1),
-            "on_the_fly_samples_per_s_default_workers": round(otf_w, 1),
+            "on_the_fly_samples_per_s_wall": round(otf_wall, 1),
             "on_the_fly_samples_per_s_per_core": round(otf_core, 1),
         }
         # The default (base) model takes seconds per sample on a CPU: --quick times a tiny batch.
         train_bs = 2 if quick and device.type == "cpu" else bs
-        batches = [b for _, b in zip(range(4), make_loader(ds, train_bs, shuffle=True, seed=0))]
+        batches = [b for _, b in zip(range(4), _train_loader(ds, train_bs, 0)[0])]
         from golfer.model import ModelConfig
 
         log("timing training steps of the default model ...")
@@ -254,14 +279,14 @@ def main() -> None:
         preprocess(datasets[source], demo_ds_dir, demo.features, progress=False)
         demo_ds = CacheDataset(demo_ds_dir, demo.features)
         demo_batches = [
-            b for _, b in zip(range(4), make_loader(demo_ds, demo.train.batch_size, shuffle=True))
+            b for _, b in zip(range(4), _train_loader(demo_ds, demo.train.batch_size, 0)[0])
         ]
         log("timing training steps of the demo model ...")
         loader["train_samples_per_s_demo_model"] = round(
             train_rate(demo.model, demo_batches, 3 if quick else 30, device), 1
         )
         loader["demo_cache_samples_per_s_demo_workers"] = round(
-            loader_rate(demo_ds, demo.train.batch_size, demo.train.num_workers, n_samples, True)[0],
+            loader_rate(demo_ds, demo.train.batch_size, demo.train.num_workers, n_samples)[0],
             1,
         )
         loader["loader_over_train_default"] = round(

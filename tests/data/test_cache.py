@@ -13,16 +13,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-import torch
 
 from golfer.data import (
     CacheDataset,
     FeatureConfig,
-    ScenarioSampleDataset,
     build_samples,
-    make_loader,
     preprocess,
-    set_epoch,
 )
 from golfer.data.cache import FORMAT_VERSION
 from golfer.data.sample import SKIP_CORRUPT_RECORD, SKIP_NO_TARGETS, SKIP_TARGET_INVALID
@@ -149,46 +145,6 @@ def test_workers_and_bad_records(
         {SKIP_NO_TARGETS: 1, SKIP_TARGET_INVALID: 2, SKIP_CORRUPT_RECORD: 1}
     )
     assert summary.samples == 10 + 2  # track 1 of each "bad" scenario
-
-
-def _ids(loader: torch.utils.data.DataLoader) -> list[tuple[str, int]]:  # type: ignore[type-arg]
-    return [(sid, int(t)) for b in loader for sid, t in zip(b.scenario_id, b.track_id)]
-
-
-def test_loader_with_workers_yields_each_sample_once(
-    tmp_path: Path, scenario_files: list[Path]
-) -> None:
-    cache = tmp_path / "cache"
-    preprocess(str(tmp_path / "in"), cache, progress=False)
-    ds = CacheDataset(cache, CONFIG)
-    everything = sorted((ds[i].scenario_id, ds[i].track_id) for i in range(len(ds)))
-    loader = make_loader(ds, 3, shuffle=True, seed=7, num_workers=2)
-    epoch0 = _ids(loader)
-    assert sorted(epoch0) == everything  # each exactly once
-    assert _ids(loader) == epoch0  # same epoch, same order
-    set_epoch(loader, 1)
-    epoch1 = _ids(loader)
-    assert sorted(epoch1) == everything and epoch1 != epoch0
-    again = make_loader(ds, 3, shuffle=True, seed=7, num_workers=0)
-    set_epoch(again, 1)
-    assert _ids(again) == epoch1  # the order depends on seed and epoch only
-    # DDP: two ranks split an epoch without overlap.
-    ranks = [
-        _ids(make_loader(ds, 2, shuffle=True, seed=7, distributed=True, num_replicas=2, rank=r))
-        for r in (0, 1)
-    ]
-    assert sorted(ranks[0] + ranks[1]) == everything
-    batch = next(iter(make_loader(ds, 4, shuffle=False, drop_last=True)))
-    assert batch.batch_size == 4 and batch.agent_tokens.dtype == torch.float32
-
-
-def test_scenario_dataset_splits_records_between_workers(scenario_files: list[Path]) -> None:
-    ds = ScenarioSampleDataset(scenario_files, CONFIG)
-    loader = make_loader(ds, 4, shuffle=False, num_workers=2)
-    ids = _ids(loader)
-    assert len(ids) == len(set(ids)) == 10
-    with pytest.raises(ConfigError, match="shuffle"):
-        make_loader(ds, 4, shuffle=True)
 
 
 def test_not_a_cache_and_empty_cache(tmp_path: Path, scenario: Scenario) -> None:

@@ -10,7 +10,6 @@ import pytest
 from golfer.errors import DataError, RecordError
 from golfer.io import (
     ReadStats,
-    current_shard,
     iter_records,
     iter_scenario_records,
     read_scenarios,
@@ -99,35 +98,6 @@ def test_shards_split_scenarios_across_files(tmp_path: Path) -> None:
     assert located == [("s0.tfrecord", 0), ("s1.tfrecord", 0), ("s1.tfrecord", 1)] + [
         ("s2.tfrecord", k) for k in range(3)
     ]
-
-
-def test_current_shard_without_workers() -> None:
-    assert current_shard() == (0, 1)
-    assert current_shard(rank=2, world_size=4) == (2, 4)
-    with pytest.raises(DataError):
-        current_shard(rank=4, world_size=4)
-
-
-def test_dataloader_workers_read_each_scenario_once(tmp_path: Path) -> None:
-    pytest.importorskip("torch")
-    from torch.utils.data import DataLoader, IterableDataset
-
-    base = full_proto()
-    scenarios = []
-    for k in range(5):
-        base.scenario_id = f"s{k}"
-        scenarios.append(scenario_from_proto(base))
-    write_scenarios(tmp_path / "a.tfrecord", scenarios)
-
-    class Scenarios(IterableDataset):  # type: ignore[type-arg]
-        def __iter__(self):  # type: ignore[no-untyped-def]
-            index, count = current_shard(rank=1, world_size=2)
-            for s in read_scenarios(tmp_path, shard_index=index, num_shards=count):
-                yield s.scenario_id, index, count
-
-    got = list(DataLoader(Scenarios(), num_workers=2, batch_size=None))
-    # Rank 1 of 2 with 2 workers: shards 2 and 3 of 4, i.e. records 2 and 3.
-    assert sorted((i, k, n) for i, k, n in got) == [("s2", 2, 4), ("s3", 3, 4)]
 
 
 def test_write_scenarios_is_atomic(tmp_path: Path, one_scenario_path: Path) -> None:

@@ -4,14 +4,8 @@ from golfer.data.batch import Batch
 from golfer.data.cache import CacheMeta
 from golfer.data.collate import agent_context, collate, road_context
 from golfer.data.config import FeatureConfig
+from golfer.data.dataset import CacheDataset
 from golfer.data.features import RoadSegments, build_samples, road_segments, select_targets
-from golfer.data.loader import (
-    CacheDataset,
-    EpochSampler,
-    ScenarioSampleDataset,
-    make_loader,
-    set_epoch,
-)
 from golfer.data.online import iter_scenario_batches, iter_scenario_samples
 from golfer.data.preprocess import PreprocessSummary, preprocess
 from golfer.data.sample import NO_SIGNAL, Sample, SampleSet
@@ -21,22 +15,18 @@ __all__ = [
     "Batch",
     "CacheDataset",
     "CacheMeta",
-    "EpochSampler",
     "FeatureConfig",
     "PreprocessSummary",
     "RoadSegments",
     "Sample",
     "SampleSet",
-    "ScenarioSampleDataset",
     "agent_context",
     "build_samples",
     "collate",
     "iter_scenario_batches",
     "iter_scenario_samples",
-    "make_loader",
     "preprocess",
     "road_context",
     "road_segments",
     "select_targets",
-    "set_epoch",
 ]

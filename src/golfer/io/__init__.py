@@ -12,7 +12,6 @@ from golfer.io.convert import (
     scenario_to_proto,
 )
 from golfer.io.scenario_files import iter_scenario_records, read_scenarios, write_scenarios
-from golfer.io.shards import current_shard
 from golfer.io.tfrecord import (
     ReadStats,
     RecordIndex,
@@ -31,7 +30,6 @@ __all__ = [
     "ReadStats",
     "RecordIndex",
     "TFRecordWriter",
-    "current_shard",
     "detect_compression",
     "expand_paths",
     "iter_records",

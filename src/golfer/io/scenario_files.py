@@ -64,8 +64,7 @@ def read_scenarios(
             warning, counting them in ``stats``.
         stats: filled with counts as records are read.
         shard_index, num_shards: read only every ``num_shards``-th record, counted across all
-            files; shards are disjoint and together cover every record (DataLoader workers,
-            machines; see :func:`~golfer.io.current_shard`).
+            files; shards are disjoint and together cover every record (DDP ranks, machines).
 
     Raises:
         DataError: nothing matches ``paths_or_glob``.

@@ -1,14 +1,19 @@
-"""The training dataset of a run: the cache of ``train.train_cache``, checked against the config."""
+"""The training data of a run: the cache of ``train.train_cache``, checked against the config, and
+the DataLoader that feeds it to the trainer in :class:`~golfer.train.sampler.EpochBatchSampler` order."""
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 from typing import Any
 
-from torch.utils.data import Dataset
+import torch
+from torch.utils.data import DataLoader, Dataset
 
+from golfer.data.collate import collate
 from golfer.errors import DataError
-from golfer.experiment.config import ExperimentConfig
+from golfer.experiment.config import ExperimentConfig, TrainConfig
+from golfer.train.sampler import EpochBatchSampler
 
 
 def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
@@ -21,7 +26,7 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
     from golfer.config import describe_differences
     from golfer.data.cache import CacheMeta
     from golfer.data.config import preprocess_command
-    from golfer.data.loader import CacheDataset
+    from golfer.data.dataset import CacheDataset
 
     raw = config.train.train_cache
     if not raw:
@@ -45,3 +50,32 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
     if len(dataset) == 0:
         raise DataError(f"train.train_cache {path}: the cache holds no samples")
     return dataset
+
+
+def _ignore_sigint_in_worker(worker_id: int) -> None:
+    """DataLoader workers leave Ctrl-C to the main process, which checkpoints before exiting."""
+    del worker_id
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def make_train_loader(
+    dataset: Dataset[Any], sampler: EpochBatchSampler, config: TrainConfig, device: torch.device
+) -> DataLoader[Any]:
+    """The trainer's DataLoader: ``sampler``'s index batches of ``dataset``, collated on workers.
+
+    ``train.num_workers`` persistent workers (ignoring Ctrl-C, which the trainer handles),
+    four batches prefetched each, pinned memory on CUDA.
+    """
+    workers = config.num_workers
+    return DataLoader(
+        dataset,
+        batch_sampler=sampler,
+        collate_fn=collate,
+        num_workers=workers,
+        pin_memory=device.type == "cuda",
+        persistent_workers=workers > 0,
+        prefetch_factor=4 if workers > 0 else None,
+        worker_init_fn=_ignore_sigint_in_worker if workers > 0 else None,
+        # Its own generator keeps iterator creation from consuming the global torch RNG.
+        generator=torch.Generator().manual_seed(config.seed),
+    )

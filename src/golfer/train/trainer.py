@@ -28,11 +28,11 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import Dataset
 
 from golfer.atomic import atomic_write_text
 from golfer.config import changed_keys, dump_yaml, to_dict
-from golfer.data import Batch, collate
+from golfer.data import Batch
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
 from golfer.experiment.checkpoint import (
     BEST_NAME,
@@ -49,7 +49,7 @@ from golfer.experiment.config import ExperimentConfig, TrainConfig, check_warmup
 from golfer.model import GolferModel
 from golfer.model.step import step
 from golfer.progress import Progress
-from golfer.train.data import open_train_dataset
+from golfer.train.data import make_train_loader, open_train_dataset
 from golfer.train.distributed import (
     DistContext,
     all_reduce_sum,
@@ -142,12 +142,6 @@ def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _ignore_sigint_in_worker(worker_id: int) -> None:
-    """DataLoader workers leave Ctrl-C to the main process, which checkpoints before exiting."""
-    del worker_id
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _goal_generator(seed: int, step_index: int, rank: int) -> torch.Generator:
     # One generator per (seed, step, rank): resumption needs no generator state.
     return torch.Generator().manual_seed((seed * 1_000_003 + step_index) * 4099 + rank)
@@ -182,24 +176,6 @@ def total_steps_of(config: TrainConfig, batches_per_epoch: int) -> int:
     except ConfigError as exc:
         raise ConfigError(f"train.{exc} ({config.epochs} epochs of {batches_per_epoch})") from None
     return total
-
-
-def make_train_loader(
-    dataset: Dataset[Any], sampler: EpochBatchSampler, config: TrainConfig, device: torch.device
-) -> DataLoader[Any]:
-    workers = config.num_workers
-    return DataLoader(
-        dataset,
-        batch_sampler=sampler,
-        collate_fn=collate,
-        num_workers=workers,
-        pin_memory=device.type == "cuda",
-        persistent_workers=workers > 0,
-        prefetch_factor=4 if workers > 0 else None,
-        worker_init_fn=_ignore_sigint_in_worker if workers > 0 else None,
-        # Its own generator keeps iterator creation from consuming the global torch RNG.
-        generator=torch.Generator().manual_seed(config.seed),
-    )
 
 
 def _check_resume_config(config: ExperimentConfig, state: dict[str, Any]) -> None:
