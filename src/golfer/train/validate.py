@@ -1,8 +1,11 @@
 """Periodic validation: loss and the WOMD leaderboard summary on scenarios, shared out over ranks.
 
-Each rank predicts every W-th validation scenario with the shared :func:`~golfer.model.step.step`;
-rank 0 gathers the predictions and computes the metrics once on all of them, so the result does
-not depend on the number of ranks (mAP pools every prediction of a bucket before computing AP).
+Each rank predicts every W-th validation scenario with the shared :func:`~golfer.model.step.step`
+and streams its predictions into a :class:`~golfer.metrics.MotionMetricsAccumulator`, chunk by
+chunk of scenarios as soon as all their targets are predicted; the ranks' accumulators are then
+all-gathered. Nothing is sent to rank 0 and no scenario is read twice. The result does not depend
+on the number of ranks (mAP pools every prediction of a bucket before computing AP; the means
+agree to float rounding), and in one process it equals ``golfer evaluate`` of the predictions.
 """
 
 from __future__ import annotations
@@ -14,12 +17,19 @@ from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import torch
 
 from golfer.data import iter_scenario_batches
 from golfer.errors import DataError
 from golfer.experiment.config import ExperimentConfig
-from golfer.metrics import LEADERBOARD_KEYS, LeaderboardSummary, evaluate_predictions
+from golfer.metrics import (
+    LEADERBOARD_KEYS,
+    LeaderboardSummary,
+    MotionMetricsAccumulator,
+    all_gather_accumulator,
+    evaluate_predictions,
+)
 from golfer.model.step import step
 from golfer.predict.inference import output_to_predictions
 from golfer.predictions import Predictions
@@ -27,8 +37,6 @@ from golfer.scenario import Scenario
 from golfer.train.distributed import (
     DistContext,
     all_reduce_sum,
-    broadcast_from_main,
-    gather_to_main,
 )
 
 
@@ -85,6 +93,65 @@ def _summary_dict(summary: LeaderboardSummary) -> dict[str, float]:
     return {k: float(v) for k, v in summary.to_dict().items() if isinstance(v, (int, float))}
 
 
+_CHUNK_SCENARIOS = 32
+"""Scenarios per evaluation chunk: the chunk size of :func:`evaluate_predictions`, so that one
+process accumulates exactly what an evaluation of all its predictions at once would."""
+
+
+class _StreamingEvaluation:
+    """The scenarios a rank reads and the predictions of their targets, evaluated in chunks."""
+
+    def __init__(self) -> None:
+        self.accumulator = MotionMetricsAccumulator()
+        self.num_scenarios = 0
+        self.num_targets = 0
+        self._scenarios: list[Scenario] = []
+        self._parts: list[Predictions] = []
+
+    def record(self, scenarios: Iterator[Scenario]) -> Iterator[Scenario]:
+        """``scenarios``, remembered until their predictions are evaluated."""
+        for scenario in scenarios:
+            self._scenarios.append(scenario)
+            yield scenario
+
+    def add(self, part: Predictions) -> None:
+        """Predictions of one batch; the last scenario read may still have targets to come."""
+        self._parts.append(part)
+        self._flush(len(self._scenarios) - 1)
+
+    def finish(self) -> None:
+        self._flush(len(self._scenarios))
+
+    def _flush(self, complete: int) -> None:
+        """Evaluate whole chunks of the first ``complete`` scenarios (all of them at the end)."""
+        end = len(self._scenarios)
+        while complete >= _CHUNK_SCENARIOS or (complete > 0 and complete == end):
+            chunk = self._scenarios[:_CHUNK_SCENARIOS]
+            del self._scenarios[: len(chunk)]
+            complete -= len(chunk)
+            end -= len(chunk)
+            self.num_scenarios += len(chunk)
+            self._evaluate(chunk)
+
+    def _evaluate(self, chunk: list[Scenario]) -> None:
+        if not self._parts:
+            return
+        predicted = Predictions.concatenate(self._parts)
+        mine = np.isin(predicted.scenario_ids, [s.scenario_id for s in chunk])
+        self._parts = [predicted.select(~mine)] if not mine.all() else []
+        if not mine.any():
+            return
+        # Targets the feature pipeline skips (e.g. invalid at the current step) have no prediction.
+        evaluation = evaluate_predictions(
+            predicted.select(mine).challenge_modes(),
+            chunk,
+            allow_missing=True,
+            chunk_size=_CHUNK_SCENARIOS,
+        )
+        self.accumulator.merge(evaluation.accumulator)
+        self.num_targets += int(mine.sum())
+
+
 @torch.no_grad()
 def validate(
     model: torch.nn.Module,
@@ -101,8 +168,8 @@ def validate(
     if not tc.val_data:
         return None
     model.eval()
-    mine = _scenarios(config, ctx.rank, ctx.world_size)
-    parts: list[Predictions] = []
+    stream = _StreamingEvaluation()
+    mine = stream.record(_scenarios(config, ctx.rank, ctx.world_size))
     loss_sum = 0.0
     loss_count = 0
     skipped: Counter[str] = Counter()
@@ -115,25 +182,18 @@ def validate(
             if count:
                 loss_sum += float(result.loss.total) * count
                 loss_count += count
-        parts.append(output_to_predictions(result.output, batch))
-    totals = all_reduce_sum(torch.tensor([loss_sum, float(loss_count)], dtype=torch.float64), ctx)
-    gathered = gather_to_main(parts, ctx)
-    payload: tuple[dict[str, float], int, int] | None = None
-    if gathered is not None:
-        all_parts = [p for rank_parts in gathered for p in rank_parts]
-        if not all_parts:
-            raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
-        predictions = Predictions.concatenate(all_parts).challenge_modes()
-        # Streamed a second time rather than kept: a validation set need not fit in memory.
-        # Targets the feature pipeline skips (e.g. invalid at the current step) have no prediction.
-        evaluation = evaluate_predictions(predictions, _scenarios(config), allow_missing=True)
-        payload = (
-            _summary_dict(evaluation.summary),
-            int(evaluation.num_scenarios),
-            predictions.num_targets,
-        )
-    payload = broadcast_from_main(payload, ctx)
-    assert payload is not None
-    summary, num_scenarios, num_targets = payload
+        stream.add(output_to_predictions(result.output, batch))
+    stream.finish()
+    totals = all_reduce_sum(
+        torch.tensor(
+            [loss_sum, float(loss_count), stream.num_scenarios, stream.num_targets],
+            dtype=torch.float64,
+        ),
+        ctx,
+    )
+    if int(totals[3]) == 0:
+        raise DataError(f"train.val_data {tc.val_data}: no targets to validate on")
+    merged = all_gather_accumulator(stream.accumulator)
+    summary = _summary_dict(merged.result().summary)
     loss = float(totals[0] / totals[1]) if float(totals[1]) > 0 else float("nan")
-    return ValidationResult(summary, loss, num_scenarios, num_targets)
+    return ValidationResult(summary, loss, int(totals[2]), int(totals[3]))
