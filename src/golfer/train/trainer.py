@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch.utils.data import Dataset
+from torch.utils.data import DataLoader, Dataset
 
 from golfer.atomic import atomic_write_text
 from golfer.config import changed_keys, dump_yaml, to_dict
@@ -282,6 +282,76 @@ def train(
         shutdown(ctx)
 
 
+@dataclass
+class _Run:
+    """Everything the loop reads and changes, in one place (rather than in closures).
+
+    Attributes past ``text`` change as the run goes: ``step_index`` counts optimizer steps over
+    all invocations of the run; ``last_saved`` is the step of the newest ``last.pt`` (-1: none
+    written by this run yet).
+    """
+
+    config: ExperimentConfig
+    run_dir: Path
+    ctx: DistContext
+    model: GolferModel
+    train_model: torch.nn.Module
+    optimizer: torch.optim.Optimizer
+    scheduler: torch.optim.lr_scheduler.LambdaLR
+    scaler: torch.amp.GradScaler
+    sampler: EpochBatchSampler
+    loader: DataLoader[Any]
+    num_samples: int
+    total_steps: int
+    writer: ScalarWriter = field(default_factory=NullWriter)
+    jsonl: _JsonlLog = field(default_factory=lambda: _JsonlLog(None))
+    text: _TextLog = field(default_factory=lambda: _TextLog(None))
+    step_index: int = 0
+    best_soft_map: float = -math.inf
+    last_val: dict[str, float] = field(default_factory=dict)
+    last_saved: int = -1
+    start_step: int = 0
+    final_loss: float = math.nan
+    stop_reason: str = "finished"
+    wait_s: float = 0.0
+    t_start: float = 0.0
+
+    @property
+    def tc(self) -> TrainConfig:
+        return self.config.train
+
+    @property
+    def batches_per_epoch(self) -> int:
+        return self.sampler.batches_per_epoch
+
+    @property
+    def last_path(self) -> Path:
+        return checkpoint_dir(self.run_dir) / LAST_NAME
+
+    @property
+    def best_path(self) -> Path:
+        return checkpoint_dir(self.run_dir) / BEST_NAME
+
+    def elapsed_s(self) -> float:
+        return max(time.perf_counter() - self.t_start, 1e-9)
+
+    def samples_per_s(self) -> float:
+        return (self.step_index - self.start_step) * self.tc.batch_size / self.elapsed_s()
+
+
+@dataclass(frozen=True)
+class _StepStats:
+    """One optimizer step, as logged: losses are means over ranks."""
+
+    epoch: int
+    loss: float
+    nll: float
+    ce: float
+    lr: float
+    grad_norm: float
+    stop_requested: bool
+
+
 def _train(
     config: ExperimentConfig,
     run_dir: Path,
@@ -291,296 +361,377 @@ def _train(
     progress: bool,
     dataset: Dataset[Any] | None,
 ) -> TrainSummary:
-    tc = config.train
-    dev = ctx.device
-    last_path = checkpoint_dir(run_dir) / LAST_NAME
-    best_path = checkpoint_dir(run_dir) / BEST_NAME
+    state = _resume_state(config, run_dir, resume)  # before anything is written
+    if config.train.cpu_threads:
+        torch.set_num_threads(config.train.cpu_threads)
+    run = _set_up(config, run_dir, ctx, dataset)
+    if state is not None:
+        _restore(run, state)
+    _wrap_ddp(run)
+    _open_outputs(run, resumed=state is not None)
+    with _StopRequest() as stop:
+        _loop(run, stop, stop_after_step, progress)
+    return _finish(run)
 
-    # --- resumption state, before anything is written --------------------------------------
-    state: dict[str, Any] | None = None
+
+def _resume_state(config: ExperimentConfig, run_dir: Path, resume: bool) -> dict[str, Any] | None:
+    last_path = checkpoint_dir(run_dir) / LAST_NAME
     if resume:
         if not last_path.is_file():
             raise CheckpointError(f"{run_dir}: nothing to resume (no checkpoints/{LAST_NAME})")
         state = read_checkpoint(last_path)
         _check_resume_config(config, state)
-    elif last_path.is_file():
+        return state
+    if last_path.is_file():
         raise ConfigError(
             f"{run_dir} already holds a run ({last_path}); pass --resume {run_dir} to continue it "
             "or choose another --out"
         )
+    return None
 
-    if tc.cpu_threads:
-        torch.set_num_threads(tc.cpu_threads)
 
-    # --- data ------------------------------------------------------------------------------
+def _check_val_data(config: TrainConfig) -> None:
+    if not config.val_data:
+        return
+    from golfer.io import expand_paths
+
+    try:
+        expand_paths(config.val_data)  # fail now, not after the first hours of training
+    except GolferError as exc:
+        raise DataError(f"train.val_data: {exc}") from None
+
+
+def _set_up(
+    config: ExperimentConfig, run_dir: Path, ctx: DistContext, dataset: Dataset[Any] | None
+) -> _Run:
+    """Data, model, optimizer and schedule; the seeds are set right before the model is built."""
+    tc, dev = config.train, ctx.device
     if dataset is None:
         dataset = open_train_dataset(config)
-    if tc.val_data:
-        from golfer.io import expand_paths
-
-        try:
-            expand_paths(tc.val_data)  # fail now, not after the first hours of training
-        except GolferError as exc:
-            raise DataError(f"train.val_data: {exc}") from None
+    _check_val_data(tc)
     num_samples = len(dataset)  # type: ignore[arg-type]
     sampler = EpochBatchSampler(
         num_samples, tc.batch_size, seed=tc.seed, rank=ctx.rank, world_size=ctx.world_size
     )
     loader = make_train_loader(dataset, sampler, tc, dev)
-    batches_per_epoch = sampler.batches_per_epoch
-    total_steps = total_steps_of(tc, batches_per_epoch)
+    total_steps = total_steps_of(tc, sampler.batches_per_epoch)
 
-    # --- model, optimizer, schedule --------------------------------------------------------
     torch.manual_seed(tc.seed)
     np.random.seed(tc.seed % 2**32)  # noqa: NPY002 (the global generator other code may use)
     random.seed(tc.seed)
     model = GolferModel(config.model).to(dev)
     optimizer = make_optimizer(model, tc)
     scheduler = make_scheduler(optimizer, tc, total_steps)
-    use_scaler = dev.type == "cuda" and tc.amp == "fp16"
-    scaler = torch.amp.GradScaler("cuda", enabled=use_scaler)
-    step_index = 0
-    best_soft_map = -math.inf
-    last_val: dict[str, float] = {}
-    if state is not None:
-        load_model_weights(model, state)
-        optimizer.load_state_dict(state["optimizer"])
-        scheduler.load_state_dict(state["scheduler"])
-        if "scaler" in state and use_scaler:
-            scaler.load_state_dict(state["scaler"])
-        restore_rng_state(state["rng"])
-        step_index = int(state["step"])
-        metrics = state.get("metrics") or {}
-        best_soft_map = float(metrics.get("best_soft_map", -math.inf))
-        last_val = {k: float(v) for k, v in metrics.items() if k != "best_soft_map"}
-        saved_data = state.get("data") or {}
-        if saved_data.get("num_samples", num_samples) != num_samples:
-            log.warning(
-                "the training data changed since the checkpoint (%s samples, now %d): "
-                "the run continues, but not in the order an uninterrupted run would have seen",
-                saved_data["num_samples"],
-                num_samples,
+    scaler = torch.amp.GradScaler("cuda", enabled=_uses_scaler(tc, dev))
+    return _Run(
+        config=config,
+        run_dir=run_dir,
+        ctx=ctx,
+        model=model,
+        train_model=model,
+        optimizer=optimizer,
+        scheduler=scheduler,
+        scaler=scaler,
+        sampler=sampler,
+        loader=loader,
+        num_samples=num_samples,
+        total_steps=total_steps,
+    )
+
+
+def _uses_scaler(config: TrainConfig, device: torch.device) -> bool:
+    return device.type == "cuda" and config.amp == "fp16"
+
+
+def _restore(run: _Run, state: dict[str, Any]) -> None:
+    """Continue from a checkpoint: weights, optimizer, schedule, scaler, RNGs and metrics."""
+    load_model_weights(run.model, state)
+    run.optimizer.load_state_dict(state["optimizer"])
+    run.scheduler.load_state_dict(state["scheduler"])
+    if "scaler" in state and _uses_scaler(run.tc, run.ctx.device):
+        run.scaler.load_state_dict(state["scaler"])
+    restore_rng_state(state["rng"])
+    run.step_index = run.last_saved = int(state["step"])
+    metrics = state.get("metrics") or {}
+    run.best_soft_map = float(metrics.get("best_soft_map", -math.inf))
+    run.last_val = {k: float(v) for k, v in metrics.items() if k != "best_soft_map"}
+    saved_data = state.get("data") or {}
+    if saved_data.get("num_samples", run.num_samples) != run.num_samples:
+        log.warning(
+            "the training data changed since the checkpoint (%s samples, now %d): "
+            "the run continues, but not in the order an uninterrupted run would have seen",
+            saved_data["num_samples"],
+            run.num_samples,
+        )
+    log.info("resuming %s at step %d of %d", run.run_dir, run.step_index, run.total_steps)
+
+
+def _wrap_ddp(run: _Run) -> None:
+    if run.ctx.distributed:
+        dev = run.ctx.device
+        run.train_model = torch.nn.parallel.DistributedDataParallel(
+            run.model, device_ids=[dev.index] if dev.type == "cuda" else None
+        )
+
+
+def _open_outputs(run: _Run, resumed: bool) -> None:
+    """``config.yaml``, TensorBoard, ``metrics.jsonl`` and ``train.log`` (rank 0)."""
+    if not run.ctx.is_main:
+        return
+    run.run_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(run.run_dir / "config.yaml", dump_yaml(run.config))
+    run.writer = open_writer(run.run_dir / "tb")
+    run.jsonl = _JsonlLog(run.run_dir / "metrics.jsonl")
+    run.text = _TextLog(run.run_dir / TEXT_LOG_NAME)
+    started = (
+        f"training on {run.ctx.device} x{run.ctx.world_size}: {run.num_samples} samples, "
+        f"{run.batches_per_epoch} steps/epoch, {run.total_steps} steps, "
+        f"global batch {run.tc.batch_size}"
+    )
+    log.info("%s", started)
+    run.text.write(
+        (f"resumed at step {run.step_index}; " if resumed else "")
+        + f"{started}; validation: {run.tc.val_data or 'none'}"
+    )
+
+
+def _checkpoint_state(run: _Run) -> dict[str, Any]:
+    step_index, per_epoch = run.step_index, run.batches_per_epoch
+    return {
+        "config": to_dict(run.config),
+        "step": step_index,
+        "model": run.model.state_dict(),
+        "optimizer": run.optimizer.state_dict(),
+        "scheduler": run.scheduler.state_dict(),
+        "scaler": run.scaler.state_dict(),
+        "rng": capture_rng_state(),
+        "metrics": {**run.last_val, "best_soft_map": run.best_soft_map},
+        "world_size": run.ctx.world_size,
+        # Implied by step and seed; stored to check that the data did not change on resume.
+        "data": {
+            "seed": run.tc.seed,
+            "epoch": step_index // per_epoch,
+            "batch_in_epoch": step_index % per_epoch,
+            "batches_per_epoch": per_epoch,
+            "num_samples": run.num_samples,
+        },
+    }
+
+
+def _write_checkpoint(run: _Run, path: Path) -> None:
+    if run.ctx.is_main:
+        save_checkpoint(path, _checkpoint_state(run))
+        run.text.write(f"step {run.step_index}: wrote {path}")
+    barrier(run.ctx)
+
+
+def _run_validation(run: _Run) -> None:
+    """Validate, log, and write ``best.pt`` when soft mAP improved (every rank calls this)."""
+    result: ValidationResult | None = validate(
+        run.model, run.config, run.ctx, autocast=_autocast(run.tc, run.ctx.device)
+    )
+    if result is None:
+        run.model.train()
+        return
+    run.last_val = result.to_dict()
+    if run.ctx.is_main:
+        for key, value in run.last_val.items():
+            run.writer.add_scalar(f"val/{key}", value, run.step_index)
+        if not isinstance(run.writer, NullWriter):
+            log_prediction_pictures(
+                run.writer, run.model, run.config, run.step_index, run.ctx.device
             )
-        log.info("resuming %s at step %d of %d", run_dir, step_index, total_steps)
-    train_model: torch.nn.Module = model
-    if ctx.distributed:
-        train_model = torch.nn.parallel.DistributedDataParallel(
-            model, device_ids=[dev.index] if dev.type == "cuda" else None
-        )
+        run.jsonl.write({"split": "val", "step": run.step_index, **run.last_val})
+        log.info("step %d validation: %s", run.step_index, result.format_line())
+        run.text.write(f"step {run.step_index} validation: {result.format_line()}")
+    run.model.train()
+    if result.summary.get("soft_map", -math.inf) > run.best_soft_map:
+        run.best_soft_map = result.summary["soft_map"]
+        _write_checkpoint(run, run.best_path)
 
-    # --- outputs (rank 0) --------------------------------------------------------------------
-    writer: ScalarWriter = NullWriter()
-    jsonl = _JsonlLog(None)
-    text = _TextLog(None)
-    if ctx.is_main:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(run_dir / "config.yaml", dump_yaml(config))
-        writer = open_writer(run_dir / "tb")
-        jsonl = _JsonlLog(run_dir / "metrics.jsonl")
-        text = _TextLog(run_dir / "train.log")
-        started = (
-            f"training on {dev} x{ctx.world_size}: {num_samples} samples, "
-            f"{batches_per_epoch} steps/epoch, {total_steps} steps, global batch {tc.batch_size}"
-        )
-        log.info("%s", started)
-        text.write(
-            (f"resumed at step {step_index}; " if state is not None else "")
-            + f"{started}; validation: {tc.val_data or 'none'}"
-        )
 
-    def checkpoint_state() -> dict[str, Any]:
-        return {
-            "config": to_dict(config),
-            "step": step_index,
-            "model": model.state_dict(),
-            "optimizer": optimizer.state_dict(),
-            "scheduler": scheduler.state_dict(),
-            "scaler": scaler.state_dict(),
-            "rng": capture_rng_state(),
-            "metrics": {**last_val, "best_soft_map": best_soft_map},
-            "world_size": ctx.world_size,
-            # Implied by step and seed; stored to check that the data did not change on resume.
-            "data": {
-                "seed": tc.seed,
-                "epoch": step_index // batches_per_epoch,
-                "batch_in_epoch": step_index % batches_per_epoch,
-                "batches_per_epoch": batches_per_epoch,
-                "num_samples": num_samples,
-            },
-        }
-
-    def write_checkpoint(path: Path) -> None:
-        if ctx.is_main:
-            save_checkpoint(path, checkpoint_state())
-            text.write(f"step {step_index}: wrote {path}")
-        barrier(ctx)
-
-    def run_validation() -> None:
-        nonlocal best_soft_map, last_val
-        result: ValidationResult | None = validate(model, config, ctx, autocast=_autocast(tc, dev))
-        if result is None:
-            model.train()
-            return
-        last_val = result.to_dict()
-        if ctx.is_main:
-            for key, value in last_val.items():
-                writer.add_scalar(f"val/{key}", value, step_index)
-            if not isinstance(writer, NullWriter):
-                log_prediction_pictures(writer, model, config, step_index, dev)
-            jsonl.write({"split": "val", "step": step_index, **last_val})
-            log.info("step %d validation: %s", step_index, result.format_line())
-            text.write(f"step {step_index} validation: {result.format_line()}")
-        model.train()
-        if result.summary.get("soft_map", -math.inf) > best_soft_map:
-            best_soft_map = result.summary["soft_map"]
-            write_checkpoint(best_path)
-
-    # --- the loop --------------------------------------------------------------------------
+def _loop(run: _Run, stop: _StopRequest, stop_after_step: int | None, progress: bool) -> None:
+    """Epochs of ``fetch -> step -> log / validate / checkpoint`` until the run or a stop ends."""
     bar: Progress[None] = Progress(
-        total=total_steps,
-        initial=step_index,
+        total=run.total_steps,
+        initial=run.step_index,
         desc="train",
         unit="step",
-        enabled=ctx.is_main and progress,
+        enabled=run.ctx.is_main and progress,
     )
-    start_step = step_index
-    final_loss = math.nan
-    stop_reason = "finished"
-    wait_s = 0.0
-    t_start = time.perf_counter()
-    last_saved = step_index if state is not None else -1
-    model.train()
-    with _StopRequest() as stop:
-        while step_index < total_steps and stop_reason == "finished":
-            if stop_after_step is not None and step_index >= stop_after_step:
-                stop_reason = "stop_after_step"
+    run.start_step = run.step_index
+    run.t_start = time.perf_counter()
+    run.model.train()
+    while run.step_index < run.total_steps and run.stop_reason == "finished":
+        if stop_after_step is not None and run.step_index >= stop_after_step:
+            run.stop_reason = "stop_after_step"
+            break
+        epoch, start_batch = divmod(run.step_index, run.batches_per_epoch)
+        run.sampler.set_epoch(epoch, start_batch)
+        for batch in _timed(run, iter(run.loader)):
+            stats = _optimizer_step(run, batch, epoch, stop)
+            bar.update(1)
+            bar.set_postfix(loss=f"{stats.loss:.3f}", samples_s=f"{run.samples_per_s():.0f}")
+            _log_step(run, stats, log_lines=not (bar.enabled and bar.terminal))
+            _after_step(run, stats, stop_after_step)
+            if run.stop_reason != "finished" or run.step_index >= run.total_steps:
                 break
-            epoch, start_batch = divmod(step_index, batches_per_epoch)
-            sampler.set_epoch(epoch, start_batch)
-            batches: Iterator[Batch] = iter(loader)
-            while True:
-                t_fetch = time.perf_counter()
-                batch = next(batches, None)
-                if batch is None:
-                    break
-                wait_s += time.perf_counter() - t_fetch
-                batch = batch.to(dev, non_blocking=True)
-                generator = _goal_generator(tc.seed, step_index, ctx.rank)
-                with _autocast(tc, dev):
-                    result = step(train_model, batch, training=True, generator=generator)
-                assert result.loss is not None
-                loss = result.loss.total
-                # Mean loss over ranks and any rank's stop request, in one all-reduce.
-                stats = torch.stack(
-                    [
-                        loss.detach().float(),
-                        result.loss.nll.detach().float(),
-                        result.loss.ce.detach().float(),
-                        torch.tensor(float(stop.requested), device=loss.device),
-                    ]
-                )
-                stats = all_reduce_sum(stats, ctx).cpu()
-                mean_loss = float(stats[0]) / ctx.world_size
-                if not math.isfinite(mean_loss):
-                    ids = sorted(set(batch.scenario_id))
-                    shown = ", ".join(ids[:8]) + (" ..." if len(ids) > 8 else "")
-                    kept = f"{last_path} (step {last_saved})" if last_saved >= 0 else "none yet"
-                    raise TrainingDivergedError(
-                        f"loss is {mean_loss} at step {step_index + 1} (epoch {epoch}, batch "
-                        f"{step_index % batches_per_epoch} of the epoch; scenarios {shown}); "
-                        "last good checkpoint: "
-                        f"{kept}. Lower train.lr or check the data."
-                    )
-                optimizer.zero_grad(set_to_none=True)
-                scaler.scale(loss).backward()
-                grad_norm = math.nan
-                if tc.grad_clip_norm > 0:
-                    scaler.unscale_(optimizer)
-                    grad_norm = float(
-                        torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip_norm)
-                    )
-                scaler.step(optimizer)
-                scaler.update()
-                lr = float(scheduler.get_last_lr()[0])
-                scheduler.step()
-                step_index += 1
-                final_loss = mean_loss
-
-                # --- bookkeeping ----------------------------------------------------------
-                elapsed = time.perf_counter() - t_start
-                samples_per_s = (step_index - start_step) * tc.batch_size / max(elapsed, 1e-9)
-                bar.update(1)
-                bar.set_postfix(loss=f"{mean_loss:.3f}", samples_s=f"{samples_per_s:.0f}")
-                if ctx.is_main and (step_index % tc.log_every == 0 or step_index == total_steps):
-                    record: dict[str, Any] = {
-                        "split": "train",
-                        "step": step_index,
-                        "epoch": epoch,
-                        "loss": mean_loss,
-                        "nll": float(stats[1]) / ctx.world_size,
-                        "ce": float(stats[2]) / ctx.world_size,
-                        "lr": lr,
-                        "grad_norm": grad_norm,
-                        "samples_per_s": samples_per_s,
-                        "data_wait_fraction": wait_s / max(elapsed, 1e-9),
-                        "elapsed_s": elapsed,
-                        "data_wait_s": wait_s,
-                    }
-                    for key, value in record.items():
-                        if key not in ("split", "step", "epoch", "elapsed_s", "data_wait_s"):
-                            writer.add_scalar(f"train/{key}", value, step_index)
-                    jsonl.write(record)
-                    text.write(
-                        f"step {step_index}/{total_steps} epoch {epoch} loss {mean_loss:.4f} "
-                        f"lr {lr:.3e} grad_norm {grad_norm:.3f} {samples_per_s:.0f} samples/s"
-                    )
-                    if not (bar.enabled and bar.terminal):
-                        log.info(
-                            "step %d/%d loss %.4f lr %.2e %.0f samples/s",
-                            step_index,
-                            total_steps,
-                            mean_loss,
-                            lr,
-                            samples_per_s,
-                        )
-                if tc.val_data and tc.validate_every and step_index % tc.validate_every == 0:
-                    if step_index < total_steps:
-                        run_validation()
-                if step_index % tc.checkpoint_every == 0:
-                    write_checkpoint(last_path)
-                    last_saved = step_index
-                if stats[3] > 0:
-                    stop_reason = "signal"
-                elif stop_after_step is not None and step_index >= stop_after_step:
-                    stop_reason = "stop_after_step"
-                if stop_reason != "finished" or step_index >= total_steps:
-                    break
     bar.close()
-    elapsed = time.perf_counter() - t_start
 
-    # --- end of the run --------------------------------------------------------------------
-    if stop_reason == "finished" and tc.val_data:
-        run_validation()
-    if last_saved != step_index or not last_path.is_file():
-        write_checkpoint(last_path)
-    writer.flush()
-    writer.close()
-    summary = TrainSummary(
-        run_dir=run_dir,
-        step=step_index,
-        total_steps=total_steps,
-        last_checkpoint=last_path,
-        best_checkpoint=best_path if best_path.is_file() else None,
-        final_loss=final_loss,
-        stop_reason=stop_reason,
-        validation=last_val,
-        samples_per_s=(step_index - start_step) * tc.batch_size / max(elapsed, 1e-9),
-        data_wait_fraction=wait_s / max(elapsed, 1e-9),
+
+def _timed(run: _Run, batches: Iterator[Batch]) -> Iterator[Batch]:
+    """``batches`` with the time spent waiting for each added to ``run.wait_s``."""
+    while True:
+        t_fetch = time.perf_counter()
+        batch = next(batches, None)
+        if batch is None:
+            return
+        run.wait_s += time.perf_counter() - t_fetch
+        yield batch
+
+
+def _optimizer_step(run: _Run, batch: Batch, epoch: int, stop: _StopRequest) -> _StepStats:
+    """Forward, loss (mean over ranks, checked finite), backward, clip, update, schedule."""
+    tc, ctx = run.tc, run.ctx
+    batch = batch.to(ctx.device, non_blocking=True)
+    generator = _goal_generator(tc.seed, run.step_index, ctx.rank)
+    with _autocast(tc, ctx.device):
+        result = step(run.train_model, batch, training=True, generator=generator)
+    assert result.loss is not None
+    loss = result.loss.total
+    # Mean loss over ranks and any rank's stop request, in one all-reduce.
+    stats = torch.stack(
+        [
+            loss.detach().float(),
+            result.loss.nll.detach().float(),
+            result.loss.ce.detach().float(),
+            torch.tensor(float(stop.requested), device=loss.device),
+        ]
     )
-    if ctx.is_main:
-        atomic_write_text(run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n")
-        text.write(
-            f"stopped ({stop_reason}) at step {step_index} of {total_steps}; "
-            f"final loss {final_loss:.4f}; best: {summary.best_checkpoint or 'none (no validation)'}"
+    stats = all_reduce_sum(stats, ctx).cpu()
+    mean_loss = float(stats[0]) / ctx.world_size
+    if not math.isfinite(mean_loss):
+        raise _diverged(run, batch, epoch, mean_loss)
+    run.optimizer.zero_grad(set_to_none=True)
+    run.scaler.scale(loss).backward()
+    grad_norm = math.nan
+    if tc.grad_clip_norm > 0:
+        run.scaler.unscale_(run.optimizer)
+        grad_norm = float(torch.nn.utils.clip_grad_norm_(run.model.parameters(), tc.grad_clip_norm))
+    run.scaler.step(run.optimizer)
+    run.scaler.update()
+    lr = float(run.scheduler.get_last_lr()[0])
+    run.scheduler.step()
+    run.step_index += 1
+    run.final_loss = mean_loss
+    return _StepStats(
+        epoch=epoch,
+        loss=mean_loss,
+        nll=float(stats[1]) / ctx.world_size,
+        ce=float(stats[2]) / ctx.world_size,
+        lr=lr,
+        grad_norm=grad_norm,
+        stop_requested=bool(stats[3] > 0),
+    )
+
+
+def _diverged(run: _Run, batch: Batch, epoch: int, loss: float) -> TrainingDivergedError:
+    ids = sorted(set(batch.scenario_id))
+    shown = ", ".join(ids[:8]) + (" ..." if len(ids) > 8 else "")
+    kept = f"{run.last_path} (step {run.last_saved})" if run.last_saved >= 0 else "none yet"
+    return TrainingDivergedError(
+        f"loss is {loss} at step {run.step_index + 1} (epoch {epoch}, batch "
+        f"{run.step_index % run.batches_per_epoch} of the epoch; scenarios {shown}); "
+        "last good checkpoint: "
+        f"{kept}. Lower train.lr or check the data."
+    )
+
+
+_NOT_SCALARS = ("split", "step", "epoch", "elapsed_s", "data_wait_s")
+
+
+def _log_step(run: _Run, stats: _StepStats, log_lines: bool) -> None:
+    """Every ``log_every`` steps (and the last): TensorBoard, ``metrics.jsonl``, a log line."""
+    step_index = run.step_index
+    if not run.ctx.is_main or (step_index % run.tc.log_every and step_index != run.total_steps):
+        return
+    elapsed, samples_per_s = run.elapsed_s(), run.samples_per_s()
+    record: dict[str, Any] = {
+        "split": "train",
+        "step": step_index,
+        "epoch": stats.epoch,
+        "loss": stats.loss,
+        "nll": stats.nll,
+        "ce": stats.ce,
+        "lr": stats.lr,
+        "grad_norm": stats.grad_norm,
+        "samples_per_s": samples_per_s,
+        "data_wait_fraction": run.wait_s / elapsed,
+        "elapsed_s": elapsed,
+        "data_wait_s": run.wait_s,
+    }
+    for key, value in record.items():
+        if key not in _NOT_SCALARS:
+            run.writer.add_scalar(f"train/{key}", value, step_index)
+    run.jsonl.write(record)
+    run.text.write(
+        f"step {step_index}/{run.total_steps} epoch {stats.epoch} loss {stats.loss:.4f} "
+        f"lr {stats.lr:.3e} grad_norm {stats.grad_norm:.3f} {samples_per_s:.0f} samples/s"
+    )
+    if log_lines:
+        log.info(
+            "step %d/%d loss %.4f lr %.2e %.0f samples/s",
+            step_index,
+            run.total_steps,
+            stats.loss,
+            stats.lr,
+            samples_per_s,
+        )
+
+
+def _after_step(run: _Run, stats: _StepStats, stop_after_step: int | None) -> None:
+    """Validate and checkpoint when due; note why the run stops, if it does."""
+    tc, step_index = run.tc, run.step_index
+    if tc.val_data and tc.validate_every and step_index % tc.validate_every == 0:
+        if step_index < run.total_steps:
+            _run_validation(run)
+    if step_index % tc.checkpoint_every == 0:
+        _write_checkpoint(run, run.last_path)
+        run.last_saved = step_index
+    if stats.stop_requested:
+        run.stop_reason = "signal"
+    elif stop_after_step is not None and step_index >= stop_after_step:
+        run.stop_reason = "stop_after_step"
+
+
+def _finish(run: _Run) -> TrainSummary:
+    """Final validation and checkpoint, ``summary.json``."""
+    elapsed = run.elapsed_s()
+    if run.stop_reason == "finished" and run.tc.val_data:
+        _run_validation(run)
+    if run.last_saved != run.step_index or not run.last_path.is_file():
+        _write_checkpoint(run, run.last_path)
+    run.writer.flush()
+    run.writer.close()
+    summary = TrainSummary(
+        run_dir=run.run_dir,
+        step=run.step_index,
+        total_steps=run.total_steps,
+        last_checkpoint=run.last_path,
+        best_checkpoint=run.best_path if run.best_path.is_file() else None,
+        final_loss=run.final_loss,
+        stop_reason=run.stop_reason,
+        validation=run.last_val,
+        samples_per_s=(run.step_index - run.start_step) * run.tc.batch_size / elapsed,
+        data_wait_fraction=run.wait_s / elapsed,
+    )
+    if run.ctx.is_main:
+        atomic_write_text(
+            run.run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n"
+        )
+        run.text.write(
+            f"stopped ({run.stop_reason}) at step {run.step_index} of {run.total_steps}; "
+            f"final loss {run.final_loss:.4f}; "
+            f"best: {summary.best_checkpoint or 'none (no validation)'}"
         )
     return summary
