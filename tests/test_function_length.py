@@ -18,7 +18,6 @@ ONE_PHASE: dict[str, str] = {}
 """Functions of 61-80 lines that do one thing in one pass; splitting them would only scatter it."""
 
 NOT_YET_SPLIT: set[str] = {
-    "golfer/challenge/submission.py:validate_submission",
     "golfer/challenge/submission.py:prepare_predictions",
     "golfer/data/features.py:build_samples",
     "golfer/data/features.py:road_segments",

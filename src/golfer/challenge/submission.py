@@ -367,18 +367,7 @@ def validate_submission(messages: Sequence[Any], required: RequiredTargets | Non
     scenarios: set[str] = set()
     for k, msg in enumerate(messages):
         where = f"shard {k}"
-        if msg.submission_type != pb.MotionChallengeSubmission.MOTION_PREDICTION:
-            raise DataError(f"{where}: submission_type must be MOTION_PREDICTION")
-        for name in (
-            "uses_lidar_data",
-            "uses_camera_data",
-            "uses_public_model_pretraining",
-            "num_model_parameters",
-        ):
-            if not msg.HasField(name):
-                raise DataError(f"{where}: required field {name} is not set")
-        if not msg.account_name or not msg.unique_method_name:
-            raise DataError(f"{where}: account_name and unique_method_name are required")
+        _check_metadata(msg, where, pb)
         for sp in msg.scenario_predictions:
             sid = sp.scenario_id
             if sid in scenarios:
@@ -396,47 +385,59 @@ def validate_submission(messages: Sequence[Any], required: RequiredTargets | Non
                 if key in seen:
                     raise DataError(f"{where}, scenario {sid}: object {obj.object_id} occurs twice")
                 seen.add(key)
-                trajs = obj.trajectories
-                if not 1 <= len(trajs) <= MAX_TRAJECTORIES:
-                    raise DataError(
-                        f"{where}, scenario {sid}, object {obj.object_id}: {len(trajs)} trajectories "
-                        f"(1..{MAX_TRAJECTORIES} allowed)"
-                    )
-                conf = np.array([t.confidence for t in trajs], np.float64)
-                if not np.isfinite(conf).all():
-                    raise DataError(
-                        f"{where}, scenario {sid}, object {obj.object_id}: confidence not finite"
-                    )
-                if (np.diff(conf) > 0).any():
-                    raise DataError(
-                        f"{where}, scenario {sid}, object {obj.object_id}: trajectories not sorted by confidence"
-                    )
-                for t in trajs:
-                    tr = t.trajectory
-                    if (
-                        len(tr.center_x) != NUM_SUBMISSION_STEPS
-                        or len(tr.center_y) != NUM_SUBMISSION_STEPS
-                    ):
-                        raise DataError(
-                            f"{where}, scenario {sid}, object {obj.object_id}: trajectory has "
-                            f"{len(tr.center_x)}/{len(tr.center_y)} points, expected {NUM_SUBMISSION_STEPS}"
-                        )
-                    if not (np.isfinite(tr.center_x).all() and np.isfinite(tr.center_y).all()):
-                        raise DataError(
-                            f"{where}, scenario {sid}, object {obj.object_id}: value not finite"
-                        )
+                _check_object(obj, f"{where}, scenario {sid}, object {obj.object_id}")
     if required is not None:
-        need = _pairs(required.scenario_ids, required.track_ids)
-        missing = need - seen
-        if missing:
+        _check_required(seen, required)
+
+
+def _check_metadata(msg: Any, where: str, pb: Any) -> None:
+    if msg.submission_type != pb.MotionChallengeSubmission.MOTION_PREDICTION:
+        raise DataError(f"{where}: submission_type must be MOTION_PREDICTION")
+    for name in (
+        "uses_lidar_data",
+        "uses_camera_data",
+        "uses_public_model_pretraining",
+        "num_model_parameters",
+    ):
+        if not msg.HasField(name):
+            raise DataError(f"{where}: required field {name} is not set")
+    if not msg.account_name or not msg.unique_method_name:
+        raise DataError(f"{where}: account_name and unique_method_name are required")
+
+
+def _check_object(obj: Any, where: str) -> None:
+    """One object's trajectories: 1..6, sorted by finite confidence, 16 finite points each."""
+    trajs = obj.trajectories
+    if not 1 <= len(trajs) <= MAX_TRAJECTORIES:
+        raise DataError(f"{where}: {len(trajs)} trajectories (1..{MAX_TRAJECTORIES} allowed)")
+    conf = np.array([t.confidence for t in trajs], np.float64)
+    if not np.isfinite(conf).all():
+        raise DataError(f"{where}: confidence not finite")
+    if (np.diff(conf) > 0).any():
+        raise DataError(f"{where}: trajectories not sorted by confidence")
+    for t in trajs:
+        tr = t.trajectory
+        if len(tr.center_x) != NUM_SUBMISSION_STEPS or len(tr.center_y) != NUM_SUBMISSION_STEPS:
             raise DataError(
-                f"submission: {len(missing)} required targets missing: {_name_pairs(missing)}"
+                f"{where}: trajectory has {len(tr.center_x)}/{len(tr.center_y)} points, "
+                f"expected {NUM_SUBMISSION_STEPS}"
             )
-        extra = seen - need
-        if extra:
-            raise DataError(
-                f"submission: {len(extra)} objects are not tracks_to_predict: {_name_pairs(extra)}"
-            )
+        if not (np.isfinite(tr.center_x).all() and np.isfinite(tr.center_y).all()):
+            raise DataError(f"{where}: value not finite")
+
+
+def _check_required(seen: set[tuple[str, int]], required: RequiredTargets) -> None:
+    need = _pairs(required.scenario_ids, required.track_ids)
+    missing = need - seen
+    if missing:
+        raise DataError(
+            f"submission: {len(missing)} required targets missing: {_name_pairs(missing)}"
+        )
+    extra = seen - need
+    if extra:
+        raise DataError(
+            f"submission: {len(extra)} objects are not tracks_to_predict: {_name_pairs(extra)}"
+        )
 
 
 def shard_names(stem: str, count: int) -> list[str]:
