@@ -98,11 +98,14 @@ def test_sigint_writes_a_checkpoint_then_exits(tmp_path: Path, train_cache: Path
         "cpu",
     ]
     proc = subprocess.Popen(list(map(str, cmd)), env=env, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
+    # Generous: on a loaded 2-core machine the process alone can take a minute to start.
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
         if (run / "metrics.jsonl").is_file() and len(_records(run, "train")) >= 3:
             break
         time.sleep(0.1)
+    logged = (run / "metrics.jsonl").is_file() and len(_records(run, "train")) >= 3
+    assert logged, "training did not log 3 steps in time"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
