@@ -390,6 +390,23 @@ def default_provenance(
     return out
 
 
+def _thumbnails(
+    scenarios: Iterable[Scenario], wanted: set[tuple[str, int]], predictions: Predictions | None
+) -> tuple[dict[tuple[str, int], str], list[str]]:
+    """SVG thumbnails of the ``wanted`` (scenario, track) targets, and the other scenario ids."""
+    wanted_ids = {s for s, _ in wanted}
+    thumbs: dict[tuple[str, int], str] = {}
+    others: list[str] = []
+    for sc in scenarios:
+        if sc.scenario_id not in wanted_ids:
+            others.append(sc.scenario_id)
+            continue
+        for sid, tid in wanted:
+            if sid == sc.scenario_id:
+                thumbs[(sid, tid)] = thumbnail_svg(sc, tid, predictions)
+    return thumbs, others
+
+
 def write_report(
     out_dir: str | Path,
     results: Mapping[str, EvaluationResult],
@@ -425,15 +442,7 @@ def write_report(
     first = targets[first_name]
     wanted = {(str(first.scenario_ids[r]), int(first.track_ids[r])) for r in worst_rows.tolist()}
     wanted_ids = {s for s, _ in wanted}
-    thumbs: dict[tuple[str, int], str] = {}
-    others: list[str] = []
-    for sc in scenarios():
-        if sc.scenario_id not in wanted_ids:
-            others.append(sc.scenario_id)
-            continue
-        for sid, tid in wanted:
-            if sid == sc.scenario_id:
-                thumbs[(sid, tid)] = thumbnail_svg(sc, tid, predictions.get(first_name))
+    thumbs, others = _thumbnails(scenarios(), wanted, predictions.get(first_name))
     # The worst targets' scenarios first, then the others in data order, up to the limit.
     viewer_ids = sorted(wanted_ids) + others[: max(0, max_viewer_scenarios - len(wanted_ids))]
     paths = ReportPaths(
