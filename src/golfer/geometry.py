@@ -25,28 +25,28 @@ def rotate_into_frame(
     return cos_h * x + sin_h * y, cos_h * y - sin_h * x
 
 
-def world_to_agent(xy_world: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """Points (B, ..., 2) in the world frame to the frames given by origin (B, 2) and heading (B,)."""
+def _frames(
+    points: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Origin (B, 1.., 2), cos and sin (B, 1..) of the frames, broadcastable against points."""
     origin = np.asarray(origin_xy)
     h = np.asarray(heading)
-    extra = xy_world.ndim - origin.ndim
-    shape = origin.shape[:-1] + (1,) * extra
-    c = np.cos(h).reshape(shape)
-    s = np.sin(h).reshape(shape)
-    d = xy_world - origin.reshape((*shape, 2))
+    shape = origin.shape[:-1] + (1,) * (points.ndim - origin.ndim)
+    return origin.reshape((*shape, 2)), np.cos(h).reshape(shape), np.sin(h).reshape(shape)
+
+
+def world_to_agent(xy_world: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Points (B, ..., 2) in the world frame to the frames given by origin (B, 2) and heading (B,)."""
+    origin, c, s = _frames(xy_world, origin_xy, heading)
+    d = xy_world - origin
     return np.stack(rotate_into_frame(d[..., 0], d[..., 1], c, s), axis=-1)
 
 
 def agent_to_world(xy_agent: np.ndarray, origin_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Inverse of :func:`world_to_agent`: points (B, ..., 2) in agent frames to the world frame."""
-    origin = np.asarray(origin_xy)
-    h = np.asarray(heading)
-    extra = xy_agent.ndim - origin.ndim
-    shape = origin.shape[:-1] + (1,) * extra
-    c = np.cos(h).reshape(shape)
-    s = np.sin(h).reshape(shape)
+    origin, c, s = _frames(xy_agent, origin_xy, heading)
     x_world, y_world = rotate_into_frame(xy_agent[..., 0], xy_agent[..., 1], c, -s)
-    return np.stack([x_world, y_world], axis=-1) + origin.reshape((*shape, 2))
+    return np.stack([x_world, y_world], axis=-1) + origin
 
 
 def rotate_vectors(v_world: np.ndarray, heading: np.ndarray) -> np.ndarray:

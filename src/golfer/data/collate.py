@@ -6,6 +6,7 @@ Legend: B batch, A agent slots, P polyline slots, V points, T steps.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -16,7 +17,6 @@ from golfer.data.batch import (
     AGENT_CTX_IS_SDC,
     AGENT_CTX_IS_TARGET,
     AGENT_CTX_TYPE,
-    AGENT_POINT_DIM,
     ROAD_CONTEXT_DIM,
     ROAD_CTX_EDGE_TYPE,
     ROAD_CTX_HAS_SIGNAL,
@@ -25,7 +25,6 @@ from golfer.data.batch import (
     ROAD_CTX_LINE_TYPE,
     ROAD_CTX_SIGNAL,
     ROAD_CTX_SPEED_LIMIT,
-    ROAD_POINT_DIM,
     Batch,
 )
 from golfer.data.sample import NO_SIGNAL, Sample
@@ -94,8 +93,6 @@ def collate(
     if not samples:
         raise DataError("collate: no samples")
     b = len(samples)
-    t = samples[0].agent_token_mask.shape[1]
-    v = samples[0].road_token_mask.shape[1]
     a_max = max(s.num_agents for s in samples)
     p_max = max(1, max(s.num_polylines for s in samples))
     a_n = a_max if num_agents is None else num_agents
@@ -105,8 +102,8 @@ def collate(
             f"collate: samples need {a_max} agents and {p_max} polylines, "
             f"fixed sizes are {a_n} and {p_n}"
         )
-    agents = _pad_agents(samples, a_n, t)
-    roads = _pad_roads(samples, p_n, v)
+    agents = _pad_agents(samples, a_n)
+    roads = _pad_roads(samples, p_n)
     future_xy = np.zeros((b, NUM_FUTURE_STEPS, 2), np.float32)
     future_mask = np.zeros((b, NUM_FUTURE_STEPS), bool)
     origin = np.zeros((b, 2), np.float64)
@@ -133,51 +130,40 @@ def collate(
     )
 
 
-def _pad_agents(samples: Sequence[Sample], a_n: int, t: int) -> dict[str, np.ndarray]:
+def _padded(rows: Sequence[np.ndarray], n: int, dtype: Any, fill: Any = 0) -> np.ndarray:
+    """(B, n, ...) of per-sample (k_i, ...) rows, padded with ``fill`` after each sample's k_i."""
+    out = np.full((len(rows), n, *rows[0].shape[1:]), fill, dtype)
+    for i, row in enumerate(rows):  # slice copies only
+        out[i, : len(row)] = row
+    return out
+
+
+def _pad_agents(samples: Sequence[Sample], a_n: int) -> dict[str, np.ndarray]:
     """The agent fields of a :class:`Batch`, padded to ``a_n`` agents (numpy)."""
-    b = len(samples)
-    agent_tokens = np.zeros((b, a_n, t, AGENT_POINT_DIM), np.float32)
-    agent_token_mask = np.zeros((b, a_n, t), bool)
-    agent_types = np.zeros((b, a_n), np.int8)
-    agent_is_sdc = np.zeros((b, a_n), bool)
-    agent_mask = np.zeros((b, a_n), bool)
-    for i, s in enumerate(samples):
-        a = s.num_agents
-        agent_tokens[i, :a] = s.agent_tokens
-        agent_token_mask[i, :a] = s.agent_token_mask
-        agent_types[i, :a] = s.agent_types
-        agent_is_sdc[i, :a] = s.agent_is_sdc
-        agent_mask[i, :a] = True
+    types = _padded([s.agent_types for s in samples], a_n, np.int8)
+    is_sdc = _padded([s.agent_is_sdc for s in samples], a_n, bool)
+    mask = _padded([np.ones(s.num_agents, bool) for s in samples], a_n, bool)
     return {
-        "agent_tokens": agent_tokens,
-        "agent_token_mask": agent_token_mask,
-        "agent_context": agent_context(agent_types, agent_is_sdc, agent_mask),
-        "agent_mask": agent_mask,
+        "agent_tokens": _padded([s.agent_tokens for s in samples], a_n, np.float32),
+        "agent_token_mask": _padded([s.agent_token_mask for s in samples], a_n, bool),
+        "agent_context": agent_context(types, is_sdc, mask),
+        "agent_mask": mask,
     }
 
 
-def _pad_roads(samples: Sequence[Sample], p_n: int, v: int) -> dict[str, np.ndarray]:
+def _pad_roads(samples: Sequence[Sample], p_n: int) -> dict[str, np.ndarray]:
     """The road fields of a :class:`Batch`, padded to ``p_n`` polylines (numpy)."""
-    b = len(samples)
-    road_tokens = np.zeros((b, p_n, v, ROAD_POINT_DIM), np.float32)
-    road_token_mask = np.zeros((b, p_n, v), bool)
-    road_kinds = np.zeros((b, p_n), np.int8)
-    road_types = np.zeros((b, p_n), np.int8)
-    road_signals = np.full((b, p_n), NO_SIGNAL, np.int8)
-    road_speed = np.zeros((b, p_n), np.float32)
-    road_mask = np.zeros((b, p_n), bool)
-    for i, s in enumerate(samples):
-        p = s.num_polylines
-        road_tokens[i, :p] = s.road_tokens
-        road_token_mask[i, :p] = s.road_token_mask
-        road_kinds[i, :p] = s.road_kinds
-        road_types[i, :p] = s.road_types
-        road_signals[i, :p] = s.road_signal_states
-        road_speed[i, :p] = s.road_speed_limit_mps
-        road_mask[i, :p] = True
+    mask = _padded([np.ones(s.num_polylines, bool) for s in samples], p_n, bool)
+    context = road_context(
+        _padded([s.road_kinds for s in samples], p_n, np.int8),
+        _padded([s.road_types for s in samples], p_n, np.int8),
+        _padded([s.road_signal_states for s in samples], p_n, np.int8, NO_SIGNAL),
+        _padded([s.road_speed_limit_mps for s in samples], p_n, np.float32),
+        mask,
+    )
     return {
-        "road_tokens": road_tokens,
-        "road_token_mask": road_token_mask,
-        "road_context": road_context(road_kinds, road_types, road_signals, road_speed, road_mask),
-        "road_mask": road_mask,
+        "road_tokens": _padded([s.road_tokens for s in samples], p_n, np.float32),
+        "road_token_mask": _padded([s.road_token_mask for s in samples], p_n, bool),
+        "road_context": context,
+        "road_mask": mask,
     }
