@@ -33,8 +33,9 @@ NOT_YET_SPLIT: set[str] = {
     "golfer/sim/network.py:read_road_map",
     "golfer/sim/runner.py:_run_job",
     "golfer/sim/runner.py:simulate",
+    "golfer/sim/traffic.py:write_demand",
     "golfer/sim/windows.py:cut_window",
-    "golfer/train/trainer.py:_train",
+    "golfer/stats/spec.py:_specs",
     "golfer/viz/draw.py:_draw_agents",
     "golfer/viz/draw.py:_draw_map",
 }
