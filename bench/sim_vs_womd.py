@@ -130,7 +130,7 @@ def main() -> None:
     baseline = json.loads(Path(args.baseline).read_text()) if args.baseline else None
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result) + "\n")  # one line: the histograms are long
     if args.plots:
         for path in write_plots(datasets, args.plots):
             print(path, file=sys.stderr)
