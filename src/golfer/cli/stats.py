@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from golfer.progress import Progress
+    from golfer.stats.collect import PartResult
 
 HELP = "dataset statistics of WOMD Scenario files; several datasets side by side"
 DESCRIPTION = """\
@@ -74,10 +80,13 @@ def _labels(args: argparse.Namespace) -> list[str]:
     return labels
 
 
-def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+def _advance(bar: Progress[None], part: PartResult) -> None:
+    bar.update(part.stats.scenarios)
 
+
+def run(args: argparse.Namespace) -> int:
     from golfer.errors import DataError
+    from golfer.progress import Progress
     from golfer.stats import Dataset, collect, dataset_paths, format_table, to_json
     from golfer.stats.plots import write_plots
 
@@ -87,12 +96,15 @@ def run(args: argparse.Namespace) -> int:
     datasets = []
     for label, spec in zip(labels, args.data):
         paths = dataset_paths(spec)
-        with tqdm(desc=f"stats {label}", unit="scenario", disable=args.no_progress) as bar:
+        bar: Progress[None] = Progress(
+            desc=f"stats {label}", unit="scenario", enabled=not args.no_progress
+        )
+        with bar:
             stats, skipped = collect(
                 paths,
                 workers=args.workers,
                 skip_corrupt=args.skip_corrupt,
-                on_part=lambda part: bar.update(part.stats.scenarios),
+                on_part=functools.partial(_advance, bar),
             )
         if skipped:
             print(f"golfer stats: {label}: skipped {skipped} corrupt record(s)", file=sys.stderr)
