@@ -49,6 +49,48 @@ def test_mask_ratio_and_coin_statistics(
     assert abs(goal.join_agents.float().mean().item() - 0.25) < 0.07
 
 
+def test_per_sample_reading_masks_whole_samples(
+    tiny_config: ModelConfig, generator: torch.Generator
+) -> None:
+    config = dataclasses.replace(tiny_config, goal_mask_unit="sample", goal_max_visible=1)
+    assert tiny_config.goal_mask_unit == "state"
+    batch = random_batch(2000, 2, 2, 2, generator=generator, full=True)
+    goal = sample_goal_conditioning(batch, config, generator)
+    counts = goal.visible_mask.sum(dim=1)
+    # Each sample shows exactly one state or none; 85% of them none (binomial sd ~0.8%).
+    assert set(counts.unique().tolist()) <= {0, 1}
+    assert abs((counts == 0).float().mean().item() - 0.85) < 0.03
+    # The visible step is uniform over the 80 valid steps: both halves of the future are used.
+    steps = goal.visible_mask.float().argmax(dim=1)[counts == 1]
+    assert 0.35 < (steps < 40).float().mean().item() < 0.65
+
+
+def test_per_sample_reading_shows_the_cap_or_every_valid_state(
+    tiny_config: ModelConfig, generator: torch.Generator
+) -> None:
+    config = dataclasses.replace(
+        tiny_config, goal_mask_unit="sample", goal_mask_ratio=0.0, goal_max_visible=3
+    )
+    batch = random_batch(64, 2, 2, 2, generator=generator)
+    mask = batch.target_future_mask.clone()
+    mask[0] = False
+    mask[0, 5] = mask[0, 7] = True  # two valid steps only: both shown
+    batch = dataclasses.replace(batch, target_future_mask=mask)
+    goal = sample_goal_conditioning(batch, config, generator)
+    counts = goal.visible_mask.sum(dim=1)
+    assert counts[0].item() == 2 and goal.visible_mask[0, 5] and goal.visible_mask[0, 7]
+    assert not (goal.visible_mask & ~mask).any()
+    expected = mask.sum(dim=1).clamp(max=3)
+    assert torch.equal(counts, expected)
+
+
+def test_unknown_mask_unit_is_a_config_error(tiny_config: ModelConfig) -> None:
+    from golfer.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="goal_mask_unit"):
+        dataclasses.replace(tiny_config, goal_mask_unit="batch")  # type: ignore[arg-type]
+
+
 def test_disabled_or_zero_cap_masks_everything(
     tiny_config: ModelConfig, generator: torch.Generator
 ) -> None:

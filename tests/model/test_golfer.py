@@ -192,3 +192,57 @@ def test_tiny_model_overfits_a_handful_of_samples(tiny_config: ModelConfig) -> N
     error_after = _closest_error_m(model, batch)
     assert sum(losses[-10:]) / 10 < 0.01 * losses[0], losses
     assert error_after < 0.1 * error_before, (error_before, error_after)  # ~27 m -> < 1 m
+
+
+def test_input_scaling_divides_positions_and_velocities(tiny_config: ModelConfig) -> None:
+    from golfer.data.batch import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
+
+    batch = random_batch(3, 4, 5, 6, generator=torch.Generator().manual_seed(3))
+    scaled = dataclasses.replace(tiny_config, position_scale_m=20.0, velocity_scale_mps=5.0)
+    torch.manual_seed(1)
+    plain_model = GolferModel(tiny_config).eval()
+    scaled_model = GolferModel(scaled).eval()
+    scaled_model.load_state_dict(plain_model.state_dict())  # the scales are no weights
+    agents = batch.agent_tokens.clone()
+    agents[..., [AGENT_X, AGENT_Y]] *= 20.0
+    agents[..., [AGENT_VX, AGENT_VY]] *= 5.0
+    roads = batch.road_tokens.clone()
+    roads[..., [ROAD_X, ROAD_Y]] *= 20.0
+    big = dataclasses.replace(batch, agent_tokens=agents, road_tokens=roads)
+    with torch.no_grad():
+        expected = plain_model(batch)
+        actual = scaled_model(big)
+        unscaled = plain_model(big)
+    torch.testing.assert_close(actual.means, expected.means, rtol=1e-4, atol=1e-4)
+    torch.testing.assert_close(actual.logits, expected.logits, rtol=1e-4, atol=1e-4)
+    assert not torch.allclose(unscaled.means, expected.means, atol=1e-3)
+
+
+def test_constant_velocity_anchor_is_the_baseline_of_a_zero_decoder(
+    tiny_config: ModelConfig,
+) -> None:
+    from golfer.data.batch import AGENT_VX, AGENT_VY
+
+    config = dataclasses.replace(tiny_config, trajectory_anchor="constant_velocity")
+    model = GolferModel(config).eval()
+    with torch.no_grad():
+        model.decoder.branches.weights[-1].zero_()
+        model.decoder.branches.biases[-1].zero_()
+    batch = random_batch(2, 3, 4, 5, generator=torch.Generator().manual_seed(4))
+    agents = batch.agent_tokens.clone()
+    agents[0, 0, -1, [AGENT_VX, AGENT_VY]] = torch.tensor([2.0, -1.0])
+    batch = dataclasses.replace(batch, agent_tokens=agents)
+    with torch.no_grad():
+        means = model(batch).means
+    # 2 m/s forward, 1 m/s to the right: (0.2, -0.1) m after one step, (16, -8) m after 8 s.
+    torch.testing.assert_close(means[0, :, 0], torch.tensor([0.2, -0.1]).expand(6, 2))
+    torch.testing.assert_close(means[0, :, -1], torch.tensor([16.0, -8.0]).expand(6, 2))
+
+
+def test_initial_scale_sets_the_fresh_standard_deviations(tiny_config: ModelConfig) -> None:
+    config = dataclasses.replace(tiny_config, initial_scale_m=4.0)
+    model = GolferModel(config).eval()
+    with torch.no_grad():
+        model.decoder.branches.weights[-1].zero_()
+        scales = model(random_batch(2, 3, 4, 5)).scales
+    torch.testing.assert_close(scales, torch.full_like(scales, 4.0))

@@ -185,3 +185,49 @@ def test_cli_writes_and_summarises(tmp_path: Path, capsys: pytest.CaptureFixture
     out = capsys.readouterr().out
     assert "scenarios: 2" in out and "training.tfrecord-00000-of-00001" in out
     assert (tmp_path / "training.tfrecord-00000-of-00001").stat().st_size > 0
+
+
+def test_window_options_plan_shards_and_stride(tmp_path: Path) -> None:
+    jobs = runner._plan(tmp_path, 25, "training", 0)
+    assert [j.num_windows for j in jobs] == [10, 10, 5]
+    assert {j.stride_steps for j in jobs} == {NUM_STEPS}  # non-overlapping by default
+    jobs = runner._plan(tmp_path, 25, "training", 0, windows_per_network=20, window_stride_steps=30)
+    assert [j.num_windows for j in jobs] == [20, 5]
+    assert {j.stride_steps for j in jobs} == {30}
+    with pytest.raises(DataError, match="window stride"):
+        simulate(tmp_path, 5, window_stride_steps=0, progress=False)
+    with pytest.raises(DataError, match="windows per network"):
+        simulate(tmp_path, 5, windows_per_network=-1, progress=False)
+
+
+@needs_sumo
+def test_window_stride_shifts_the_same_agents(tmp_path: Path) -> None:
+    from golfer.io import read_scenarios
+
+    summary = simulate(
+        tmp_path, 2, seed=3, windows_per_network=2, window_stride_steps=10, progress=False
+    )
+    assert len(summary.paths) == 1
+    first, second = read_scenarios(str(summary.paths[0]))
+    shifts = set()
+    for i, track in enumerate(second.tracks.ids.tolist()):
+        rows = np.flatnonzero(first.tracks.ids == track)
+        if rows.size == 0:
+            continue
+        a, b = first.tracks, second.tracks
+        for shift in range(10, NUM_STEPS, 10):
+            both = a.valid[rows[0], shift:] & b.valid[i, : NUM_STEPS - shift]
+            if both.sum() >= 5 and np.allclose(
+                a.x[rows[0], shift:][both], b.x[i, : NUM_STEPS - shift][both]
+            ):
+                shifts.add(shift)
+    # The second window starts a multiple of 10 steps after the first (unusable starts skip).
+    assert shifts and min(shifts) % 10 == 0
+
+
+def test_simulate_help_documents_the_window_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = capsys.readouterr().out
+    assert "--windows-per-network" in text and "--window-stride" in text
+    assert "non-overlapping" in text

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from golfer.constants import SPLITS
+from golfer.sim.runner import WINDOW_STRIDE_STEPS, WINDOWS_PER_NETWORK
 
 HELP = "simulate WOMD-format scenario TFRecords with Eclipse SUMO"
 DESCRIPTION = """\
@@ -16,11 +17,17 @@ several speed limits; traffic lights, priority rules, stop signs and all-way sto
 crossings, sometimes bike lanes or kerbside parking lanes) and simulated once with cars,
 trucks, buses, cyclists and pedestrians on random trips, every vehicle kind a mix of driver
 profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); parked
-cars line the parking lanes. Many 9.1 s windows (91 steps at 10 Hz, current step 10) are cut
-from that run, each with its own self-driving car and up to 8 targets to predict, and seen as
-its perception would see them: tracks start and end at the edge of sensor range (80 m),
-drop out for a few steps now and then, and carry measurement noise (the self-driving car's
-own track is exact).
+cars line the parking lanes. --windows-per-network 9.1 s windows (91 steps at 10 Hz, current
+step 10) are cut from that run, starting every --window-stride steps, each with its own
+self-driving car and up to 8 targets to predict, and seen as its perception would see them:
+tracks start and end at the edge of sensor range (80 m), drop out for a few steps now and then,
+and carry measurement noise (the self-driving car's own track is exact).
+
+The defaults (10 windows per network, stride 91 = one window) keep windows from overlapping, so
+no scenario repeats another's agents shifted in time, and a split of N scenarios spans N/10
+distinct networks: a validation split then measures generalisation to new roads, not to new
+minutes of the same two networks. A shorter stride or more windows per network simulate faster
+per scenario but give less diverse data.
 
 Output: DIR/<split>.tfrecord-00000-of-000NN, one shard per network, each written atomically.
 The same --seed, --split and --scenarios give identical files for any --workers.
@@ -64,6 +71,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="parallel SUMO processes (default: %(default)s)",
     )
     parser.add_argument(
+        "--windows-per-network",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help=f"scenarios cut from one simulated network (default: {WINDOWS_PER_NETWORK})",
+    )
+    parser.add_argument(
+        "--window-stride",
+        type=_positive_int,
+        default=None,
+        metavar="STEPS",
+        help="10 Hz steps between the starts of consecutive windows of one network; below 91 "
+        f"the windows overlap (default: {WINDOW_STRIDE_STEPS}, non-overlapping)",
+    )
+    parser.add_argument(
         "--no-progress",
         action="store_true",
         help="no progress (default: a bar on a terminal, else a line every 10 s)",
@@ -80,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         workers=args.workers,
         progress=not args.no_progress,
+        windows_per_network=args.windows_per_network,
+        window_stride_steps=args.window_stride,
     )
     print(summary.format())
     for path in summary.paths:

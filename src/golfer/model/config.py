@@ -18,6 +18,8 @@ MixKind = Literal["max", "mean", "attention"]
 MatchKind = Literal["concat", "product", "matmul"]
 NormKind = Literal["layer", "batch"]
 ActivationKind = Literal["relu", "gelu", "silu"]
+GoalMaskUnit = Literal["state", "sample"]
+AnchorKind = Literal["none", "constant_velocity"]
 
 
 @dataclass(frozen=True)
@@ -42,13 +44,29 @@ class ModelConfig:
         num_modes: K decoder branches (trajectories per target).
         num_future_steps: T predicted steps (80 at 10 Hz).
         decoder_hidden_dim: hidden width of each decoder branch.
+        position_scale_m: agent and road point positions are divided by this before the first
+            layer (1: raw metres; about the scene radius / 3 brings them to order 1).
+        velocity_scale_mps: agent velocities are divided by this before the first layer.
         step_unit_m: the decoder regresses per-step displacements in units of this many metres
             and the means are their running sum, so unit-size outputs of a fresh network already
             span a typical 8 s motion and a constant output is a constant velocity.
+        trajectory_anchor: ``"constant_velocity"``: the means are offsets from the target's
+            constant-velocity extrapolation (a fresh network predicts the baseline); ``"none"``:
+            the decoder's displacements alone.
+        initial_scale_m: the decoder's scale biases start where the standard deviations are
+            about this (None: the default initialisation, about 0.74 m).
         min_scale_m, max_scale_m: bounds of the Gaussian standard deviations.
         max_correlation: |rho| bound of the Gaussian correlation.
         goal_enabled: masked goal conditioning in training (off: always fully masked).
-        goal_mask_ratio: probability that a valid future step is masked before the cap applies.
+        goal_mask_unit: how the paper's "85% mask ... at most one unmasked state" is read.
+            ``"state"``: every valid future state is masked with probability
+            ``goal_mask_ratio``, then at most ``goal_max_visible`` of the unmasked ones stay
+            visible (with ~70 valid steps practically every sample shows a state, so training
+            almost never sees the fully masked case of inference). ``"sample"``: a sample is
+            fully masked with probability ``goal_mask_ratio`` (the prediction task itself),
+            otherwise ``goal_max_visible`` valid states chosen uniformly stay visible.
+        goal_mask_ratio: probability that a valid future state (``"state"``) or a whole sample
+            (``"sample"``) is masked.
         goal_max_visible: cap on unmasked future states per sample.
         goal_join_agents_prob: probability that the goal joins the agent set (else the road set).
     """
@@ -68,11 +86,16 @@ class ModelConfig:
     num_modes: int = 6
     num_future_steps: int = NUM_FUTURE_STEPS
     decoder_hidden_dim: int = 256
+    position_scale_m: float = 1.0
+    velocity_scale_mps: float = 1.0
     step_unit_m: float = 0.5
+    trajectory_anchor: AnchorKind = "none"
+    initial_scale_m: float | None = None
     min_scale_m: float = 0.05
     max_scale_m: float = 200.0
     max_correlation: float = 0.99
     goal_enabled: bool = True
+    goal_mask_unit: GoalMaskUnit = "state"
     goal_mask_ratio: float = 0.85
     goal_max_visible: int = 1
     goal_join_agents_prob: float = 0.5
@@ -113,14 +136,31 @@ class ModelConfig:
             self.decoder_hidden_dim > 0,
             f"model.decoder_hidden_dim must be positive, got {self.decoder_hidden_dim}",
         )
+        check(
+            self.position_scale_m > 0 and self.velocity_scale_mps > 0,
+            "model.position_scale_m and model.velocity_scale_mps must be positive",
+        )
+        check(
+            self.trajectory_anchor in ("none", "constant_velocity"),
+            f"model.trajectory_anchor: unknown {self.trajectory_anchor!r}",
+        )
         check(self.step_unit_m > 0, f"model.step_unit_m must be positive, got {self.step_unit_m}")
         check(
             0.0 < self.min_scale_m < self.max_scale_m,
             f"model: need 0 < min_scale_m < max_scale_m, got {self.min_scale_m}, {self.max_scale_m}",
         )
         check(
+            self.initial_scale_m is None
+            or self.min_scale_m < self.initial_scale_m < self.max_scale_m,
+            "model.initial_scale_m must lie between min_scale_m and max_scale_m",
+        )
+        check(
             0.0 < self.max_correlation < 1.0,
             f"model.max_correlation must lie in (0, 1), got {self.max_correlation}",
+        )
+        check(
+            self.goal_mask_unit in ("state", "sample"),
+            f"model.goal_mask_unit: unknown {self.goal_mask_unit!r} (known: state, sample)",
         )
         check(
             0.0 <= self.goal_mask_ratio <= 1.0,

@@ -108,6 +108,17 @@ class GMMDecoder(nn.Module):
             5 * config.num_future_steps + 1,
             config.activation,
         )
+        if config.initial_scale_m is not None:
+            # Start the standard deviations at about initial_scale_m: a fresh network's errors
+            # are metres, and an NLL under small scales begins in the hundreds.
+            raw = config.initial_scale_m - config.min_scale_m
+            inverse_softplus = raw + math.log(-math.expm1(-raw))
+            t = config.num_future_steps
+            with torch.no_grad():
+                bias = self.branches.biases[-1]
+                scale_columns = torch.arange(t) * 5
+                bias[:, scale_columns + 2] = inverse_softplus
+                bias[:, scale_columns + 3] = inverse_softplus
 
     def forward(self, f_enc: torch.Tensor) -> ModelOutput:
         y = self.branches(f_enc)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from golfer.data.batch import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
 from golfer.model.config import MatchKind, ModelConfig
 from golfer.model.layers import MLP, Norm, masked_max
 from golfer.model.mnm import MnMContextBlock
@@ -41,9 +42,21 @@ def _context_block(
 class PolylineEncoder(nn.Module):
     """Feature extractor: one latent per set of point tokens (agent history or road polyline)."""
 
-    def __init__(self, point_dim: int, context_dim: int, num_layers: int, config: ModelConfig):
+    def __init__(
+        self,
+        point_dim: int,
+        context_dim: int,
+        num_layers: int,
+        config: ModelConfig,
+        token_scale: torch.Tensor | None = None,
+    ):
         super().__init__()
         d = config.hidden_dim
+        # Divides each point feature before the first linear map (metres and m/s to order 1);
+        # derived from the config, so not part of the state dict.
+        scale = torch.ones(point_dim) if token_scale is None else token_scale
+        self.token_scale: torch.Tensor
+        self.register_buffer("token_scale", scale.to(torch.float32), persistent=False)
         self.token_embed = MLP(point_dim, d, d, config.activation)
         self.context_embed = MLP(context_dim, d, d, config.activation)
         self.blocks = nn.ModuleList(
@@ -74,7 +87,7 @@ class PolylineEncoder(nn.Module):
         mask = (token_mask & set_mask.unsqueeze(-1)).reshape(b * s, n)
         valid = mask.any(dim=-1)
         # Padding may hold anything (even NaN): zero it before the first linear map.
-        x = torch.where(mask.unsqueeze(-1), tokens.reshape(b * s, n, -1), 0.0)
+        x = torch.where(mask.unsqueeze(-1), tokens.reshape(b * s, n, -1) / self.token_scale, 0.0)
         c = torch.where(valid.unsqueeze(-1), context.reshape(b * s, -1), 0.0)
         x = self.token_embed(x)
         c = self.context_embed(c)
@@ -123,11 +136,16 @@ class SceneEncoder(nn.Module):
     ) -> None:
         super().__init__()
         d = config.hidden_dim
+        agent_scale = torch.ones(agent_point_dim)
+        agent_scale[[AGENT_X, AGENT_Y]] = config.position_scale_m
+        agent_scale[[AGENT_VX, AGENT_VY]] = config.velocity_scale_mps
+        road_scale = torch.ones(road_point_dim)
+        road_scale[[ROAD_X, ROAD_Y]] = config.position_scale_m
         self.agent_encoder = PolylineEncoder(
-            agent_point_dim, agent_context_dim, config.agent_layers, config
+            agent_point_dim, agent_context_dim, config.agent_layers, config, agent_scale
         )
         self.road_encoder = PolylineEncoder(
-            road_point_dim, road_context_dim, config.road_layers, config
+            road_point_dim, road_context_dim, config.road_layers, config, road_scale
         )
         self.pl2a = EgoInteraction(config)
         self.a2a = EgoInteraction(config)

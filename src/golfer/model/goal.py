@@ -2,8 +2,8 @@
 
 Legend: B batch, T future steps, G goal tokens (the cap on visible states), D features.
 
-In training the target's future is masked at ``goal_mask_ratio`` with at most ``goal_max_visible``
-states left visible; a coin toss per sample decides whether they join the agent set (as an agent
+In training the target's future is masked at ``goal_mask_ratio`` (per state or per sample, the
+config's ``goal_mask_unit``) with at most ``goal_max_visible`` states left visible; a coin toss per sample decides whether they join the agent set (as an agent
 whose tokens have ``AGENT_TIME > 0``) or the road set (as a polyline with ``ROAD_CTX_IS_GOAL = 1``).
 Visible states are left out of the loss. Inference is the fully masked case (``goal=None``).
 """
@@ -72,9 +72,11 @@ def sample_goal_conditioning(
 ) -> GoalConditioning:
     """Draw the training-time goal conditioning of ``batch``.
 
-    Every valid future step stays visible with probability ``1 - goal_mask_ratio``; of those, at
-    most ``goal_max_visible`` chosen uniformly at random are kept. With ``goal_enabled`` false
-    every state is masked. The random numbers are drawn on ``generator``'s device (CPU by default)
+    With ``goal_mask_unit == "state"`` every valid future step stays visible with probability
+    ``1 - goal_mask_ratio``; of those, at most ``goal_max_visible`` chosen uniformly at random are
+    kept. With ``"sample"`` a sample keeps every step masked with probability
+    ``goal_mask_ratio`` and otherwise shows ``goal_max_visible`` valid steps (all of them if it
+    has fewer) chosen uniformly. With ``goal_enabled`` false every state is masked. The random numbers are drawn on ``generator``'s device (CPU by default)
     and moved to the batch's device, so a seeded CPU generator reproduces on any device.
     """
     valid = batch.target_future_mask
@@ -83,11 +85,15 @@ def sample_goal_conditioning(
     keep = torch.rand((b, t), generator=generator, device=gen_device).to(valid.device)
     priority = torch.rand((b, t), generator=generator, device=gen_device).to(valid.device)
     coin = torch.rand((b,), generator=generator, device=gen_device).to(valid.device)
+    keep_sample = torch.rand((b,), generator=generator, device=gen_device).to(valid.device)
     join_agents = coin < config.goal_join_agents_prob
     cap = min(config.goal_max_visible, t)
     if not config.goal_enabled or cap == 0:
         return GoalConditioning(torch.zeros_like(valid), join_agents)
-    candidate = valid & (keep >= config.goal_mask_ratio)
+    if config.goal_mask_unit == "sample":
+        candidate = valid & (keep_sample >= config.goal_mask_ratio).unsqueeze(1)
+    else:
+        candidate = valid & (keep >= config.goal_mask_ratio)
     score = torch.where(candidate, priority, torch.full_like(priority, -1.0))
     top_score, top_index = score.topk(cap, dim=1)
     visible = torch.zeros_like(valid)

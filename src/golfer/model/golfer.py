@@ -6,12 +6,17 @@ The model knows nothing of files, trainers or plots.
 
 from __future__ import annotations
 
+import dataclasses
+
 import torch
 from torch import nn
 
+from golfer.constants import STEP_S
 from golfer.data.batch import (
     AGENT_CONTEXT_DIM,
     AGENT_POINT_DIM,
+    AGENT_VX,
+    AGENT_VY,
     ROAD_CONTEXT_DIM,
     ROAD_POINT_DIM,
     Batch,
@@ -99,7 +104,27 @@ class GolferModel(nn.Module):
         agent_latent, agent_valid = enc.agent_encoder(*agents)
         road_latent, road_valid = enc.road_encoder(*roads)
         f_enc = enc(agent_latent, agent_valid, road_latent, road_valid)
-        return self.decoder(f_enc)
+        output = self.decoder(f_enc)
+        if self.config.trajectory_anchor == "constant_velocity":
+            anchor = constant_velocity_anchor(agent_tokens, agent_token_mask, output.means.shape[2])
+            output = dataclasses.replace(output, means=output.means + anchor.unsqueeze(1))
+        return output
+
+
+def constant_velocity_anchor(
+    agent_tokens: torch.Tensor, agent_token_mask: torch.Tensor, num_steps: int
+) -> torch.Tensor:
+    """(B, T, 2) the target's constant-velocity extrapolation, agent frame.
+
+    The target (agent 0) at its current state (the last history token) moves on at its current
+    velocity; zero where that state is invalid (padding). With
+    ``trajectory_anchor="constant_velocity"`` the decoder's means are offsets from it, so a
+    fresh network already predicts the baseline and training learns the departures from it.
+    """
+    current = agent_tokens[:, 0, -1]  # (B, AGENT_POINT_DIM)
+    velocity = current[:, AGENT_VX : AGENT_VY + 1] * agent_token_mask[:, 0, -1, None]
+    time_s = torch.arange(1, num_steps + 1, dtype=velocity.dtype, device=velocity.device) * STEP_S
+    return velocity.unsqueeze(1) * time_s.view(1, -1, 1)
 
 
 def _append_set(scene: _SetTensors, extra: _SetTensors) -> _SetTensors:

@@ -1,8 +1,8 @@
 """``golfer simulate``: networks, simulations and windows, in parallel, into sharded TFRecords.
 
 The unit of work is a *network job*: draw and build one network, simulate it once for long
-enough, cut up to :data:`WINDOWS_PER_NETWORK` scenarios from the recording and write them as
-one shard. Job ``j`` depends only on ``(seed, split, j)``, so the bytes written do not depend on
+enough, cut up to ``windows_per_network`` scenarios from the recording and write them as
+one shard. Job ``j`` depends only on ``(seed, split, j)`` (and the window options), so the bytes written do not depend on
 the number of workers. A job whose simulation gives too few usable windows draws another
 network (a new attempt), never a short shard.
 """
@@ -29,9 +29,13 @@ from golfer.sim import _sumo
 
 log = logging.getLogger(__name__)
 
-WINDOWS_PER_NETWORK = 50
-WINDOW_STRIDE_STEPS = 20
-"""Steps between the starts of consecutive windows of one recording (2 s)."""
+WINDOWS_PER_NETWORK = 10
+"""Default scenarios cut from one network's recording: small, so that even a split of a few
+hundred scenarios spans dozens of distinct networks."""
+WINDOW_STRIDE_STEPS = NUM_STEPS
+"""Default steps between the starts of consecutive windows of one recording: one window length
+(9.1 s), so windows do not overlap and no agent appears in two scenarios of a shard at the same
+time."""
 WARMUP_S = 50.0
 """Simulated time before the first window, so the network is filled with traffic."""
 SPARE_WINDOWS = 0.3
@@ -123,6 +127,7 @@ class _Job:
     index: int
     num_windows: int
     path: Path
+    stride_steps: int = WINDOW_STRIDE_STEPS
 
 
 @dataclass
@@ -187,7 +192,7 @@ def _run_job(job: _Job) -> _JobResult:
 
     history_only = job.split == "testing"
     starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
-    record_s = (NUM_STEPS + (starts_needed - 1) * WINDOW_STRIDE_STEPS) / STEPS_PER_SECOND
+    record_s = (NUM_STEPS + (starts_needed - 1) * job.stride_steps) / STEPS_PER_SECOND
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
         net_seed = _derive("network", job.seed, job.split, job.index, attempt)
@@ -242,7 +247,7 @@ def _run_job(job: _Job) -> _JobResult:
                 cut = cut_window(
                     rec,
                     road,
-                    k * WINDOW_STRIDE_STEPS,
+                    k * job.stride_steps,
                     rng,
                     scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
                     history_only=history_only,
@@ -283,9 +288,11 @@ def _plan(
     split: str,
     seed: int,
     windows_per_network: int | None = None,
+    window_stride_steps: int | None = None,
 ) -> list[_Job]:
     if windows_per_network is None:
         windows_per_network = WINDOWS_PER_NETWORK
+    stride = WINDOW_STRIDE_STEPS if window_stride_steps is None else window_stride_steps
     num_jobs = -(-num_scenarios // windows_per_network)
     paths = shard_paths(out_dir, split, num_jobs)
     return [
@@ -295,14 +302,30 @@ def _plan(
             index=j,
             num_windows=min(windows_per_network, num_scenarios - j * windows_per_network),
             path=paths[j],
+            stride_steps=stride,
         )
         for j in range(num_jobs)
     ]
 
 
-def _check_args(out_dir: Path, num_scenarios: int, split: str, workers: int) -> None:
-    if isinstance(num_scenarios, bool) or not isinstance(num_scenarios, int) or num_scenarios <= 0:
-        raise DataError(f"number of scenarios must be a positive integer, got {num_scenarios!r}")
+def _positive(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise DataError(f"{name} must be a positive integer, got {value!r}")
+
+
+def _check_args(
+    out_dir: Path,
+    num_scenarios: int,
+    split: str,
+    workers: int,
+    windows_per_network: int | None,
+    window_stride_steps: int | None,
+) -> None:
+    _positive("number of scenarios", num_scenarios)
+    if windows_per_network is not None:
+        _positive("windows per network", windows_per_network)
+    if window_stride_steps is not None:
+        _positive("window stride (steps)", window_stride_steps)
     check_split(split)
     if workers < 1:
         raise DataError(f"workers must be at least 1, got {workers}")
@@ -316,7 +339,7 @@ def _check_args(out_dir: Path, num_scenarios: int, split: str, workers: int) -> 
 
 def run_jobs(jobs: list[_Job], workers: int) -> Iterator[_JobResult]:
     """Results of ``jobs`` as they finish (in-process for one worker)."""
-    if workers == 1 or len(jobs) == 1:
+    if workers == 1 or len(jobs) <= 1:
         for job in jobs:
             yield _run_job(job)
         return
@@ -335,6 +358,9 @@ def simulate(
     seed: int = 0,
     workers: int = 1,
     progress: bool = True,
+    windows_per_network: int | None = None,
+    window_stride_steps: int | None = None,
+    keep_existing: bool = False,
 ) -> SimulationSummary:
     """Simulate ``num_scenarios`` WOMD-format scenarios with SUMO into sharded TFRecords.
 
@@ -344,10 +370,19 @@ def simulate(
         split: ``training``/``validation`` (91 steps) or ``testing`` (11 history steps).
         seed: same seed, split and count give identical files, whatever ``workers`` is.
         workers: processes running SUMO in parallel (one network per task; runs of up to
-            :data:`WINDOWS_PER_NETWORK` scenarios use one process). Worker processes are
+            ``windows_per_network`` scenarios use one process). Worker processes are
             spawned, so a script calling this with ``workers > 1`` needs the usual
             ``if __name__ == "__main__":`` guard.
         progress: show progress on stderr (:mod:`golfer.progress`).
+        windows_per_network: scenarios cut from one network's simulation (None:
+            :data:`WINDOWS_PER_NETWORK`); fewer windows mean more distinct networks per split.
+        window_stride_steps: steps between consecutive window starts (None:
+            :data:`WINDOW_STRIDE_STEPS`, non-overlapping); below 91 consecutive scenarios share
+            agents shifted in time.
+        keep_existing: shards already in ``out_dir`` under their planned names are kept and
+            not simulated again (shards are written atomically, so one that exists is whole);
+            the caller vouches that they come from the same arguments. Their scenarios are
+            counted in ``num_scenarios`` but not in the per-type statistics.
 
     Returns:
         the :class:`SimulationSummary` with the shard paths.
@@ -358,12 +393,12 @@ def simulate(
         SimulationError: no usable network could be drawn.
     """
     out = Path(out_dir)
-    _check_args(out, num_scenarios, split, workers)
+    _check_args(out, num_scenarios, split, workers, windows_per_network, window_stride_steps)
     _sumo.require_sumo()
     from golfer.progress import Progress
 
     start = time.perf_counter()
-    jobs = _plan(out, num_scenarios, split, seed)
+    jobs = _plan(out, num_scenarios, split, seed, windows_per_network, window_stride_steps)
     planned = {job.path for job in jobs}
     stale = sorted(p for p in out.glob(f"{split}.tfrecord-*-of-*") if p not in planned)
     if stale:
@@ -376,8 +411,16 @@ def simulate(
             stale[0].name,
         )
     summary = SimulationSummary(paths=[job.path for job in jobs])
+    if keep_existing:
+        kept = [job for job in jobs if job.path.is_file()]
+        summary.num_scenarios = sum(job.num_windows for job in kept)
+        jobs = [job for job in jobs if not job.path.is_file()]
     bar: Progress[None] = Progress(
-        total=num_scenarios, unit="scenario", desc="simulate", enabled=progress
+        total=num_scenarios,
+        initial=summary.num_scenarios,
+        unit="scenario",
+        desc="simulate",
+        enabled=progress,
     )
     try:
         for result in run_jobs(jobs, workers):
