@@ -129,18 +129,44 @@ class ExperimentConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
+QUALITY_STEPS = 1800
+"""Training budget of the CPU recipe in steps (57,600 samples): the quality benchmark's
+``golfer`` row (``bench/quality.py``); about 8 minutes on 2 unloaded cores (docs/quality.md)."""
+
+
 def _demo() -> ExperimentConfig:
+    # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
+    # - goal conditioning read per sample: the per-state reading shows a goal state in
+    #   practically every training sample, a case inference never sees;
+    # - means as offsets from the constant-velocity extrapolation, scales starting at 2 m and
+    #   inputs scaled to order 1: a fresh network starts at the baseline with an NLL of a few
+    #   nats instead of hundreds, and the loss no longer spikes after warm-up;
+    # - 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2):
+    #   1.5x the training samples/s at the same quality per step.
+    # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
+    # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
         features=FeatureConfig(
-            max_agents=16, max_polylines=64, agent_radius_m=60.0, road_radius_m=60.0
+            max_agents=16,
+            max_polylines=64,
+            points_per_polyline=10,
+            road_point_stride=4,
+            agent_radius_m=60.0,
+            road_radius_m=60.0,
         ),
-        # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
-        # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
-        model=model_preset("small", match_normalized=True),
+        model=model_preset(
+            "small",
+            match_normalized=True,
+            goal_mask_unit="sample",
+            trajectory_anchor="constant_velocity",
+            initial_scale_m=2.0,
+            position_scale_m=20.0,
+            velocity_scale_mps=10.0,
+        ),
         train=TrainConfig(
             lr=2e-3,
             warmup_steps=50,
-            max_steps=600,
+            max_steps=QUALITY_STEPS,
             num_workers=1,
             cpu_threads=1,
             checkpoint_every=200,

@@ -44,6 +44,11 @@ class DemoConfig:
 
     Attributes:
         train_scenarios, val_scenarios, test_scenarios: simulated scenarios per split.
+        train_windows_per_network, train_window_stride_steps: the training split's windows
+            (many per network, overlapping: cheap to simulate; the quality benchmark's choice);
+            validation and testing use ``eval_windows_per_network`` and
+            ``eval_window_stride_steps`` (None: the simulator's non-overlapping defaults, so that
+            they span many networks).
         train_steps: optimizer steps (the ``demo`` experiment's schedule is stretched to them).
         viz_scenarios: validation scenarios drawn.
         validations: validations of the model during training, evenly spaced, the last at the
@@ -55,6 +60,10 @@ class DemoConfig:
     val_scenarios: int = 100
     test_scenarios: int = 50
     train_steps: int = 600
+    train_windows_per_network: int = 25
+    train_window_stride_steps: int = 30
+    eval_windows_per_network: int | None = None
+    eval_window_stride_steps: int | None = None
     viz_scenarios: int = 4
     validations: int = 3
     seed: int = 0
@@ -72,6 +81,8 @@ QUICK = DemoConfig(
     val_scenarios=16,
     test_scenarios=8,
     train_steps=8,
+    eval_windows_per_network=16,
+    eval_window_stride_steps=30,
     viz_scenarios=2,
     validations=1,
 )
@@ -141,6 +152,25 @@ def _html_report(
     return {"html_report": written.index, "viewer": written.viewer}
 
 
+def _breakdown_table(metrics: dict[str, dict[str, Any]]) -> str:
+    """golfer against the baseline per object type and per horizon (minADE and soft mAP)."""
+    g, c = metrics["golfer"], metrics["constant_velocity"]
+    rows = [
+        "| group | golfer minADE (m) | baseline minADE (m) | golfer soft mAP | baseline soft mAP "
+        "| golfer better on both |",
+        "|---|---|---|---|---|---|",
+    ]
+    for group in ("by_type", "by_time"):
+        for key, gm in g[group].items():
+            cm = c[group][key]
+            better = gm["min_ade"] < cm["min_ade"] and gm["soft_map"] > cm["soft_map"]
+            rows.append(
+                f"| {key} | {gm['min_ade']:.3f} | {cm['min_ade']:.3f} | {gm['soft_map']:.4f} | "
+                f"{cm['soft_map']:.4f} | {'yes' if better else 'no'} |"
+            )
+    return "\n".join(rows)
+
+
 def run_demo(
     out_dir: str | Path,
     config: DemoConfig = FULL,
@@ -178,6 +208,7 @@ def run_demo(
     timings: dict[str, float] = {}
     paths: dict[str, Path] = {}
     started = time.perf_counter()
+    load_start = os.getloadavg()[0]
 
     def stage(name: str) -> Callable[[], None]:
         t0 = time.perf_counter()
@@ -198,6 +229,7 @@ def run_demo(
         "testing": config.test_scenarios,
     }
     for i, (split, n) in enumerate(counts.items()):
+        training = split == "training"
         simulate(
             data / split,
             n,
@@ -205,6 +237,12 @@ def run_demo(
             seed=config.seed * 10 + i,
             workers=workers,
             progress=progress,
+            windows_per_network=(
+                config.train_windows_per_network if training else config.eval_windows_per_network
+            ),
+            window_stride_steps=(
+                config.train_window_stride_steps if training else config.eval_window_stride_steps
+            ),
         )
     done()
     val_glob = str(data / "validation" / "*")
@@ -334,7 +372,8 @@ def run_demo(
         [
             "# golfer demo report",
             "",
-            f"Machine: {_machine()}.",
+            f"Machine: {_machine()}; load average (1 min) {load_start:.1f} at the start, "
+            f"{os.getloadavg()[0]:.1f} at the end (other work on the machine slows every stage).",
             "",
             f"Data: SUMO-simulated WOMD-format scenarios, {config.train_scenarios} training, "
             f"{config.val_scenarios} validation ({n_files} file(s)), {config.test_scenarios} testing "
@@ -351,6 +390,8 @@ def run_demo(
             "viewer of the validation scenarios); per-target rows in `report/targets_*.csv`.",
             "",
             _comparison_table(metrics),
+            "",
+            _breakdown_table(metrics),
             "",
             f"golfer minADE / baseline minADE = {ratio:.3f}; soft mAP {g['soft_map']:.4f} vs "
             f"{c['soft_map']:.4f}.",

@@ -1,0 +1,644 @@
+"""Learning quality: named variants trained for a fixed budget on a fixed SUMO benchmark, over seeds.
+
+The benchmark data is simulated once into ``bench/data/quality/`` (ignored by git) and stamped
+with what produced it (the simulator's source and the data spec below); a changed simulator or
+spec regenerates it, and shards already simulated are kept while it is being built. Training
+windows come from many networks (25 windows each, a start every 3 s); validation windows use the
+simulator's defaults (10 non-overlapping windows per network), so the validation split spans
+many road networks no training scenario has seen.
+
+Every cell (variant x seed) trains the variant's experiment from scratch for its fixed budget in
+optimizer steps (not in seconds, so a cell means the same on a loaded machine), predicts the
+validation split, evaluates it with :mod:`golfer.metrics` and is written to the results file as
+soon as it ends. A rerun keeps the cells already there (of the same data) and runs the missing
+ones; ``--variants`` / ``--seeds`` rerun exactly the cells named.
+
+    python bench/quality.py [--quick] [--variants golfer,constant_velocity] [--seeds 0,1,2]
+
+Writes ``bench/results/quality.json`` ({"variants": {NAME: {"seeds", "mean", "std",
+"per_seed"}}}, stamped with commit, machine and command) and ``docs/quality.md``; the last line
+of stdout is one JSON object (the means and the targets of the issue). ``--quick`` (under a
+minute) runs a tiny data set and budget into a temporary folder and touches neither file.
+
+Variants live in :data:`VARIANTS`; add one with :func:`register` (a name, a description and a
+function returning the :class:`~golfer.train.ExperimentConfig`, or ``None`` for the baseline).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import platform
+import resource
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from statistics import median
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+DATA_DIR = REPO / "bench" / "data" / "quality"
+RESULTS = REPO / "bench" / "results" / "quality.json"
+DOC = REPO / "docs" / "quality.md"
+DEFAULT_SEEDS = (0, 1, 2)
+QUICK_STEPS = 10
+METRIC_KEYS = ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate")
+SPIKE_FACTOR = 5.0
+SPIKE_WINDOW = 100
+
+
+# --- data -------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DataSpec:
+    """The benchmark's simulated data: counts, window options and seeds of both splits."""
+
+    train_scenarios: int = 1000
+    train_windows_per_network: int = 25
+    train_window_stride_steps: int = 30
+    val_scenarios: int = 150
+    val_windows_per_network: int | None = None  # the simulator's default
+    val_window_stride_steps: int | None = None
+    seed: int = 1000
+
+
+FULL_DATA = DataSpec()
+QUICK_DATA = DataSpec(
+    train_scenarios=10,
+    train_windows_per_network=10,
+    val_scenarios=4,
+    val_windows_per_network=4,
+    val_window_stride_steps=30,
+    seed=7,
+)
+
+
+def simulator_fingerprint() -> str:
+    """Hash of the simulator's source files (their contents, in name order)."""
+    import golfer.sim
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(golfer.sim.__file__).parent.glob("*.py"), key=lambda p: p.name):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def data_stamp(spec: DataSpec) -> dict[str, Any]:
+    """What the data depends on: the spec and the simulator's source."""
+    return {"spec": dataclasses.asdict(spec), "simulator": simulator_fingerprint()}
+
+
+def prepare_data(root: Path, spec: DataSpec, workers: int, log: Callable[[str], None]) -> str:
+    """Simulate (or keep) both splits under ``root``; return the data stamp's hash."""
+    from golfer.sim import simulate
+
+    stamp = data_stamp(spec)
+    key = hashlib.sha256(json.dumps(stamp, sort_keys=True).encode()).hexdigest()[:12]
+    stamp_path = root / "stamp.json"
+    if stamp_path.is_file() and json.loads(stamp_path.read_text()).get("key") != key:
+        log(f"[quality] {root}: made by another simulator or spec; simulating it again")
+        shutil.rmtree(root)
+    root.mkdir(parents=True, exist_ok=True)
+    # The stamp goes first: shards kept on a rerun are then known to come from this stamp.
+    stamp_path.write_text(json.dumps({"key": key, **stamp}, indent=2) + "\n")
+    for split, folder, n, wpn, stride, seed in (
+        (
+            "training",
+            "train",
+            spec.train_scenarios,
+            spec.train_windows_per_network,
+            spec.train_window_stride_steps,
+            spec.seed,
+        ),
+        (
+            "validation",
+            "val",
+            spec.val_scenarios,
+            spec.val_windows_per_network,
+            spec.val_window_stride_steps,
+            spec.seed + 1,
+        ),
+    ):
+        t0 = time.perf_counter()
+        summary = simulate(
+            root / folder,
+            n,
+            split=split,
+            seed=seed,
+            workers=workers,
+            progress=False,
+            windows_per_network=wpn,
+            window_stride_steps=stride,
+            keep_existing=True,
+        )
+        log(
+            f"[quality] {split}: {summary.num_scenarios} scenarios ({time.perf_counter() - t0:.0f} s)"
+        )
+    return key
+
+
+def prepare_cache(root: Path, features: Any, workers: int) -> Path:
+    """The training cache of ``features`` (every agent with a future is a sample)."""
+    from golfer.config import to_dict
+    from golfer.data import preprocess
+
+    key = hashlib.sha256(json.dumps(to_dict(features), sort_keys=True).encode()).hexdigest()[:12]
+    cache = root / "cache" / key
+    preprocess(
+        str(root / "train" / "*"),
+        cache,
+        features,
+        split="training",
+        all_agents=True,
+        workers=workers,
+        progress=False,
+    )
+    return cache
+
+
+# --- variants ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A row of the benchmark.
+
+    Attributes:
+        name: key in the results file.
+        description: one line for the docs.
+        experiment: the experiment to train (its ``train.max_steps`` is the budget); ``None``
+            for the constant-velocity baseline.
+    """
+
+    name: str
+    description: str
+    experiment: Callable[[], Any] | None
+
+
+VARIANTS: dict[str, Variant] = {}
+
+
+def register(variant: Variant) -> Variant:
+    """Add ``variant`` to :data:`VARIANTS` (names are unique)."""
+    if variant.name in VARIANTS:
+        raise ValueError(f"variant {variant.name!r} is already registered")
+    VARIANTS[variant.name] = variant
+    return variant
+
+
+def recipe(**model_overrides: Any) -> Callable[[], Any]:
+    """The ``demo`` experiment (the CPU recipe, at its budget), model fields overridden."""
+
+    def build() -> Any:
+        from golfer.train import experiment_preset
+
+        config = experiment_preset("demo")
+        if model_overrides:
+            config = dataclasses.replace(
+                config, model=dataclasses.replace(config.model, **model_overrides)
+            )
+        return config
+
+    return build
+
+
+register(Variant("constant_velocity", "constant-velocity baseline (golfer.baseline)", None))
+register(
+    Variant("golfer", "the CPU recipe (`experiment_preset('demo')`, configs/demo.yaml)", recipe())
+)
+register(
+    Variant(
+        "goal_per_state",
+        "goal conditioning read per state (85% of future states masked, then one kept)",
+        recipe(goal_mask_unit="state"),
+    )
+)
+register(
+    Variant(
+        "goal_per_sample",
+        "goal conditioning read per sample (85% of samples fully masked, the others show one state)",
+        recipe(goal_mask_unit="sample"),
+    )
+)
+register(Variant("goal_off", "no goal conditioning", recipe(goal_enabled=False)))
+
+
+# --- one cell ---------------------------------------------------------------------------------
+
+
+def count_loss_spikes(losses: list[float], warmup_steps: int) -> int:
+    """Steps after warm-up whose loss exceeds ``SPIKE_FACTOR`` x the median of the previous
+    ``SPIKE_WINDOW`` steps (measured as ``loss - median > (SPIKE_FACTOR - 1) |median|`` so that a
+    negative NLL median does not turn every step into a spike)."""
+    spikes = 0
+    for i in range(max(warmup_steps, 1), len(losses)):
+        m = median(losses[max(0, i - SPIKE_WINDOW) : i])
+        if losses[i] - m > (SPIKE_FACTOR - 1.0) * abs(m):
+            spikes += 1
+    return spikes
+
+
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, dict[str, Any]]:
+    from golfer.train import load_checkpoint, train
+
+    steps = config.train.max_steps
+    tc = dataclasses.replace(
+        config.train,
+        train_cache=str(cache),
+        val_data=None,
+        seed=seed,
+        log_every=1,
+        checkpoint_every=max(steps, 1),
+        validate_every=0,
+    )
+    config = dataclasses.replace(config, train=tc)
+    run = work / "run"
+    if run.exists():
+        shutil.rmtree(run)
+    t0, cpu0 = time.perf_counter(), _cpu_seconds()
+    summary = train(config, run, device="cpu", progress=False)
+    wall, cpu = time.perf_counter() - t0, _cpu_seconds() - cpu0
+    records = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
+    losses = [r["loss"] for r in records if r["split"] == "train"]
+    extra = {
+        "train_wall_s": wall,
+        # CPU seconds of the training process (its threads; DataLoader workers not counted):
+        # about the wall time of the same run on an unloaded machine with a core per process.
+        "train_cpu_s": cpu,
+        "train_samples_per_s": summary.step * tc.batch_size / max(wall, 1e-9),
+        "train_steps": summary.step,
+        "train_samples": summary.step * tc.batch_size,
+        "loss_spikes": count_loss_spikes(losses, tc.warmup_steps),
+        "final_loss": summary.final_loss,
+        "max_loss_after_warmup": max(losses[tc.warmup_steps :], default=math.nan),
+    }
+    return load_checkpoint(summary.last_checkpoint), extra
+
+
+def run_cell(
+    variant: Variant,
+    seed: int,
+    root: Path,
+    workers: int,
+    work: Path,
+    *,
+    max_steps: int | None = None,
+) -> dict[str, Any]:
+    """Train (unless the baseline), predict and evaluate one cell; the M dict of the issue.
+
+    ``max_steps`` replaces the variant's budget (``--quick``, exploration).
+    """
+    from golfer.constants import MAX_TRAJECTORIES
+    from golfer.io import read_scenarios
+    from golfer.metrics import evaluate_predictions
+    from golfer.predict import predict_baseline, predict_checkpoints
+
+    val = str(root / "val" / "*")
+    load_before = os.getloadavg()
+    if variant.experiment is None:
+        t0 = time.perf_counter()
+        predictions = predict_baseline(val).predictions
+        extra: dict[str, Any] = {
+            "train_wall_s": 0.0,
+            "train_samples_per_s": 0.0,
+            "loss_spikes": 0,
+            "predict_wall_s": time.perf_counter() - t0,
+        }
+    else:
+        config = variant.experiment()
+        if max_steps is not None:
+            tc = dataclasses.replace(
+                config.train,
+                max_steps=max_steps,
+                warmup_steps=min(config.train.warmup_steps, max_steps // 10),
+            )
+            config = dataclasses.replace(config, train=tc)
+        cache = prepare_cache(root, config.features, workers)
+        checkpoint, extra = _train_cell(config, cache, seed, work)
+        t0 = time.perf_counter()
+        predictions = predict_checkpoints([checkpoint], val).predictions
+        extra["predict_wall_s"] = time.perf_counter() - t0
+        extra["parameters"] = sum(p.numel() for p in checkpoint.model.parameters())
+    result = evaluate_predictions(
+        predictions.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val)
+    )
+    cell: dict[str, Any] = result.summary.to_dict()
+    cell.update(extra)
+    cell["load_average_1m"] = [load_before[0], os.getloadavg()[0]]
+    return cell
+
+
+# --- results ----------------------------------------------------------------------------------
+
+
+def _numeric_tree(cells: list[dict[str, Any]], reduce: Callable[[list[float]], float]) -> Any:
+    first = cells[0]
+    if isinstance(first, dict):
+        return {
+            k: _numeric_tree([c[k] for c in cells], reduce)
+            for k in first
+            if all(isinstance(c, dict) and k in c for c in cells)
+        }
+    if isinstance(first, list):
+        return [reduce([float(c[i]) for c in cells]) for i in range(len(first))]
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        return reduce([float(c) for c in cells])
+    return first
+
+
+def _mean(xs: list[float]) -> float:
+    return sum(xs) / len(xs)
+
+
+def _std(xs: list[float]) -> float:
+    """Sample standard deviation (0 for one value)."""
+    if len(xs) < 2:
+        return 0.0
+    m = _mean(xs)
+    return math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1))
+
+
+def summarise(cells: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """{"seeds", "mean", "std", "per_seed"} of one variant's cells (keyed by seed)."""
+    seeds = sorted(cells, key=int)
+    per_seed = [cells[s] for s in seeds]
+    return {
+        "seeds": [int(s) for s in seeds],
+        "mean": _numeric_tree(per_seed, _mean),
+        "std": _numeric_tree(per_seed, _std),
+        "per_seed": per_seed,
+    }
+
+
+def load_results(path: Path) -> dict[str, Any]:
+    if path.is_file():
+        return json.loads(path.read_text())
+    return {"cells": {}}
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        return out + ("+dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def machine() -> str:
+    import torch
+
+    return (
+        f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPU cores, "
+        f"{'GPU ' + torch.cuda.get_device_name(0) if torch.cuda.is_available() else 'no GPU'}; "
+        f"Python {platform.python_version()}, torch {torch.__version__}"
+    )
+
+
+def write_results(path: Path, results: dict[str, Any], data_key: str) -> None:
+    """Recompute the per-variant summaries of the current data's cells and write atomically."""
+    current = {
+        name: {seed: c["metrics"] for seed, c in by_seed.items() if c["data"] == data_key}
+        for name, by_seed in results["cells"].items()
+    }
+    results["variants"] = {name: summarise(c) for name, c in current.items() if c}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(results, indent=1) + "\n")
+    tmp.replace(path)
+
+
+# --- the targets of the issue and the doc -----------------------------------------------------
+
+
+def targets(variants: dict[str, Any]) -> dict[str, Any]:
+    """The must-show checks of issue 11 on the means (golfer against constant_velocity)."""
+    if "golfer" not in variants or "constant_velocity" not in variants:
+        return {}
+    g, c = variants["golfer"]["mean"], variants["constant_velocity"]["mean"]
+    out: dict[str, Any] = {
+        "min_ade_ratio": g["min_ade"] / c["min_ade"],
+        "soft_map_ratio": g["soft_map"] / c["soft_map"] if c["soft_map"] > 0 else math.inf,
+    }
+    out["min_ade_ratio_at_most_0.45"] = out["min_ade_ratio"] <= 0.45
+    out["soft_map_ratio_at_least_1.3"] = out["soft_map_ratio"] >= 1.3
+    worse = []
+    for group in ("by_type", "by_time"):
+        for key, gm in g[group].items():
+            cm = c[group][key]
+            if gm["min_ade"] >= cm["min_ade"]:
+                worse.append(f"{key} min_ade")
+            if gm["soft_map"] <= cm["soft_map"]:
+                worse.append(f"{key} soft_map")
+    out["worse_than_baseline"] = worse
+    out["loss_spikes"] = sum(int(x["loss_spikes"]) for x in variants["golfer"]["per_seed"])
+    out["max_train_wall_s"] = max(x["train_wall_s"] for x in variants["golfer"]["per_seed"])
+    return out
+
+
+def _pm(mean: float, std: float, digits: int = 3) -> str:
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def render_doc(results: dict[str, Any]) -> str:
+    variants = results["variants"]
+    stamp = results["stamp"]
+    lines = [
+        "# Learning quality",
+        "",
+        "Written by `bench/quality.py` from `bench/results/quality.json`; do not edit by hand.",
+        "",
+        f"Last run: commit `{stamp['commit']}`, {stamp['date']}, `{stamp['command']}`.",
+        f"Machine: {stamp['machine']} (shared with other work: the load average at the start and "
+        "end of each cell is in the results file).",
+        "",
+        f"Data: {stamp['data_description']}",
+        "",
+        "Figures are means ± sample standard deviation over the seeds (training seeds; the data "
+        "is fixed).",
+        "",
+        "## Variants",
+        "",
+        "| variant | seeds | soft mAP | mAP | minADE (m) | minFDE (m) | miss rate | overlap | "
+        "train s | samples/s | loss spikes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, v in variants.items():
+        m, s = v["mean"], v["std"]
+        lines.append(
+            f"| {name} | {len(v['seeds'])} | {_pm(m['soft_map'], s['soft_map'])} | "
+            f"{_pm(m['map'], s['map'])} | {_pm(m['min_ade'], s['min_ade'])} | "
+            f"{_pm(m['min_fde'], s['min_fde'])} | {_pm(m['miss_rate'], s['miss_rate'])} | "
+            f"{_pm(m['overlap_rate'], s['overlap_rate'])} | {m['train_wall_s']:.0f} | "
+            f"{m['train_samples_per_s']:.0f} | "
+            f"{sum(int(x['loss_spikes']) for x in v['per_seed'])} |"
+        )
+    lines += ["", "Descriptions:", ""]
+    lines += [f"- `{n}`: {VARIANTS[n].description}" for n in variants if n in VARIANTS]
+    if "golfer" in variants and "constant_velocity" in variants:
+        g, c = variants["golfer"], variants["constant_velocity"]
+        lines += [
+            "",
+            "## golfer against constant velocity, per object type and horizon",
+            "",
+            "| group | golfer minADE | baseline minADE | golfer soft mAP | baseline soft mAP |",
+            "|---|---|---|---|---|",
+        ]
+        for group in ("by_type", "by_time"):
+            for key in g["mean"][group]:
+                gm, gs = g["mean"][group][key], g["std"][group][key]
+                cm = c["mean"][group][key]
+                lines.append(
+                    f"| {key} | {_pm(gm['min_ade'], gs['min_ade'])} | {cm['min_ade']:.3f} | "
+                    f"{_pm(gm['soft_map'], gs['soft_map'])} | {cm['soft_map']:.3f} |"
+                )
+        t = results.get("targets", {})
+        if t:
+            lines += [
+                "",
+                "## Targets of issue 11",
+                "",
+                f"- minADE ratio golfer / baseline: {t['min_ade_ratio']:.3f} (target <= 0.45, "
+                f"goal 0.35): {'met' if t['min_ade_ratio_at_most_0.45'] else 'not met'}",
+                f"- soft mAP ratio: {t['soft_map_ratio']:.2f} (target >= 1.3, goal 2): "
+                f"{'met' if t['soft_map_ratio_at_least_1.3'] else 'not met'}",
+                "- golfer better than the baseline in every type and horizon: "
+                + (
+                    "yes"
+                    if not t["worse_than_baseline"]
+                    else "no: " + ", ".join(t["worse_than_baseline"])
+                ),
+                f"- loss spikes after warm-up (over all golfer seeds): {t['loss_spikes']}",
+                f"- longest golfer training: {t['max_train_wall_s']:.0f} s",
+            ]
+    return "\n".join(lines) + "\n"
+
+
+# --- main -------------------------------------------------------------------------------------
+
+
+def _parse_list(text: str | None) -> list[str] | None:
+    return None if text is None else [x for x in text.split(",") if x]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="tiny data and budget, temp files")
+    parser.add_argument("--variants", help=f"comma-separated (known: {', '.join(VARIANTS)})")
+    parser.add_argument("--seeds", help="comma-separated training seeds (default: 0,1,2)")
+    parser.add_argument("--workers", type=int, default=2, help="simulation/preprocess processes")
+    parser.add_argument("--results", type=Path, default=None, help="results file")
+    args = parser.parse_args(argv)
+
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    names = _parse_list(args.variants)
+    seeds = [int(s) for s in _parse_list(args.seeds) or []] or list(DEFAULT_SEEDS)
+    explicit = names is not None or args.seeds is not None
+    if names is None:
+        names = ["constant_velocity", "golfer"] if args.quick else list(VARIANTS)
+    unknown = [n for n in names if n not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variant {unknown[0]!r} (known: {', '.join(VARIANTS)})")
+    temp = Path(tempfile.mkdtemp(prefix="golfer-quality-"))
+    try:
+        if args.quick:
+            root, spec = DATA_DIR / "quick", QUICK_DATA
+            results_path = args.results or temp / "quality.json"
+            seeds = seeds[:1] if not args.seeds else seeds
+        else:
+            root, spec = DATA_DIR / "full", FULL_DATA
+            results_path = args.results or RESULTS
+        data_key = prepare_data(root, spec, args.workers, log)
+        results = load_results(results_path)
+        results["stamp"] = {
+            "commit": _git_commit(),
+            "machine": machine(),
+            "command": shlex.join(["python", "bench/quality.py", *(argv or sys.argv[1:])]),
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "data": data_key,
+            "data_description": (
+                f"{spec.train_scenarios} training scenarios ({spec.train_windows_per_network} "
+                f"windows per network, a window every {spec.train_window_stride_steps} steps), "
+                f"{spec.val_scenarios} validation scenarios (the simulator's default windows: "
+                "non-overlapping, 10 per network), simulator fingerprint "
+                f"{simulator_fingerprint()}, seeds {spec.seed}/{spec.seed + 1}."
+            ),
+        }
+        for name in names:
+            variant = VARIANTS[name]
+            for seed in [0] if variant.experiment is None else seeds:
+                have = results["cells"].get(name, {}).get(str(seed))
+                if have is not None and have["data"] == data_key and not explicit:
+                    continue
+                log(f"[quality] {name} seed {seed} ...")
+                metrics = run_cell(
+                    variant,
+                    seed,
+                    root,
+                    args.workers,
+                    temp / f"{name}-{seed}",
+                    max_steps=QUICK_STEPS if args.quick else None,
+                )
+                cell = {
+                    "data": data_key,
+                    "commit": results["stamp"]["commit"],
+                    "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                    "metrics": metrics,
+                }
+                results["cells"].setdefault(name, {})[str(seed)] = cell
+                write_results(results_path, results, data_key)
+                log(
+                    f"[quality] {name} seed {seed}: soft mAP {metrics['soft_map']:.4f}, minADE "
+                    f"{metrics['min_ade']:.3f} m, {metrics['train_wall_s']:.0f} s, "
+                    f"{metrics['loss_spikes']} spikes"
+                )
+        write_results(results_path, results, data_key)
+        results["targets"] = targets(results["variants"])
+        write_results(results_path, results, data_key)
+        if not args.quick and args.results is None:
+            DOC.write_text(render_doc(results))
+    finally:
+        shutil.rmtree(temp, ignore_errors=True)
+    print(
+        json.dumps(
+            {
+                "variants": {
+                    n: {k: v["mean"][k] for k in (*METRIC_KEYS, "train_wall_s", "loss_spikes")}
+                    for n, v in results["variants"].items()
+                },
+                "targets": results["targets"],
+                "results": str(results_path),
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
