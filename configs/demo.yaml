@@ -1,14 +1,15 @@
-# The demo experiment: the `small` model on 2 CPU cores, a few minutes of training.
-# Used by `golfer demo` (issue 8). Point it at data with overrides:
+# The CPU recipe: the `small` model on 2 CPU cores (issue 11; measurements in docs/quality.md).
+# Used by `golfer demo` (with its own step count) and by bench/quality.py (at max_steps, the
+# benchmark's budget). Point it at data with overrides:
 #   golfer train --config configs/demo.yaml train.train_cache=CACHE train.val_data='VAL/*.tfrecord*' --out RUN
-# Same as the preset `demo` (golfer.train.experiment_preset("demo")).
+# Same as the preset `demo` (golfer.train.experiment_preset("demo"); tests/experiment checks it).
 features:
   max_agents: 16
   agent_radius_m: 60.0
   num_history_steps: 11
   max_polylines: 64
-  points_per_polyline: 20
-  road_point_stride: 2
+  points_per_polyline: 10
+  road_point_stride: 4
   road_radius_m: 60.0
   close_polygons: true
   min_future_steps: 10
@@ -28,11 +29,16 @@ model:
   num_modes: 6
   num_future_steps: 80
   decoder_hidden_dim: 64
+  position_scale_m: 20.0
+  velocity_scale_mps: 10.0
   step_unit_m: 0.5
+  trajectory_anchor: constant_velocity
+  initial_scale_m: 2.0
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
   goal_enabled: true
+  goal_mask_unit: sample
   goal_mask_ratio: 0.85
   goal_max_visible: 1
   goal_join_agents_prob: 0.5
@@ -50,7 +56,7 @@ train:
   warmup_steps: 50
   schedule: cosine
   min_lr_ratio: 0.01
-  max_steps: 600
+  max_steps: 1800
   epochs: null
   grad_clip_norm: 1.0
   amp: 'off'

@@ -29,6 +29,7 @@ from golfer.model.goal import build_goal_tokens
 def test_at_most_one_visible_valid_state(
     tiny_config: ModelConfig, generator: torch.Generator
 ) -> None:
+    tiny_config = dataclasses.replace(tiny_config, goal_mask_unit="state")
     batch = random_batch(64, 2, 2, 2, generator=generator)
     goal = sample_goal_conditioning(batch, tiny_config, generator)
     counts = goal.visible_mask.sum(dim=1)
@@ -41,7 +42,9 @@ def test_at_most_one_visible_valid_state(
 def test_mask_ratio_and_coin_statistics(
     tiny_config: ModelConfig, generator: torch.Generator
 ) -> None:
-    config = dataclasses.replace(tiny_config, goal_max_visible=80, goal_join_agents_prob=0.25)
+    config = dataclasses.replace(
+        tiny_config, goal_mask_unit="state", goal_max_visible=80, goal_join_agents_prob=0.25
+    )
     batch = random_batch(400, 2, 2, 2, generator=generator, full=True)
     goal = sample_goal_conditioning(batch, config, generator)
     fraction = goal.visible_mask.float().mean().item()
@@ -53,7 +56,7 @@ def test_per_sample_reading_masks_whole_samples(
     tiny_config: ModelConfig, generator: torch.Generator
 ) -> None:
     config = dataclasses.replace(tiny_config, goal_mask_unit="sample", goal_max_visible=1)
-    assert tiny_config.goal_mask_unit == "state"
+    assert tiny_config.goal_mask_unit == "sample"  # the default
     batch = random_batch(2000, 2, 2, 2, generator=generator, full=True)
     goal = sample_goal_conditioning(batch, config, generator)
     counts = goal.visible_mask.sum(dim=1)
@@ -154,7 +157,8 @@ def test_visible_goal_changes_the_prediction(
 ) -> None:
     model = GolferModel(tiny_config).eval()
     batch = random_batch(4, generator=generator)
-    goal = sample_goal_conditioning(batch, tiny_config, generator)
+    shown = dataclasses.replace(tiny_config, goal_mask_ratio=0.0)  # every sample shows a state
+    goal = sample_goal_conditioning(batch, shown, generator)
     assert goal.visible_mask.any(dim=1).all()
     plain = model(batch).means
     as_agent = model(
@@ -178,7 +182,7 @@ def test_goal_conditioning_validates_shapes() -> None:
 def test_more_goal_tokens_than_history_steps(
     tiny_config: ModelConfig, generator: torch.Generator
 ) -> None:
-    config = dataclasses.replace(tiny_config, goal_max_visible=20)
+    config = dataclasses.replace(tiny_config, goal_mask_unit="state", goal_max_visible=20)
     model = GolferModel(config)
     batch = random_batch(3, 4, 5, 3, generator=generator)  # T = 11 and V = 3 < 20
     goal = sample_goal_conditioning(batch, config, generator)

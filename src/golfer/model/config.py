@@ -64,7 +64,8 @@ class ModelConfig:
             visible (with ~70 valid steps practically every sample shows a state, so training
             almost never sees the fully masked case of inference). ``"sample"``: a sample is
             fully masked with probability ``goal_mask_ratio`` (the prediction task itself),
-            otherwise ``goal_max_visible`` valid states chosen uniformly stay visible.
+            otherwise ``goal_max_visible`` valid states chosen uniformly stay visible. The
+            default, chosen by the quality benchmark (docs/quality.md).
         goal_mask_ratio: probability that a valid future state (``"state"``) or a whole sample
             (``"sample"``) is masked.
         goal_max_visible: cap on unmasked future states per sample.
@@ -95,7 +96,7 @@ class ModelConfig:
     max_scale_m: float = 200.0
     max_correlation: float = 0.99
     goal_enabled: bool = True
-    goal_mask_unit: GoalMaskUnit = "state"
+    goal_mask_unit: GoalMaskUnit = "sample"
     goal_mask_ratio: float = 0.85
     goal_max_visible: int = 1
     goal_join_agents_prob: float = 0.5
