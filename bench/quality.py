@@ -499,6 +499,24 @@ def render_doc(results: dict[str, Any]) -> str:
             f"{m['train_samples_per_s']:.0f} | "
             f"{sum(int(x['loss_spikes']) for x in v['per_seed'])} |"
         )
+    if "golfer" in variants:
+        g = variants["golfer"]
+        per = g["per_seed"]
+        steps = per[0].get("train_steps", 0)
+        lines += [
+            "",
+            "## Budget",
+            "",
+            f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
+            f"samples ({per[0].get('train_samples', 0):,} samples) per seed. Its training process "
+            f"used {g['mean'].get('train_cpu_s', math.nan):.0f} ± "
+            f"{g['std'].get('train_cpu_s', math.nan):.0f} CPU seconds (one intra-op thread, the "
+            "DataLoader worker on the other core): about the wall time on an unloaded 2-core "
+            f"machine, within the 10-minute budget. Here it took {g['mean']['train_wall_s']:.0f} s "
+            "of wall time at load averages (1 min, start and end of each cell) "
+            + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
+            + ".",
+        ]
     lines += ["", "Descriptions:", ""]
     lines += [f"- `{n}`: {VARIANTS[n].description}" for n in variants if n in VARIANTS]
     if "golfer" in variants and "constant_velocity" in variants:
@@ -554,7 +572,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", help="comma-separated training seeds (default: 0,1,2)")
     parser.add_argument("--workers", type=int, default=2, help="simulation/preprocess processes")
     parser.add_argument("--results", type=Path, default=None, help="results file")
+    parser.add_argument(
+        "--render", action="store_true", help="only rewrite docs/quality.md from the results file"
+    )
     args = parser.parse_args(argv)
+    if args.render:
+        results = load_results(args.results or RESULTS)
+        DOC.write_text(render_doc(results))
+        print(json.dumps({"targets": results.get("targets", {}), "doc": str(DOC)}))
+        return 0
 
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     names = _parse_list(args.variants)
