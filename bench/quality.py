@@ -287,6 +287,10 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
         "loss_spikes": count_loss_spikes(losses, tc.warmup_steps),
         "final_loss": summary.final_loss,
         "max_loss_after_warmup": max(losses[tc.warmup_steps :], default=math.nan),
+        "max_grad_norm_after_warmup": max(
+            (r["grad_norm"] for r in records[tc.warmup_steps :] if r["split"] == "train"),
+            default=math.nan,
+        ),
     }
     return load_checkpoint(summary.last_checkpoint), extra
 
@@ -517,6 +521,33 @@ def render_doc(results: dict[str, Any]) -> str:
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
             + ".",
         ]
+    lines += [
+        "",
+        "## The recipe",
+        "",
+        "`configs/demo.yaml` (the `demo` preset; `golfer demo` trains it for fewer steps):",
+        "",
+        "- masked goal conditioning read per sample (`model.goal_mask_unit: sample`, now the "
+        "default): 85% of the training samples are the fully masked prediction task, the others "
+        "show one future state. The per-state reading shows a state in practically every sample "
+        "(0.85^72 is about 1e-5), a case inference never sees (the `goal_per_state` row, where "
+        "measured, is that reading at the same budget);",
+        "- the means are offsets from the target's constant-velocity extrapolation "
+        "(`model.trajectory_anchor: constant_velocity`): a fresh network predicts the baseline;",
+        "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
+        "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
+        "hundreds;",
+        "- 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2): "
+        "about 1.5x the training samples/s;",
+        "- the `small` model (32 wide), AdamW at 2e-3 with 50 warm-up steps and a cosine decay, "
+        "batch 32, gradients clipped at norm 1.",
+        "",
+        "These were chosen with short single-seed cells on a subset "
+        "(`bench/quality_explore.py`); the table above is what the choice gives. Loss spikes "
+        "are steps after warm-up whose loss exceeds 5x the median of the previous 100 steps; "
+        "the remaining ones come late in training, when the scales have shrunk and a rare "
+        "sample far from every mode gives a large Gaussian NLL.",
+    ]
     lines += ["", "Descriptions:", ""]
     lines += [f"- `{n}`: {VARIANTS[n].description}" for n in variants if n in VARIANTS]
     if "golfer" in variants and "constant_velocity" in variants:
