@@ -209,20 +209,28 @@ def test_window_stride_shifts_the_same_agents(tmp_path: Path) -> None:
     )
     assert len(summary.paths) == 1
     first, second = read_scenarios(str(summary.paths[0]))
-    shifts = set()
-    for i, track in enumerate(second.tracks.ids.tolist()):
-        rows = np.flatnonzero(first.tracks.ids == track)
+    a, b = first.tracks, second.tracks
+    best_shifts = []
+    for i, track in enumerate(b.ids.tolist()):
+        rows = np.flatnonzero(a.ids == track)
         if rows.size == 0:
             continue
-        a, b = first.tracks, second.tracks
-        for shift in range(10, NUM_STEPS, 10):
-            both = a.valid[rows[0], shift:] & b.valid[i, : NUM_STEPS - shift]
-            if both.sum() >= 5 and np.allclose(
-                a.x[rows[0], shift:][both], b.x[i, : NUM_STEPS - shift][both]
-            ):
-                shifts.add(shift)
-    # The second window starts a multiple of 10 steps after the first (unusable starts skip).
-    assert shifts and min(shifts) % 10 == 0
+        r = rows[0]
+        errors = {}
+        for shift in range(1, NUM_STEPS - 10):
+            both = a.valid[r, shift:] & b.valid[i, : NUM_STEPS - shift]
+            if both.sum() < 10:
+                continue
+            dx = a.x[r, shift:][both] - b.x[i, : NUM_STEPS - shift][both]
+            dy = a.y[r, shift:][both] - b.y[i, : NUM_STEPS - shift][both]
+            errors[shift] = float(np.hypot(dx, dy).mean())
+        moving = np.hypot(np.diff(b.x[i][b.valid[i]]), np.diff(b.y[i][b.valid[i]])).mean() > 0.3
+        if errors and moving:
+            best_shifts.append(min(errors, key=errors.__getitem__))
+    # Moving agents line up when the second window is shifted by a whole stride (10 steps, or
+    # 20 when the window in between was unusable): positions match within measurement noise.
+    assert len(best_shifts) >= 3
+    assert all(s % 10 == 0 for s in best_shifts)
 
 
 def test_simulate_help_documents_the_window_options(capsys: pytest.CaptureFixture[str]) -> None:
