@@ -201,36 +201,24 @@ def test_window_options_plan_shards_and_stride(tmp_path: Path) -> None:
 
 
 @needs_sumo
-def test_window_stride_shifts_the_same_agents(tmp_path: Path) -> None:
-    from golfer.io import read_scenarios
+def test_windows_start_every_stride_steps(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import golfer.sim.windows as windows
 
+    real = windows.cut_window
+    starts: list[int] = []
+
+    def record(rec: object, road: object, start: int, *args: object, **kwargs: object) -> object:
+        starts.append(start)
+        if len(starts) == 2:  # one unusable window: the next start is tried, not skipped
+            return None
+        return real(rec, road, start, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(windows, "cut_window", record)
     summary = simulate(
-        tmp_path, 2, seed=3, windows_per_network=2, window_stride_steps=10, progress=False
+        tmp_path, 3, seed=3, windows_per_network=3, window_stride_steps=15, progress=False
     )
-    assert len(summary.paths) == 1
-    first, second = read_scenarios(str(summary.paths[0]))
-    a, b = first.tracks, second.tracks
-    best_shifts = []
-    for i, track in enumerate(b.ids.tolist()):
-        rows = np.flatnonzero(a.ids == track)
-        if rows.size == 0:
-            continue
-        r = rows[0]
-        errors = {}
-        for shift in range(1, NUM_STEPS - 10):
-            both = a.valid[r, shift:] & b.valid[i, : NUM_STEPS - shift]
-            if both.sum() < 10:
-                continue
-            dx = a.x[r, shift:][both] - b.x[i, : NUM_STEPS - shift][both]
-            dy = a.y[r, shift:][both] - b.y[i, : NUM_STEPS - shift][both]
-            errors[shift] = float(np.hypot(dx, dy).mean())
-        moving = np.hypot(np.diff(b.x[i][b.valid[i]]), np.diff(b.y[i][b.valid[i]])).mean() > 0.3
-        if errors and moving:
-            best_shifts.append(min(errors, key=errors.__getitem__))
-    # Moving agents line up when the second window is shifted by a whole stride (10 steps, or
-    # 20 when the window in between was unusable): positions match within measurement noise.
-    assert len(best_shifts) >= 3
-    assert all(s % 10 == 0 for s in best_shifts)
+    assert summary.num_scenarios == 3
+    assert starts == [0, 15, 30, 45]
 
 
 def test_simulate_help_documents_the_window_options(capsys: pytest.CaptureFixture[str]) -> None:
