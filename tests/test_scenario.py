@@ -105,3 +105,123 @@ def test_offsets_from_counts() -> None:
     off = offsets_from_counts([2, 0, 3])
     assert off.dtype == np.int64 and off.tolist() == [0, 2, 2, 5]
     assert offsets_from_counts([]).tolist() == [0]
+
+
+# --- value validation (issue 17, point 5) -------------------------------------------------
+
+
+def _with_track_value(name: str, value: float, a: int = 1, t: int = 5) -> Scenario:
+    tr = tracks()
+    getattr(tr, name)[a, t] = value
+    return scenario(tracks=tr)
+
+
+def test_a_plain_scenario_is_valid() -> None:
+    from golfer.scenario import scenario_problem
+
+    assert scenario_problem(scenario()) is None
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "expect"),
+    [
+        ("x", np.nan, "track 1 (id 101), step 5: x is nan"),
+        ("y", np.inf, "y is inf"),
+        ("z", 1e308, "z is 1e+308"),
+        ("x", 2e7, "x is 2"),
+        ("length", -1.0, "length is -1.0"),
+        ("width", np.nan, "width is nan"),
+        ("height", 5e3, "height is 5000"),
+        ("velocity_x", np.inf, "velocity_x is inf"),
+        ("heading", np.nan, "heading is nan"),
+    ],
+)
+def test_absurd_values_at_valid_states_are_named(name: str, value: float, expect: str) -> None:
+    from golfer.scenario import validate_scenario
+
+    with pytest.raises(DataError, match="scenario abc: invalid: ") as info:
+        validate_scenario(_with_track_value(name, value))
+    assert expect in str(info.value)
+
+
+def test_values_at_invalid_states_are_not_looked_at() -> None:
+    from golfer.scenario import scenario_problem
+
+    tr = tracks()
+    tr.x[1, 5] = np.nan
+    tr.length[1, 5] = -1.0
+    tr.valid[1, 5] = False
+    assert scenario_problem(scenario(tracks=tr)) is None
+
+
+def test_other_invalid_fields_are_named() -> None:
+    from golfer.scenario import scenario_problem
+
+    ts = np.arange(91) * 0.1
+    ts[3] = np.nan
+    assert scenario_problem(scenario(timestamps_seconds=ts)) == "timestamp 3 is nan"
+    ts = np.arange(91) * 0.1
+    ts[4] = ts[3]
+    assert "do not increase at step 4" in str(scenario_problem(scenario(timestamps_seconds=ts)))
+    dup = scenario(
+        tracks_to_predict=np.array([1, 1], np.int64),
+        tracks_to_predict_difficulty=np.array([1, 1], np.int8),
+    )
+    assert scenario_problem(dup) == "tracks_to_predict names track 1 (id 101) twice"
+    tr = tracks()
+    tr.object_types[2] = 9
+    assert "track 2 (id 102): object type 9 is unknown" in str(
+        scenario_problem(scenario(tracks=tr))
+    )
+    hard = scenario(tracks_to_predict_difficulty=np.array([1, 7], np.int8))
+    assert "difficulty 7" in str(scenario_problem(hard))
+
+
+def _map(ids: list[int], points: np.ndarray) -> MapFeatures:
+    empty = MapFeatures.empty()
+    f = len(ids)
+    kwargs = {name: getattr(empty, name) for name in empty.__dataclass_fields__}
+    zero_offsets = np.zeros(f + 1, np.int64)
+    for name in kwargs:
+        if name.endswith("offsets"):
+            kwargs[name] = zero_offsets
+    n_left = 0
+    kwargs["neighbor_boundary_offsets"] = np.zeros(n_left + 1, np.int64)
+    kwargs.update(
+        ids=np.array(ids, np.int64),
+        kinds=np.full(f, MapFeatureKind.ROAD_EDGE, np.int8),
+        types=np.ones(f, np.int8),
+        point_offsets=np.linspace(0, len(points), f + 1).astype(np.int64),
+        points_xyz=points,
+        speed_limit_mph=np.zeros(f, np.float32),
+        interpolating=np.zeros(f, bool),
+    )
+    return MapFeatures(**kwargs)
+
+
+def test_map_problems_name_the_feature_and_point() -> None:
+    from golfer.scenario import scenario_problem
+
+    points = np.zeros((4, 3))
+    assert scenario_problem(scenario(map=_map([5, 6], points))) is None
+    assert scenario_problem(scenario(map=_map([5, 5], points))) == "map feature id 5 occurs 2 times"
+    points[3, 1] = np.nan
+    problem = scenario_problem(scenario(map=_map([5, 6], points)))
+    assert problem is not None and problem.startswith("map feature 1 (id 6), point 1: y is nan")
+
+
+def test_reading_refuses_an_invalid_scenario_naming_file_and_record(tmp_path: object) -> None:
+    from pathlib import Path
+
+    from golfer.errors import RecordError
+    from golfer.io import read_scenarios, write_scenarios
+
+    path = Path(str(tmp_path)) / "s.tfrecord"
+    write_scenarios(path, [scenario(), _with_track_value("x", np.nan)])
+    with pytest.raises(RecordError, match=r"s.tfrecord, record 1: scenario abc: invalid: track 1"):
+        list(read_scenarios(path))
+    from golfer.io import ReadStats
+
+    stats = ReadStats()
+    assert len(list(read_scenarios(path, skip_corrupt=True, stats=stats))) == 1
+    assert stats.skipped == 1

@@ -15,8 +15,29 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from golfer.constants import MapFeatureKind
+from golfer.constants import (
+    Difficulty,
+    LaneType,
+    MapFeatureKind,
+    ObjectType,
+    RoadEdgeType,
+    RoadLineType,
+    SignalState,
+)
 from golfer.errors import DataError
+
+MAX_ABS_COORDINATE_M = 1.0e7
+"""Largest coordinate magnitude of a valid scenario (|x|, |y|, |z|, metres; a quarter of the
+Earth's circumference). Keeps every difference of two coordinates far inside float32."""
+MAX_BOX_SIZE_M = 1.0e3
+"""Largest box length, width or height of a valid state (metres)."""
+MAX_ABS_SPEED_MPS = 1.0e3
+"""Largest velocity component of a valid state (metres per second, about three times the speed
+of sound)."""
+MAX_ABS_HEADING_RAD = 1.0e3
+"""Largest heading magnitude of a valid state; headings are kept as stored, not wrapped."""
+MAX_SPEED_LIMIT_MPH = 1.0e3
+"""Largest lane speed limit (miles per hour)."""
 
 
 def _check_shape(name: str, array: np.ndarray, shape: tuple[int | None, ...], dtype: type) -> None:
@@ -324,3 +345,144 @@ class Scenario:
         if hits.size == 0:
             raise DataError(f"scenario {self.scenario_id}: no track with id {track_id}")
         return int(hits[0])
+
+
+# --- value checks ---------------------------------------------------------------------------
+#
+# The dataclasses check shapes and dtypes on build; :func:`validate_scenario` checks values, on
+# read (golfer.io) and wherever data comes from outside. It is vectorised: a few passes over the
+# state and point arrays, about a millisecond for a WOMD scenario.
+
+
+def _first_bad(mask: np.ndarray) -> tuple[int, ...]:
+    return tuple(int(i) for i in np.argwhere(mask)[0])
+
+
+def _track_problem(t: Tracks) -> str | None:
+    limits = (
+        ("x", MAX_ABS_COORDINATE_M),
+        ("y", MAX_ABS_COORDINATE_M),
+        ("z", MAX_ABS_COORDINATE_M),
+        ("velocity_x", MAX_ABS_SPEED_MPS),
+        ("velocity_y", MAX_ABS_SPEED_MPS),
+        ("heading", MAX_ABS_HEADING_RAD),
+    )
+    for name, bound in limits:
+        values = getattr(t, name)
+        bad = t.valid & ~(np.abs(values) <= bound)  # NaN compares false: caught too
+        if bad.any():
+            a, step = _first_bad(bad)
+            return (
+                f"track {a} (id {int(t.ids[a])}), step {step}: {name} is {float(values[a, step])!r} "
+                f"at a valid state (allowed: finite, |{name}| <= {bound:g})"
+            )
+    for name in ("length", "width", "height"):
+        values = getattr(t, name)
+        bad = t.valid & ~((values >= 0) & (values <= MAX_BOX_SIZE_M))
+        if bad.any():
+            a, step = _first_bad(bad)
+            return (
+                f"track {a} (id {int(t.ids[a])}), step {step}: {name} is {float(values[a, step])!r} "
+                f"at a valid state (allowed: 0 to {MAX_BOX_SIZE_M:g} m)"
+            )
+    bad = (t.object_types < 0) | (t.object_types >= len(ObjectType))
+    if bad.any():
+        (a,) = _first_bad(bad)
+        return f"track {a} (id {int(t.ids[a])}): object type {int(t.object_types[a])} is unknown"
+    return None
+
+
+_TYPE_LIMITS = (
+    (MapFeatureKind.LANE, len(LaneType)),
+    (MapFeatureKind.ROAD_LINE, len(RoadLineType)),
+    (MapFeatureKind.ROAD_EDGE, len(RoadEdgeType)),
+)
+
+
+def _map_problem(m: MapFeatures) -> str | None:
+    ids, counts = np.unique(m.ids, return_counts=True)
+    if (counts > 1).any():
+        return f"map feature id {int(ids[counts > 1][0])} occurs {int(counts.max())} times"
+    bad = ~(np.abs(m.points_xyz) <= MAX_ABS_COORDINATE_M)
+    if bad.any():
+        point, axis = _first_bad(bad)
+        f = int(np.searchsorted(m.point_offsets, point, side="right") - 1)
+        return (
+            f"map feature {f} (id {int(m.ids[f])}), point {point - int(m.point_offsets[f])}: "
+            f"{'xyz'[axis]} is {float(m.points_xyz[point, axis])!r} "
+            f"(allowed: finite, |{'xyz'[axis]}| <= {MAX_ABS_COORDINATE_M:g})"
+        )
+    bad = ~((m.speed_limit_mph >= 0) & (m.speed_limit_mph <= MAX_SPEED_LIMIT_MPH))
+    if bad.any():
+        (f,) = _first_bad(bad)
+        return (
+            f"map feature {f} (id {int(m.ids[f])}): speed limit {float(m.speed_limit_mph[f])!r} mph "
+            f"(allowed: 0 to {MAX_SPEED_LIMIT_MPH:g})"
+        )
+    for kind, count in _TYPE_LIMITS:
+        bad = (m.kinds == kind) & ((m.types < 0) | (m.types >= count))
+        if bad.any():
+            (f,) = _first_bad(bad)
+            return f"map feature {f} (id {int(m.ids[f])}): {kind.name.lower()} type {int(m.types[f])} is unknown"
+    return None
+
+
+def _signal_problem(sig: TrafficSignals) -> str | None:
+    bad = sig.valid & ((sig.states < 0) | (sig.states >= len(SignalState)))
+    if bad.any():
+        step, slot = _first_bad(bad)
+        return f"traffic signal, step {step}, lane state {slot}: state {int(sig.states[step, slot])} is unknown"
+    bad = sig.valid[..., None] & ~(np.abs(sig.stop_points_xyz) <= MAX_ABS_COORDINATE_M)
+    if bad.any():
+        step, slot, axis = _first_bad(bad)
+        return (
+            f"traffic signal, step {step}, lane state {slot}: stop point {'xyz'[axis]} is "
+            f"{float(sig.stop_points_xyz[step, slot, axis])!r}"
+        )
+    return None
+
+
+def scenario_problem(scenario: Scenario) -> str | None:
+    """What makes ``scenario`` invalid, naming the track, step, feature or field; ``None`` if valid.
+
+    A valid scenario has, beyond the shapes its dataclasses check on build:
+
+    - finite, strictly increasing timestamps;
+    - at every valid state: finite coordinates with magnitude <= :data:`MAX_ABS_COORDINATE_M`,
+      box sizes in [0, :data:`MAX_BOX_SIZE_M`], velocity components within
+      :data:`MAX_ABS_SPEED_MPS`, a finite heading within :data:`MAX_ABS_HEADING_RAD`
+      (values at invalid states are not looked at: WOMD stores stale ones there);
+    - known object types, difficulties, lane/road-line/road-edge types and signal states;
+    - ``tracks_to_predict`` without repeats; map feature ids without repeats;
+    - finite, bounded map points and signal stop points; speed limits in
+      [0, :data:`MAX_SPEED_LIMIT_MPH`].
+    """
+    ts = scenario.timestamps_seconds
+    if not np.isfinite(ts).all():
+        step = int(np.flatnonzero(~np.isfinite(ts))[0])
+        return f"timestamp {step} is {float(ts[step])!r}"
+    if ts.size > 1 and not (np.diff(ts) > 0).all():
+        step = int(np.flatnonzero(~(np.diff(ts) > 0))[0]) + 1
+        return f"timestamps do not increase at step {step} ({ts[step - 1]!r} then {ts[step]!r})"
+    problem = _track_problem(scenario.tracks)
+    if problem:
+        return problem
+    ttp = scenario.tracks_to_predict
+    values, counts = np.unique(ttp, return_counts=True)
+    if (counts > 1).any():
+        index = int(values[counts > 1][0])
+        return f"tracks_to_predict names track {index} (id {int(scenario.tracks.ids[index])}) twice"
+    diff = scenario.tracks_to_predict_difficulty
+    bad = (diff < 0) | (diff >= len(Difficulty))
+    if bad.any():
+        (r,) = _first_bad(bad)
+        return f"tracks_to_predict {r}: difficulty {int(diff[r])} is unknown"
+    return _map_problem(scenario.map) or _signal_problem(scenario.signals)
+
+
+def validate_scenario(scenario: Scenario) -> Scenario:
+    """``scenario`` if it is valid (see :func:`scenario_problem`), else :class:`DataError`."""
+    problem = scenario_problem(scenario)
+    if problem:
+        raise DataError(f"scenario {scenario.scenario_id}: invalid: {problem}")
+    return scenario

@@ -252,3 +252,20 @@ def test_a_failing_scenario_names_file_and_record(
     with pytest.raises(DataError, match=r"a\.tfrecord, record 1 \(scenario s001\): inconsistent"):
         preprocess(scenario_files[0], cache, CONFIG, progress=False)
     assert not list((cache / "shards").iterdir())  # the shard was aborted, not half-written
+
+
+def test_a_far_away_sdc_saturates_instead_of_overflowing_fp16(
+    tmp_path: Path, scenario: Scenario
+) -> None:
+    # Issue 17 (5): the SDC is always kept, however far; 1e6 m overflowed the fp16 cache to inf.
+    tracks = scenario.tracks
+    x = tracks.x.copy()
+    x[2] += 1e6
+    far = dataclasses.replace(scenario, tracks=dataclasses.replace(tracks, x=x))
+    write_scenarios(tmp_path / "far.tfrecord", [far])
+    preprocess(tmp_path / "far.tfrecord", tmp_path / "cache", CONFIG, progress=False)
+    ds = CacheDataset(tmp_path / "cache", CONFIG)
+    for i in range(len(ds)):
+        s = ds[i]
+        assert np.isfinite(s.agent_tokens).all() and np.isfinite(s.road_tokens).all()
+        assert s.agent_is_sdc.any()

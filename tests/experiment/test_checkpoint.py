@@ -98,3 +98,55 @@ def test_weights_of_another_model_config(tmp_path: Path) -> None:
     ok = _write(tmp_path / "ok.pt", GolferModel(other), config_model=other)
     with pytest.raises(CheckpointError, match="hidden_dim"):
         load_checkpoint(ok, expected_config=tiny_experiment())
+
+
+def test_any_changed_byte_of_the_weights_is_refused(tmp_path: Path) -> None:
+    # Issue 17 (6): corruptions that torch still loads (tensor bytes are not checksummed by it)
+    # gave a model with changed weights; the content hash catches every one.
+    config = tiny_experiment()
+    torch.manual_seed(0)
+    path = _write(tmp_path / "c.pt", GolferModel(config.model))
+    data = bytearray(path.read_bytes())
+    rng = np.random.default_rng(0)
+    loaded_changed = 0
+    for _ in range(40):
+        damaged = bytearray(data)
+        for pos in rng.integers(0, len(data), 3):
+            damaged[pos] ^= 1 << int(rng.integers(0, 8))
+        bad = tmp_path / "bad.pt"
+        bad.write_bytes(bytes(damaged))
+        try:
+            load_checkpoint(bad)
+        except CheckpointError:
+            continue
+        loaded_changed += 1
+    assert loaded_changed == 0
+
+
+def test_a_changed_tensor_with_a_valid_container_is_refused(tmp_path: Path) -> None:
+    config = tiny_experiment()
+    model = GolferModel(config.model)
+    path = _write(tmp_path / "c.pt", model)
+    state = torch.load(path, weights_only=True)
+    key = next(iter(state["model"]))
+    state["model"][key] = state["model"][key] + 1.0
+    torch.save(state, path)  # a well-formed file whose content no longer matches its hash
+    with pytest.raises(CheckpointError, match="sha256"):
+        load_checkpoint(path)
+    with pytest.raises(CheckpointError, match="sha256"):
+        read_checkpoint(path)
+
+
+def test_version_1_checkpoints_still_load(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    config = tiny_experiment()
+    model = GolferModel(config.model)
+    payload = {
+        "format": "golfer-checkpoint",
+        "version": 1,
+        "config": to_dict(config),
+        "step": 3,
+        "model": model.state_dict(),
+    }
+    torch.save(payload, tmp_path / "old.pt")
+    assert load_checkpoint(tmp_path / "old.pt").step == 3
+    assert "no content hash" in caplog.text

@@ -309,3 +309,32 @@ def test_property_random_bytes_raise_only_record_errors(tmp_path: Path, blob: by
         return
     # Random bytes that do frame correctly must re-frame to the same file.
     assert b"".join(map(frame_record, records)) == blob
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_a_huge_length_with_a_valid_checksum_is_a_record_error(tmp_path: Path, gz: bool) -> None:
+    # Issue 17 (9): a length field of 2**62 whose own CRC is right made the reader allocate it.
+    good = frame_record(b"first")
+    length = struct.pack("<Q", 1 << 62)
+    bad = length + struct.pack("<I", masked_crc32c(length)) + b"x" * 40
+    raw = good + bad + frame_record(b"third")
+    path = tmp_path / "huge.tfrecord"
+    path.write_bytes(gzip.compress(raw) if gz else raw)
+    with pytest.raises(RecordError, match=r"record 1: truncated record"):
+        list(iter_records(path))
+    stats = ReadStats()
+    got = list(iter_records(path, skip_corrupt=True, stats=stats))
+    assert got[0] == b"first" and stats.skipped == 1
+    if not gz:  # a plain file is searched for the next intact record
+        assert got == [b"first", b"third"]
+
+
+def test_literal_paths_with_glob_characters(tmp_path: Path) -> None:
+    # Issue 17 (12): "run[1].tfrecord" was taken as a glob and "matched no files".
+    literal = _write(tmp_path / "run[1].tfrecord", [b"a"])
+    assert expand_paths(str(literal)) == [literal]
+    folder = tmp_path / "data[2]"
+    folder.mkdir()
+    inside = _write(folder / "x.tfrecord", [b"b"])
+    assert expand_paths(str(folder)) == [inside]
+    assert expand_paths(str(tmp_path / "run*.tfrecord")) == [literal]

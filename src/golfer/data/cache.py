@@ -101,6 +101,7 @@ _STATE_CHANNELS = np.array(
     [c for c in range(AGENT_POINT_DIM) if c not in (AGENT_TIME, AGENT_VALID)]
 )
 _DIR_SCALE = 127.0
+_FP16_MAX = float(np.finfo(np.float16).max)
 
 
 @dataclass(frozen=True)
@@ -207,6 +208,10 @@ class ShardWriter:
 
     def _write(self, name: str, array: np.ndarray) -> None:
         dtype = _ARRAYS[name][0]
+        if dtype == "float16":
+            # Saturate rather than overflow to inf: only an agent kept regardless of distance
+            # (the SDC) can be over 65 km away, and the model must never see inf there.
+            array = np.clip(array, -_FP16_MAX, _FP16_MAX)
         a = np.ascontiguousarray(array, dtype=dtype)
         tail = a.shape[1:]
         if self._shapes.setdefault(name, tail) != tail:

@@ -19,7 +19,12 @@ key                    content
 ``world_size``         processes of the run that wrote it
 ``data``               data-order position: seed, epoch, batch in epoch, batches per epoch,
                        samples (a check on resume; the position itself follows from ``step``)
+``sha256``             content hash of every other entry (:func:`content_digest`), checked on
+                       every read: a flipped bit anywhere in a tensor or value is an error
 =====================  =========================================================================
+
+Version 1 checkpoints (before the content hash) are still read, with a warning that they cannot
+be verified.
 
 The data order needs no generator state: the sampler's permutation is a function of (seed, epoch)
 and the position in the epoch follows from ``step``.
@@ -27,8 +32,11 @@ and the position in the epoch follows from ``step``.
 
 from __future__ import annotations
 
+import hashlib
+import logging
 import pickle
 import random
+import struct
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,7 +52,11 @@ from golfer.experiment.config import ExperimentConfig
 from golfer.model import GolferModel
 
 CHECKPOINT_FORMAT = "golfer-checkpoint"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
+"""2: with the ``sha256`` content hash; 1 (still read, unverified): without."""
+DIGEST_KEY = "sha256"
+
+log = logging.getLogger(__name__)
 LAST_NAME = "last.pt"
 BEST_NAME = "best.pt"
 
@@ -137,13 +149,57 @@ def restore_rng_state(state: dict[str, Any]) -> None:
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
+# --- content hash ---------------------------------------------------------------------------
+
+
+def _feed(h: Any, value: Any) -> None:
+    """Hash ``value`` with its type and structure, so that no two different values collide."""
+    if isinstance(value, torch.Tensor):
+        t = value.detach().cpu().contiguous()
+        h.update(f"T{t.dtype}{tuple(t.shape)}".encode())
+        if t.numel():
+            # A byte view covers every dtype (bool, bfloat16, ...) that numpy may lack.
+            h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    elif isinstance(value, dict):
+        h.update(b"D%d" % len(value))
+        for key in sorted(value, key=repr):
+            _feed(h, key)
+            _feed(h, value[key])
+    elif isinstance(value, (list, tuple)):
+        h.update(b"L" if isinstance(value, list) else b"U")
+        h.update(b"%d" % len(value))
+        for item in value:
+            _feed(h, item)
+    elif isinstance(value, bool) or value is None:
+        h.update(f"B{value}".encode())
+    elif isinstance(value, int):
+        h.update(f"I{value}".encode())
+    elif isinstance(value, float):
+        h.update(b"F" + struct.pack("<d", value))
+    elif isinstance(value, str):
+        data = value.encode("utf-8", "surrogatepass")
+        h.update(b"S%d:" % len(data) + data)
+    elif isinstance(value, bytes):
+        h.update(b"Y%d:" % len(value) + value)
+    else:
+        h.update(f"O{type(value).__name__}{value!r}".encode())
+
+
+def content_digest(payload: dict[str, Any]) -> str:
+    """SHA-256 of every entry of a checkpoint mapping but the digest itself (hex)."""
+    h = hashlib.sha256()
+    _feed(h, {k: v for k, v in payload.items() if k != DIGEST_KEY})
+    return h.hexdigest()
+
+
 # --- write / read ---------------------------------------------------------------------------
 
 
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
-    """Write ``state`` (see the module table; ``format``/``version`` added) atomically."""
+    """Write ``state`` (see the module table; ``format``, ``version``, ``sha256`` added) atomically."""
     p = Path(path)
     payload = {"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, **state}
+    payload[DIGEST_KEY] = content_digest(payload)
     with atomic_open(p, "wb") as fh:
         torch.save(payload, fh)
     return p
@@ -161,6 +217,15 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
         zipfile.BadZipFile,
         ValueError,
         OSError,
+        # torch's restricted unpickler trips over damaged opcodes with these, too.
+        IndexError,
+        KeyError,
+        TypeError,
+        AttributeError,
+        UnicodeDecodeError,
+        struct.error,
+        MemoryError,
+        OverflowError,
     ) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise CheckpointError(
@@ -168,13 +233,27 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
         ) from None
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{p}: not a golfer checkpoint")
-    if state.get("version") != CHECKPOINT_VERSION:
+    version = state.get("version")
+    if version == 1:
+        log.warning("%s: a version 1 checkpoint has no content hash; its integrity is unchecked", p)
+    elif version != CHECKPOINT_VERSION:
         raise CheckpointError(
-            f"{p}: checkpoint format version {state.get('version')}, this golfer reads {CHECKPOINT_VERSION}"
+            f"{p}: checkpoint format version {version}, this golfer reads 1 and {CHECKPOINT_VERSION}"
         )
+    else:
+        stored = state.get(DIGEST_KEY)
+        if not isinstance(stored, str) or stored != content_digest(state):
+            raise CheckpointError(
+                f"{p}: checkpoint content does not match its sha256 (the file is damaged); "
+                "use another checkpoint (e.g. checkpoints/best.pt or an earlier copy)"
+            )
     for key in ("config", "step", "model"):
         if key not in state:
             raise CheckpointError(f"{p}: checkpoint lacks {key!r}")
+    if not isinstance(state["model"], dict) or not all(
+        isinstance(v, torch.Tensor) for v in state["model"].values()
+    ):
+        raise CheckpointError(f"{p}: checkpoint 'model' is not a mapping of tensors")
     state["path"] = str(p)
     return state
 

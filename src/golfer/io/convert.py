@@ -27,7 +27,14 @@ from golfer.constants import MapFeatureKind
 from golfer.errors import DataError
 from golfer.io.protos import map_pb2, scenario_pb2
 from golfer.io.protos import scenario_view_pb2 as view_pb2
-from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
+from golfer.scenario import (
+    MapFeatures,
+    Scenario,
+    Tracks,
+    TrafficSignals,
+    offsets_from_counts,
+    validate_scenario,
+)
 
 # Oneof member name of each MapFeatureKind, in kind order.
 _KIND_FIELDS = (
@@ -458,20 +465,32 @@ def scenario_from_proto(msg: scenario_pb2.Scenario) -> Scenario:
             number of timestamps, a ``tracks_to_predict`` index outside the tracks).
     """
     # Re-reading the bytes through the view is cheaper than touching every state from Python.
-    return _scenario_from_view(_parse_view(msg.SerializeToString()))
+    return _checked_scenario(_parse_view(msg.SerializeToString()))
+
+
+def _checked_scenario(msg: view_pb2.ScenarioView) -> Scenario:
+    try:
+        scenario = _scenario_from_view(msg)
+    except (OverflowError, ValueError, IndexError) as exc:
+        if isinstance(exc, DataError):
+            raise
+        # An enum or id outside its numpy type (e.g. an object type of 300 for int8).
+        raise DataError(f"not a Scenario record (a value does not fit its field: {exc})") from None
+    return validate_scenario(scenario)
 
 
 def parse_scenario(data: bytes) -> Scenario:
-    """The typed scenario of one serialized ``Scenario`` record.
+    """The typed scenario of one serialized ``Scenario`` record, checked for validity.
 
     Raises:
-        DataError: the bytes are not a (consistent) ``Scenario``; the caller adds the file and
+        DataError: the bytes are not a (consistent) ``Scenario``, or hold values no valid scenario
+            has (see :func:`golfer.scenario.scenario_problem`); the caller adds the file and
             record (see :func:`golfer.io.read_scenarios`).
     """
     msg = _parse_view(data)
     if not msg.HasField("scenario_id") and not msg.timestamps_seconds:
         raise DataError("not a Scenario record: no scenario_id and no timestamps")
-    return _scenario_from_view(msg)
+    return _checked_scenario(msg)
 
 
 # --- Scenario -> proto ----------------------------------------------------------------------

@@ -18,7 +18,6 @@ import gzip
 import logging
 import os
 import struct
-import tempfile
 import zlib
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ from typing import BinaryIO, Literal
 import google_crc32c
 import numpy as np
 
+from golfer.atomic import commit_temporary, create_temporary
 from golfer.errors import DataError, RecordError
 
 log = logging.getLogger(__name__)
@@ -45,6 +45,8 @@ FOOTER_BYTES = _FOOTER.size
 _MASK_DELTA = 0xA282EAD8
 DATA_CHECKSUM_ERROR = "corrupted data checksum"
 _RESYNC_CHUNK = 1 << 20
+_READ_CHUNK = 1 << 24
+"""Bytes read at a time from a GZIP stream, whose uncompressed size is unknown in advance."""
 _GZIP_MAGIC = b"\x1f\x8b"
 
 
@@ -136,12 +138,38 @@ class _Reader:
         self.path = path
         self.stream = stream
         self.index = 0
+        # A length field can claim anything up to 2**64: a plain file bounds it by its size.
+        self.size = None if isinstance(stream, gzip.GzipFile) else os.fstat(stream.fileno()).st_size
 
     def _read_exact(self, n: int, what: str) -> bytes:
+        if self.size is not None and self.stream.tell() + n > self.size:
+            left = self.size - self.stream.tell()
+            raise RecordError(
+                self.path,
+                self.index,
+                f"truncated record: {what} needs {n} bytes, the file has {left} left",
+            )
         try:
-            data = self.stream.read(n)
+            if self.size is not None or n <= _READ_CHUNK:
+                data = self.stream.read(n)
+            else:
+                # Read a GZIP stream in chunks, so that a huge length ends as "truncated" at
+                # the stream's end instead of allocating the claimed size at once.
+                parts = []
+                left = n
+                while left:
+                    part = self.stream.read(min(left, _READ_CHUNK))
+                    if not part:
+                        break
+                    parts.append(part)
+                    left -= len(part)
+                data = b"".join(parts)
         except (OSError, EOFError, zlib.error) as exc:
             raise RecordError(self.path, self.index, f"cannot read {what}: {exc}") from None
+        except (MemoryError, OverflowError):
+            raise RecordError(
+                self.path, self.index, f"{what} of {n} bytes does not fit in memory"
+            ) from None
         if len(data) != n:
             raise RecordError(
                 self.path, self.index, f"truncated record: {what} has {len(data)} of {n} bytes"
@@ -480,8 +508,7 @@ class TFRecordWriter:
         parent = self.path.parent
         if not parent.is_dir():
             raise DataError(f"{self.path}: directory {parent} does not exist")
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=parent)
-        self._tmp = Path(tmp)
+        fd, self._tmp = create_temporary(self.path)
         self._raw: BinaryIO = os.fdopen(fd, "wb")
         self._out: BinaryIO = self._raw
         if compression == "gzip":
@@ -506,10 +533,8 @@ class TFRecordWriter:
             if self._out is not self._raw:
                 self._out.close()
             self._raw.flush()
-            os.fsync(self._raw.fileno())
             self._raw.close()
-            os.chmod(self._tmp, 0o666 & ~_umask())
-            os.replace(self._tmp, self.path)
+            commit_temporary(self._tmp, self.path)
         except BaseException:
             self._tmp.unlink(missing_ok=True)
             raise
@@ -539,12 +564,6 @@ class TFRecordWriter:
             self.abort()
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_records(
     path: str | Path, records: Iterable[bytes], *, compression: Compression = None
 ) -> int:
@@ -561,7 +580,8 @@ _GLOB_CHARS = frozenset("*?[")
 def expand_paths(pattern_or_paths: str | Path | Sequence[str | Path]) -> list[Path]:
     """The files named by a path, a directory, a glob pattern, or a list of these, sorted per entry.
 
-    A directory stands for the files directly in it (hidden files excluded). Raises
+    A directory stands for the files directly in it (hidden files excluded). An entry that names
+    an existing file or directory is taken literally, even with ``*?[`` in its name. Raises
     :class:`DataError` when an entry matches nothing, naming it.
     """
     entries: Sequence[str | Path]
@@ -574,7 +594,8 @@ def expand_paths(pattern_or_paths: str | Path | Sequence[str | Path]) -> list[Pa
     out: list[Path] = []
     for entry in entries:
         text = os.path.expanduser(str(entry))
-        if any(c in _GLOB_CHARS for c in text):
+        # A path that exists is taken literally, even when it holds glob characters ("a[1].tfrecord").
+        if any(c in _GLOB_CHARS for c in text) and not Path(text).exists():
             matches = sorted(_glob(text))
             files = [p for p in matches if p.is_file()]
             if not files:
