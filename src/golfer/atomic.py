@@ -29,8 +29,8 @@ TMP_SUFFIX = ".tmp"
 
 
 def _host() -> str:
-    # Dots separate the fields of a temporary name; keep the host name free of them.
-    return re.sub(r"[^A-Za-z0-9_-]", "_", socket.gethostname().split(".")[0]) or "host"
+    # Dots and dashes separate the fields of temporary names; keep the host name free of them.
+    return re.sub(r"[^A-Za-z0-9_]", "_", socket.gethostname().split(".")[0]) or "host"
 
 
 def owner_tag() -> str:
@@ -52,16 +52,19 @@ def pid_alive(pid: int) -> bool:
 
 
 def stale_owner(tag: str) -> bool:
-    """Whether ``HOST.PID`` names a process of this host that no longer runs."""
+    """Whether ``HOST.PID`` names a process of this host that no longer runs.
+
+    A bare ``PID`` (names of golfer before host tags) counts as one of this host.
+    """
     host, _, pid = tag.rpartition(".")
-    return host == _host() and pid.isdigit() and not pid_alive(int(pid))
+    return host in ("", _host()) and pid.isdigit() and not pid_alive(int(pid))
 
 
 def remove_stale_temporaries(target: str | Path) -> list[Path]:
     """Remove temporaries of ``target`` left by dead processes of this host; returns them."""
     target = Path(target)
     pattern = re.compile(
-        rf"^\.{re.escape(target.name)}\.(?P<tag>[A-Za-z0-9_-]+\.\d+)\.[0-9a-f]+{re.escape(TMP_SUFFIX)}$"
+        rf"^\.{re.escape(target.name)}\.(?P<tag>[A-Za-z0-9_]+\.\d+)\.[0-9a-f]+{re.escape(TMP_SUFFIX)}$"
     )
     removed: list[Path] = []
     try:

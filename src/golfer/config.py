@@ -203,18 +203,25 @@ def _deep_copy(data: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; an empty file is an empty mapping."""
+    """Read a YAML mapping. An empty file is an error: it would silently mean the defaults."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"{p}: cannot read config: {exc.strerror}") from None
+        raise ConfigError(f"{p}: cannot read config: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{p}: not a YAML text file (byte {exc.start} is not UTF-8 text)"
+        ) from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{p}: invalid YAML: {exc}") from None
     if data is None:
-        return {}
+        raise ConfigError(
+            f"{p}: the config file is empty (no settings); write a mapping, or leave the option "
+            "out to use the defaults"
+        )
     if not isinstance(data, dict):
         raise ConfigError(f"{p}: top level must be a mapping")
     return data

@@ -139,12 +139,21 @@ def test_workers_and_bad_records(
     raw = bytearray(bad.read_bytes())
     (tmp_path / "in" / "d.tfrecord").write_bytes(bytes(raw) + bytes(raw[:-1]) + b"\x00")  # bad CRC
     cache = tmp_path / "cache"
-    summary = preprocess(str(tmp_path / "in"), cache, workers=2, progress=False)
-    assert summary.shards_written == 4
-    assert summary.skipped == Counter(
+    # Issue 17 (11): a corrupt record stops the run, naming it, unless skip_corrupt says otherwise.
+    with pytest.raises(DataError, match=r"d.tfrecord, record 1: corrupted data checksum"):
+        preprocess(str(tmp_path / "in"), cache, workers=2, progress=False)
+    summary = preprocess(str(tmp_path / "in"), cache, workers=2, progress=False, skip_corrupt=True)
+    assert summary.shards_written + summary.shards_resumed == 4
+    assert summary.corrupt_records == [
+        f"{tmp_path / 'in' / 'd.tfrecord'}, record 1: corrupted data checksum"
+    ]
+    fresh = preprocess(
+        str(tmp_path / "in"), tmp_path / "fresh", workers=2, progress=False, skip_corrupt=True
+    )
+    assert fresh.skipped == Counter(
         {SKIP_NO_TARGETS: 1, SKIP_TARGET_INVALID: 2, SKIP_CORRUPT_RECORD: 1}
     )
-    assert summary.samples == 10 + 2  # track 1 of each "bad" scenario
+    assert fresh.samples == 10 + 2  # track 1 of each "bad" scenario
 
 
 def test_not_a_cache_and_empty_cache(tmp_path: Path, scenario: Scenario) -> None:
@@ -269,3 +278,104 @@ def test_a_far_away_sdc_saturates_instead_of_overflowing_fp16(
         s = ds[i]
         assert np.isfinite(s.agent_tokens).all() and np.isfinite(s.road_tokens).all()
         assert s.agent_is_sdc.any()
+
+
+# --- resumption trusts content, not names (issue 17, points 2 and 8) ----------------------
+
+
+def test_a_repaired_input_is_read_again(tmp_path: Path, scenario: Scenario) -> None:
+    # Same file name and size, other content: main reported "already done" with the old samples.
+    path = tmp_path / "in.tfrecord"
+    write_scenarios(path, _variants(scenario, 2))
+    preprocess(path, tmp_path / "cache", CONFIG, progress=False)
+    moved = _variants(scenario, 2, offset=50)  # same sizes, other ids and positions
+    write_scenarios(path, moved)
+    summary = preprocess(path, tmp_path / "cache", CONFIG, progress=False)
+    assert (summary.shards_written, summary.shards_resumed, summary.shards_rebuilt) == (1, 0, 1)
+    ds = CacheDataset(tmp_path / "cache", CONFIG)
+    assert {ds[i].scenario_id for i in range(len(ds))} == {"s050", "s051"}
+
+
+@pytest.mark.parametrize("damage", ["truncate", "delete", "nan", "flip"])
+def test_a_damaged_shard_is_rebuilt_on_resume(
+    tmp_path: Path, scenario: Scenario, damage: str
+) -> None:
+    path = tmp_path / "in.tfrecord"
+    write_scenarios(path, _variants(scenario, 2))
+    cache = tmp_path / "cache"
+    preprocess(path, cache, CONFIG, progress=False)
+    (shard,) = (cache / "shards").iterdir()
+    before = {p.name: p.read_bytes() for p in shard.iterdir()}
+    target = shard / ("future_xy.bin" if damage in ("nan", "flip") else "road_xy.bin")
+    if damage == "truncate":
+        target.write_bytes(target.read_bytes()[:-6])
+    elif damage == "delete":
+        target.unlink()
+    elif damage == "nan":
+        values = np.fromfile(target, np.float32)
+        values[3] = np.nan
+        values.tofile(target)
+    else:
+        data = bytearray(target.read_bytes())
+        data[5] ^= 0x10
+        target.write_bytes(bytes(data))
+    summary = preprocess(path, cache, CONFIG, progress=False)
+    assert (summary.shards_written, summary.shards_resumed, summary.shards_rebuilt) == (1, 0, 1)
+    (again,) = (cache / "shards").iterdir()
+    after = {p.name: p.read_bytes() for p in again.iterdir()}
+    assert {k: v for k, v in after.items() if k != "shard.json"} == {
+        k: v for k, v in before.items() if k != "shard.json"
+    }
+
+
+def test_concurrent_runs_leave_each_others_temporaries_alone(
+    tmp_path: Path, scenario: Scenario
+) -> None:
+    # Point 8: a run removed every ".tmp-NAME-*" of the shards it was about to build, including
+    # those a concurrent run was writing into (FileNotFoundError there).
+    import subprocess
+
+    from golfer.atomic import owner_tag
+    from golfer.data.preprocess import shard_name
+
+    path = tmp_path / "in.tfrecord"
+    write_scenarios(path, _variants(scenario, 2))
+    cache = tmp_path / "cache"
+    (cache / "shards").mkdir(parents=True)
+    host = owner_tag().rpartition(".")[0]
+    other_run = subprocess.Popen(["sleep", "60"])  # stands for a concurrent preprocess
+    try:
+        live_tmp = cache / "shards" / f".tmp-{shard_name(path)}-{host}.{other_run.pid}"
+        live_tmp.mkdir()
+        (live_tmp / "track_id.bin").write_bytes(b"half written")
+        done = subprocess.Popen(["true"])
+        done.wait()
+        dead_tmp = cache / "shards" / f".tmp-{shard_name(path)}-{host}.{done.pid}"
+        dead_tmp.mkdir()
+        summary = preprocess(path, cache, CONFIG, progress=False)
+        assert summary.shards_written == 1
+        assert (live_tmp / "track_id.bin").read_bytes() == b"half written"
+        assert not dead_tmp.exists()
+    finally:
+        other_run.kill()
+        other_run.wait()
+
+
+@pytest.mark.parametrize("content", ["empty", "random", "tf_example"])
+def test_input_with_no_scenario_is_an_error_not_an_empty_shard(
+    tmp_path: Path, content: str
+) -> None:
+    # Point 11: rc 0 and an empty shard for an empty file, random bytes or tf.Example records.
+    from golfer.io.tfrecord import frame_record
+
+    path = tmp_path / "in.tfrecord"
+    if content == "empty":
+        path.write_bytes(b"")
+    elif content == "random":
+        path.write_bytes(np.random.default_rng(0).integers(0, 256, 5000, np.uint8).tobytes())
+    else:  # a tf.Example: features { feature { key: "x" value { float_list { value: 1 } } } }
+        example = bytes.fromhex("0a120a100a01781208120a0a08000080") + b"\x3f"
+        path.write_bytes(frame_record(example) * 3)
+    for skip in (False, True):
+        with pytest.raises(DataError, match=r"in.tfrecord"):
+            preprocess(path, tmp_path / f"cache{skip}", CONFIG, progress=False, skip_corrupt=skip)

@@ -28,7 +28,9 @@ from golfer.data.sample import (
     SKIP_TARGET_INVALID,
 )
 from golfer.errors import ConfigError
-from golfer.scenario import MapFeatures, Scenario, Tracks
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
+
+from .conftest import make_map, make_tracks
 
 CONFIG = FeatureConfig()
 
@@ -239,3 +241,49 @@ def test_short_history_is_padded_in_front(scenario: Scenario) -> None:
     np.testing.assert_allclose(sample.agent_tokens[0, -1, [AGENT_X, AGENT_Y]], 0.0, atol=1e-5)
     np.testing.assert_allclose(sample.origin_xy, [10.0, 5.0 - 8 * 0.6])
     assert sample.future_mask.all()  # steps 5..84 exist in a 91-step scenario
+
+
+def _crowded_scenario(num_tracks: int, num_points: int) -> Scenario:
+    """``num_tracks`` vehicles on a grid (all valid, all with a future), a map of long lanes."""
+    rng = np.random.default_rng(0)
+    t = np.arange(91) * 0.1
+    start = rng.uniform(-150, 150, (num_tracks, 2))
+    xy = start[:, None, :] + np.stack([5.0 * t, 0.0 * t], -1)[None]
+    tracks = make_tracks(xy, np.zeros((num_tracks, 91)))
+    lanes = [
+        np.c_[np.linspace(-200, 200, 1000), np.full(1000, y)]
+        for y in np.linspace(-150, 150, num_points // 1000)
+    ]
+    m = make_map(lanes, [MapFeatureKind.LANE] * len(lanes), list(range(len(lanes))))
+    return Scenario(
+        scenario_id="crowded",
+        timestamps_seconds=t,
+        current_time_index=10,
+        sdc_track_index=0,
+        tracks=tracks,
+        tracks_to_predict=np.zeros(0, np.int64),
+        tracks_to_predict_difficulty=np.zeros(0, np.int8),
+        objects_of_interest=np.zeros(0, np.int64),
+        map=m,
+        signals=TrafficSignals.empty(91),
+    )
+
+
+def test_all_agents_memory_is_bounded_and_chunks_change_nothing() -> None:
+    # Issue 17 (7): memory grew with targets x road segments (5.1 GB for 2,000 tracks and 500k
+    # map points); here 600 targets and 120k points needed about 1.2 GB in one pass.
+    import tracemalloc
+
+    scenario = _crowded_scenario(600, 120_000)
+    config = FeatureConfig(road_point_stride=1)
+    tracemalloc.start()
+    result = build_samples(scenario, config, all_agents=True)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert len(result.samples) == 600
+    assert peak < 400e6, f"peak {peak / 1e6:.0f} MB"
+    small = build_samples(scenario, config, all_agents=True, max_chunk_elements=50_000)
+    for a, b in zip(result.samples[::37], small.samples[::37]):
+        for name in ("agent_tokens", "road_tokens", "future_xy", "road_kinds"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        assert a.track_id == b.track_id

@@ -13,7 +13,10 @@ HELP = "turn scenario files into a compact sample cache for training"
 DESCRIPTION = """\
 Build agent-centric samples (one per target agent) from WOMD-format scenario files and write
 them to a sharded cache: one shard per input file, fp16 point tokens, memory-mapped at
-training time. Rerunning the same command skips finished shards.
+training time. Rerunning the same command skips finished shards after checking them (sizes,
+checksums, finite values); a damaged shard, or one of an input whose content changed, is rebuilt.
+A corrupt record or an invalid scenario stops the run, naming file and record, unless
+--skip-corrupt is given: then each is skipped and listed.
 
 The feature sizes come from --config and --set overrides; training, prediction and this cache
 must agree, so give the --config you train with: a preset name (demo, womd_8gpu) or the training
@@ -66,6 +69,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="feature config override, e.g. max_agents=32 (features.max_agents=32, as in train, works too)",
     )
+    parser.add_argument(
+        "--skip-corrupt",
+        action="store_true",
+        help="skip corrupt records and invalid scenarios (each named in the summary) instead of "
+        "stopping at the first",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
     parser.add_argument(
         "--no-progress",
@@ -103,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         num_shards=args.num_shards,
         shard_index=args.shard_index,
         progress=not args.no_progress,
+        skip_corrupt=args.skip_corrupt,
     )
     if args.json:
         print(json.dumps(summary.to_dict()))

@@ -3,14 +3,14 @@
 Layout of a cache directory::
 
     CACHE/cache.json              format version, FeatureConfig, all_agents, split
-    CACHE/shards/NAME/shard.json  counts, skips, source file, and dtype/shape of each array
+    CACHE/shards/NAME/shard.json  counts, skips, source file, dtype/shape/CRC-32C of each array
     CACHE/shards/NAME/*.bin       raw little-endian arrays (np.memmap-able)
 
 A shard holds the samples of one input file, concatenated: per-sample arrays have N rows;
 agent arrays have one row per agent of all samples (``agent_offsets`` (N + 1,) says whose), road
 arrays one row per polyline segment (``road_offsets``). A shard is written into a temporary
-directory and renamed into place, so a shard directory with its ``shard.json`` is complete;
-a rerun skips it.
+directory (named after its host and process) and renamed into place, so a shard directory with
+its ``shard.json`` is complete; a rerun verifies it (:func:`verify_shard`) and skips it.
 
 Precision (measured by ``bench/preprocess_speed.py``): positions, velocities, sizes, sines and
 speed limits are stored as fp16. Coordinates in the agent frame are bounded by the selection
@@ -39,9 +39,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import google_crc32c
 import numpy as np
 
-from golfer.atomic import atomic_write_text
+from golfer.atomic import atomic_write_text, fsync_directory, owner_tag, stale_owner
 from golfer.config import describe_differences, from_dict, to_dict
 from golfer.constants import NUM_FUTURE_STEPS, STEP_S
 from golfer.data.batch import (
@@ -194,11 +195,13 @@ class ShardWriter:
 
     def __init__(self, cache_dir: Path, name: str) -> None:
         self.final = cache_dir / SHARDS_DIR / name
-        self.tmp = cache_dir / SHARDS_DIR / f".tmp-{name}-{os.getpid()}"
+        # Named after this process: a concurrent run never touches it (remove_stale_shard_temporaries).
+        self.tmp = cache_dir / SHARDS_DIR / f"{TMP_PREFIX}{name}-{owner_tag()}"
         if self.tmp.exists():
             shutil.rmtree(self.tmp)
         self.tmp.mkdir(parents=True)
         self._files = {k: open(self.tmp / f"{k}.bin", "wb") for k in _ARRAYS}
+        self._crc = dict.fromkeys(_ARRAYS, 0)
         self._rows = dict.fromkeys(_ARRAYS, 0)
         self._shapes: dict[str, tuple[int, ...]] = {}
         self._counts = dict.fromkeys(("agent", "state", "road", "point"), 0)
@@ -218,7 +221,9 @@ class ShardWriter:
             raise DataError(
                 f"shard {self.final.name}: {name} rows of shape {tail} after {self._shapes[name]}"
             )
-        self._files[name].write(a.tobytes())
+        data = a.tobytes()
+        self._files[name].write(data)
+        self._crc[name] = google_crc32c.extend(self._crc[name], data)
         self._rows[name] += a.shape[0]
 
     def add(self, samples: list[Sample]) -> None:
@@ -268,13 +273,19 @@ class ShardWriter:
     def commit(self, stats: ShardStats) -> ShardStats:
         """Close the files, write ``shard.json`` and move the shard into place atomically."""
         for f in self._files.values():
+            f.flush()
+            os.fsync(f.fileno())
             f.close()
         arrays = {}
         for name, (dtype, _) in _ARRAYS.items():
             tail = self._shapes.get(name)
             if tail is None:  # no sample: shapes from the config are not needed to read it back
                 tail = _empty_tail(name)
-            arrays[name] = {"dtype": dtype, "shape": [self._rows[name], *tail]}
+            arrays[name] = {
+                "dtype": dtype,
+                "shape": [self._rows[name], *tail],
+                "crc32c": self._crc[name],
+            }
         stats.samples = self._rows["track_id"]
         stats.bytes_on_disk = sum(p.stat().st_size for p in self.tmp.iterdir())
         meta = {
@@ -290,11 +301,15 @@ class ShardWriter:
         }
         text = json.dumps(meta)
         stats.bytes_on_disk += len(text)
-        (self.tmp / SHARD_META).write_text(text)
+        with open(self.tmp / SHARD_META, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
         if self.final.exists():  # a concurrent run finished the same shard first
             shutil.rmtree(self.tmp)
         else:
             os.replace(self.tmp, self.final)
+            fsync_directory(self.final.parent)
         return stats
 
 
@@ -362,6 +377,66 @@ def _check_shard_meta(path: Path, data: Any) -> None:
             raise bad(f"array {name} has {shape[0]} rows for {samples} samples")
     if not isinstance(data["scenario_ids"], list):
         raise bad("'scenario_ids' is not a list")
+
+
+TMP_PREFIX = ".tmp-"
+_VERIFY_CHUNK = 1 << 24
+
+
+def remove_stale_shard_temporaries(cache_dir: Path) -> list[Path]:
+    """Remove the temporary shard directories of dead processes of this host; returns them.
+
+    Those of running processes (a concurrent preprocess into the same cache) and of other hosts
+    are left alone.
+    """
+    root = cache_dir / SHARDS_DIR
+    removed = []
+    for p in root.glob(f"{TMP_PREFIX}*") if root.is_dir() else []:
+        tag = p.name.rpartition("-")[2]
+        if stale_owner(tag):
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    return removed
+
+
+def verify_shard(shard_dir: Path) -> str | None:
+    """What is wrong with a finished shard, or ``None`` when it is intact.
+
+    Checks that every array file exists with the size ``shard.json`` gives, that its CRC-32C
+    matches the one recorded when it was written (shards of earlier golfer versions have none),
+    and that its floating-point values are finite. Reads the whole shard.
+    """
+    try:
+        meta = read_shard_meta(shard_dir)
+    except DataError as exc:
+        return str(exc)
+    if meta is None:
+        return f"no {SHARD_META}"
+    for name, spec in meta["arrays"].items():
+        path = shard_dir / f"{name}.bin"
+        shape = tuple(int(x) for x in spec["shape"])
+        expected = int(np.prod(shape)) * np.dtype(spec["dtype"]).itemsize
+        try:
+            size = path.stat().st_size
+        except OSError:
+            return f"{path.name} is missing"
+        if size != expected:
+            return f"{path.name} has {size} bytes, {expected} expected"
+        if expected == 0:
+            continue
+        data = np.memmap(path, dtype=np.uint8, mode="r")
+        crc = spec.get("crc32c")
+        if crc is not None:
+            value = 0
+            for start in range(0, data.size, _VERIFY_CHUNK):
+                value = google_crc32c.extend(value, data[start : start + _VERIFY_CHUNK].tobytes())
+            if value != int(crc):
+                return f"{path.name} does not match its checksum"
+        if np.dtype(spec["dtype"]).kind == "f":
+            values = data.view(spec["dtype"])
+            if not np.isfinite(values).all():
+                return f"{path.name} holds non-finite values"
+    return None
 
 
 def finished_shards(cache_dir: Path) -> list[Path]:

@@ -224,23 +224,54 @@ def select_targets(
     return candidates[valid & finite], skipped
 
 
+MAX_CHUNK_ELEMENTS = 1 << 22
+"""Elements of the largest per-target selection array of one pass of :func:`build_samples`
+(about 32 MB of float64); targets are processed in chunks below it."""
+
+
 def build_samples(
-    scenario: Scenario, config: FeatureConfig, *, all_agents: bool = False
+    scenario: Scenario,
+    config: FeatureConfig,
+    *,
+    all_agents: bool = False,
+    max_chunk_elements: int = MAX_CHUNK_ELEMENTS,
 ) -> SampleSet:
     """The samples of one scenario's targets (see :func:`select_targets`), and skips by reason.
 
     Never raises on bad states: invalid or non-finite targets are skipped and counted;
     non-finite states of other agents and non-finite map points are treated as invalid; an
-    empty roadgraph gives samples with zero polylines.
+    empty roadgraph gives samples with zero polylines. Memory is bounded whatever the number of
+    targets (chunks of ``max_chunk_elements``); the chunking does not change the samples.
     """
     targets, skipped = select_targets(scenario, config, all_agents=all_agents)
     result = SampleSet(skipped=skipped, num_scenarios=1)
     if targets.size == 0:
         return result
+    seg = road_segments(scenario, config)
+    state_ok = scenario.tracks.valid & _finite_states(scenario)
+    # The selection arrays are (R, A) and (R, S, V) per pass: with every agent a target on a
+    # large map that is gigabytes, so targets go in chunks of a bounded number of elements.
+    per_target = max(scenario.tracks.num_tracks, seg.num_segments * config.points_per_polyline, 1)
+    chunk = max(1, max_chunk_elements // per_target)
+    for start in range(0, targets.size, chunk):
+        result.samples.extend(
+            _target_samples(scenario, config, targets[start : start + chunk], seg, state_ok)
+        )
+    return result
+
+
+def _target_samples(
+    scenario: Scenario,
+    config: FeatureConfig,
+    targets: np.ndarray,
+    seg: RoadSegments,
+    state_ok: np.ndarray,
+) -> list[Sample]:
+    """The samples of (R,) ``targets``; ``seg`` and (A, T) ``state_ok`` are the scenario's."""
+    samples: list[Sample] = []
     tracks = scenario.tracks
     cur = scenario.current_time_index
     num_tracks, num_steps = tracks.num_tracks, tracks.num_steps
-    state_ok = tracks.valid & _finite_states(scenario)
 
     origin = np.stack([tracks.x[targets, cur], tracks.y[targets, cur]], axis=-1)  # (R, 2)
     heading = tracks.heading[targets, cur].astype(np.float64)  # (R,)
@@ -311,7 +342,6 @@ def build_samples(
     agent_is_sdc = (sel == sdc) & slot_used
 
     # --- road ---------------------------------------------------------------------------------
-    seg = road_segments(scenario, config)
     s = seg.num_segments
     num_roads = min(config.max_polylines, s)
     if s:
@@ -358,7 +388,7 @@ def build_samples(
 
     for r in range(targets.size):  # split padded arrays into samples: slicing only
         a, p = int(agent_count[r]), int(road_count[r])
-        result.samples.append(
+        samples.append(
             Sample(
                 agent_tokens=tokens[r, :a],
                 agent_token_mask=tok_mask[r, :a],
@@ -379,4 +409,4 @@ def build_samples(
                 object_type=int(tracks.object_types[targets[r]]),
             )
         )
-    return result
+    return samples

@@ -8,9 +8,12 @@ same cache directory. ``workers`` processes share one machine's files.
 from __future__ import annotations
 
 import hashlib
+import logging
 import multiprocessing as mp
 import queue
 import shutil
+import signal
+import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -19,19 +22,21 @@ from typing import Any
 
 from golfer.config import check_split
 from golfer.data.cache import (
-    SHARD_META,
-    SHARDS_DIR,
     CacheMeta,
     ShardStats,
     ShardWriter,
     finished_shards,
     open_cache_for_writing,
     read_shard_meta,
+    remove_stale_shard_temporaries,
+    verify_shard,
 )
 from golfer.data.config import FeatureConfig
 from golfer.data.features import build_samples
 from golfer.data.sample import SKIP_CORRUPT_RECORD
 from golfer.errors import ConfigError, DataError
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -42,6 +47,8 @@ class PreprocessSummary:
     input_files: int
     shards_written: int = 0
     shards_resumed: int = 0
+    shards_rebuilt: int = 0
+    corrupt_records: list[str] = field(default_factory=list)
     scenarios: int = 0
     samples: int = 0
     skipped: Counter[str] = field(default_factory=Counter)
@@ -56,6 +63,8 @@ class PreprocessSummary:
             "input_files": self.input_files,
             "shards_written": self.shards_written,
             "shards_resumed": self.shards_resumed,
+            "shards_rebuilt": self.shards_rebuilt,
+            "corrupt_records": self.corrupt_records,
             "scenarios": self.scenarios,
             "samples": self.samples,
             "skipped": dict(sorted(self.skipped.items())),
@@ -72,10 +81,21 @@ class PreprocessSummary:
             [
                 f"cache:     {self.cache_dir}",
                 f"shards:    {self.shards_written} written, {self.shards_resumed} already done "
-                f"(of {self.input_files} input files for this machine)",
+                f"(of {self.input_files} input files for this machine)"
+                + (
+                    f", {self.shards_rebuilt} damaged or outdated rebuilt"
+                    if self.shards_rebuilt
+                    else ""
+                ),
                 f"scenarios: {self.scenarios} ({rate:.1f}/s)",
                 f"samples:   {self.samples}",
                 f"skipped:   {skipped}",
+                *(f"  corrupt: {line}" for line in self.corrupt_records[:10]),
+                *(
+                    [f"  ... and {len(self.corrupt_records) - 10} more corrupt records"]
+                    if len(self.corrupt_records) > 10
+                    else []
+                ),
                 f"time:      {self.seconds:.1f} s",
                 f"on disk:   {self.total_bytes_on_disk / 1e6:.1f} MB for {self.total_samples} samples "
                 f"in the whole cache",
@@ -83,12 +103,54 @@ class PreprocessSummary:
         )
 
 
+def input_fingerprint(path: Path) -> str:
+    """A content identity of an input file, cheap to compute for plain TFRecord files.
+
+    Plain files: SHA-1 of every record's length and data CRC-32C (4 + 8 bytes per record, read
+    by seeking), so a changed record changes it without reading the data. GZIP files and files
+    whose framing is broken: SHA-1 of the whole content.
+    """
+    from golfer.io.tfrecord import FOOTER_BYTES, HEADER_BYTES, detect_compression
+
+    h = hashlib.sha1()
+    try:
+        size = path.stat().st_size
+        if detect_compression(path) is None:
+            h.update(b"records:")
+            with open(path, "rb") as f:
+                pos = 0
+                while pos + HEADER_BYTES <= size:
+                    f.seek(pos)
+                    head = f.read(HEADER_BYTES)
+                    length = int.from_bytes(head[:8], "little")
+                    end = pos + HEADER_BYTES + length + FOOTER_BYTES
+                    if end > size:
+                        break
+                    f.seek(end - FOOTER_BYTES)
+                    h.update(head + f.read(FOOTER_BYTES))
+                    pos = end
+                if pos == size:
+                    return h.hexdigest()
+            h = hashlib.sha1()
+        h.update(b"bytes:")
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 24), b""):
+                h.update(block)
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    return h.hexdigest()
+
+
+def _stem(path: Path) -> str:
+    return path.name.replace(".", "_")[:80]
+
+
 def shard_name(path: Path) -> str:
-    """A stable shard name for an input file: its name and size, not its directory."""
-    size = path.stat().st_size
-    digest = hashlib.sha1(f"{path.name}:{size}".encode()).hexdigest()[:10]
-    stem = path.name.replace(".", "_")[:80]
-    return f"{stem}-{digest}"
+    """The shard name of an input file: its name and content (:func:`input_fingerprint`).
+
+    A repaired or replaced input gets a new name, so its old shard is not taken for it.
+    """
+    return f"{_stem(path)}-{input_fingerprint(path)[:16]}"
 
 
 _progress: Any = None  # worker-side queue for per-scenario progress
@@ -110,12 +172,35 @@ class _InlineProgress:
 def _init_worker(progress: Any) -> None:
     global _progress
     _progress = progress
+    if progress is not None and not isinstance(progress, _InlineProgress):
+        _die_with_parent()
+
+
+def _die_with_parent() -> None:
+    """Worker processes end when the main process dies, even by SIGKILL (Linux)."""
+    if sys.platform != "linux":
+        return
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def _process_file(
-    path: Path, cache_dir: Path, name: str, config: FeatureConfig, all_agents: bool
-) -> ShardStats:
-    """Build and write one shard (runs in a worker process or inline)."""
+    path: Path,
+    cache_dir: Path,
+    name: str,
+    config: FeatureConfig,
+    all_agents: bool,
+    skip_corrupt: bool = False,
+) -> tuple[ShardStats, list[str]]:
+    """Build and write one shard (runs in a worker process or inline).
+
+    Returns the shard's counts and one line per corrupt record skipped (``skip_corrupt``).
+    """
     from golfer.io import ReadStats, iter_scenario_records
 
     start = time.perf_counter()
@@ -123,9 +208,10 @@ def _process_file(
     writer = ShardWriter(cache_dir, name)
     read_stats = ReadStats()
     try:
-        # Corrupt records and records that are no consistent Scenario are skipped (and logged)
-        # by the reader; both count as SKIP_CORRUPT_RECORD below.
-        for _, index, scenario in iter_scenario_records(path, skip_corrupt=True, stats=read_stats):
+        # Without skip_corrupt the reader raises on the first corrupt record or invalid scenario,
+        # naming file and record; with it, both are skipped and count as SKIP_CORRUPT_RECORD.
+        records = iter_scenario_records(path, skip_corrupt=skip_corrupt, stats=read_stats)
+        for _, index, scenario in records:
             try:
                 result = build_samples(scenario, config, all_agents=all_agents)
                 writer.add(result.samples)
@@ -144,7 +230,60 @@ def _process_file(
     if read_stats.skipped:
         stats.skipped[SKIP_CORRUPT_RECORD] += read_stats.skipped
     stats.seconds = time.perf_counter() - start
-    return writer.commit(stats)
+    return writer.commit(stats), read_stats.messages
+
+
+def _build_inline(
+    todo: list[tuple[Path, str]],
+    cache: Path,
+    config: FeatureConfig,
+    all_agents: bool,
+    skip_corrupt: bool,
+    bar: Any,
+    results: list[tuple[ShardStats, list[str]]],
+) -> None:
+    _init_worker(_InlineProgress(bar))
+    try:
+        for p, name in todo:
+            results.append(_process_file(p, cache, name, config, all_agents, skip_corrupt))
+            bar.update(1)
+    finally:
+        _init_worker(None)
+
+
+def _build_in_pool(
+    todo: list[tuple[Path, str]],
+    cache: Path,
+    config: FeatureConfig,
+    all_agents: bool,
+    skip_corrupt: bool,
+    workers: int,
+    bar: Any,
+    results: list[tuple[ShardStats, list[str]]],
+) -> None:
+    ctx = mp.get_context()
+    # A plain queue handed to the workers as they start: no Manager server process that would
+    # outlive a killed run; the workers themselves die with this process (_die_with_parent).
+    progress_q = ctx.Queue()
+    with ctx.Pool(min(workers, len(todo)), _init_worker, (progress_q,)) as pool:
+        pending = [
+            pool.apply_async(_process_file, (p, cache, name, config, all_agents, skip_corrupt))
+            for p, name in todo
+        ]
+        scenarios = 0
+        while pending:
+            try:
+                scenarios += progress_q.get(timeout=0.2)
+                while True:
+                    scenarios += progress_q.get_nowait()
+            except queue.Empty:
+                pass
+            for job in [j for j in pending if j.ready()]:
+                results.append(job.get())
+                pending.remove(job)
+                bar.update(1)
+            bar.set_postfix(scenarios=scenarios, samples=sum(x.samples for x, _ in results))
+    progress_q.close()
 
 
 def preprocess(
@@ -158,16 +297,24 @@ def preprocess(
     num_shards: int = 1,
     shard_index: int = 0,
     progress: bool = True,
+    skip_corrupt: bool = False,
+    verify: bool = True,
 ) -> PreprocessSummary:
     """Preprocess scenario files into a cache (see :mod:`golfer.data.cache`).
 
-    A rerun skips input files whose shard is complete; the cache's settings must match.
+    A rerun skips input files whose shard is complete and intact (``verify``: sizes, checksums
+    and finite values of every array, :func:`~golfer.data.cache.verify_shard`); a damaged shard,
+    or the shard of an input file whose content changed, is rebuilt. The cache's settings must
+    match. Several runs (machines, or processes) may write into one cache at once: each removes
+    only its own temporaries and those of dead processes of its host.
 
     Raises:
         ConfigError: bad arguments (split, shard index, workers).
         DataError: no input files, a cache built with other settings or another format
-            version, or a scenario whose samples cannot be built (naming file and record).
-            Corrupt records are skipped and counted, not raised.
+            version, a scenario whose samples cannot be built (naming file and record), no
+            scenario read from any input, and (without ``skip_corrupt``) a corrupt record or
+            an invalid scenario, naming file and record. With ``skip_corrupt`` those are
+            skipped, counted and listed in :attr:`PreprocessSummary.corrupt_records`.
     """
     from golfer.io import expand_paths
 
@@ -185,60 +332,26 @@ def preprocess(
     open_cache_for_writing(cache, CacheMeta(config, all_agents=all_agents, split=split))
     names = [shard_name(p) for p in paths]
     if len(set(names)) != len(names):
-        raise DataError("two input files have the same name and size; rename one")
+        raise DataError("two input files have the same name and content; remove one")
     summary = PreprocessSummary(cache_dir=str(cache), input_files=len(paths))
-    todo: list[tuple[Path, str]] = []
-    for p, name in zip(paths, names):
-        if (cache / SHARDS_DIR / name / SHARD_META).exists():
-            summary.shards_resumed += 1
-        else:
-            for stale in (cache / SHARDS_DIR).glob(f".tmp-{name}-*"):
-                shutil.rmtree(stale, ignore_errors=True)  # left by a killed run of this shard
-            todo.append((p, name))
+    remove_stale_shard_temporaries(cache)
+    todo = _shards_to_build(cache, paths, names, summary, verify)
 
     from golfer.progress import Progress
 
     bar: Progress[Any] = Progress(
         total=len(todo), unit="shard", desc="preprocess", enabled=progress
     )
-    results: list[ShardStats] = []
+    results: list[tuple[ShardStats, list[str]]] = []
     try:
         if workers == 1 or len(todo) <= 1:
-            inline = _InlineProgress(bar)
-            _init_worker(inline)
-            try:
-                for p, name in todo:
-                    results.append(_process_file(p, cache, name, config, all_agents))
-                    bar.update(1)
-            finally:
-                _init_worker(None)
+            _build_inline(todo, cache, config, all_agents, skip_corrupt, bar, results)
         else:
-            ctx = mp.get_context()
-            with ctx.Manager() as manager:
-                progress_q = manager.Queue()
-                with ctx.Pool(min(workers, len(todo)), _init_worker, (progress_q,)) as pool:
-                    pending = [
-                        pool.apply_async(_process_file, (p, cache, name, config, all_agents))
-                        for p, name in todo
-                    ]
-                    scenarios = 0
-                    while pending:
-                        try:
-                            scenarios += progress_q.get(timeout=0.2)
-                            while True:
-                                scenarios += progress_q.get_nowait()
-                        except queue.Empty:
-                            pass
-                        for job in [j for j in pending if j.ready()]:
-                            results.append(job.get())
-                            pending.remove(job)
-                            bar.update(1)
-                        bar.set_postfix(
-                            scenarios=scenarios, samples=sum(x.samples for x in results)
-                        )
+            _build_in_pool(todo, cache, config, all_agents, skip_corrupt, workers, bar, results)
     finally:
         bar.close()
-    for r in results:
+    for r, messages in results:
+        summary.corrupt_records.extend(messages)
         summary.shards_written += 1
         summary.scenarios += r.scenarios
         summary.samples += r.samples
@@ -250,4 +363,42 @@ def preprocess(
             summary.total_samples += int(meta["samples"])
             summary.total_bytes_on_disk += sum(f.stat().st_size for f in d.iterdir())
     summary.seconds = time.perf_counter() - start
+    if paths and summary.scenarios == 0 and summary.shards_resumed == 0:
+        skipped = summary.corrupt_records
+        detail = f"; {len(skipped)} corrupt records skipped, first: {skipped[0]}" if skipped else ""
+        raise DataError(f"no scenario could be read from the {len(paths)} input file(s){detail}")
     return summary
+
+
+def _shards_to_build(
+    cache: Path, paths: list[Path], names: list[str], summary: PreprocessSummary, verify: bool
+) -> list[tuple[Path, str]]:
+    """The inputs whose shard is missing, damaged or outdated; counts the others as resumed."""
+    finished = {d.name: d for d in finished_shards(cache)}
+    todo: list[tuple[Path, str]] = []
+    for p, name in zip(paths, names):
+        # Shards of an earlier content of this input (same file name, other fingerprint).
+        stem = _stem(p)
+        for old, d in finished.items():
+            if old != name and old.rpartition("-")[0] == stem and _source_name(d) == p.name:
+                log.warning("%s changed since its shard %s was written; rebuilding", p, old)
+                shutil.rmtree(d, ignore_errors=True)
+                summary.shards_rebuilt += 1
+        if name in finished:
+            problem = verify_shard(finished[name]) if verify else None
+            if problem is None:
+                summary.shards_resumed += 1
+                continue
+            log.warning("shard %s of %s is damaged (%s); rebuilding", name, p, problem)
+            shutil.rmtree(finished[name], ignore_errors=True)
+            summary.shards_rebuilt += 1
+        todo.append((p, name))
+    return todo
+
+
+def _source_name(shard_dir: Path) -> str | None:
+    try:
+        meta = read_shard_meta(shard_dir)
+    except DataError:
+        return None
+    return None if meta is None else Path(str(meta.get("source", ""))).name
