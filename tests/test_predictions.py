@@ -34,11 +34,13 @@ def test_save_load_round_trip(tmp_path: Path) -> None:
 
 def test_validation_errors() -> None:
     p = make()
-    with pytest.raises(DataError, match="finite"):
+    with pytest.raises(
+        DataError, match=r"trajectories_xy: non-finite values for scenario \w+ track"
+    ):
         Predictions(
             p.scenario_ids, p.track_ids, p.object_types, p.trajectories_xy * np.nan, p.scores
         )
-    with pytest.raises(DataError, match="occurs twice"):
+    with pytest.raises(DataError, match="scenario a track 0 occurs 2 times"):  # issue 17 (11)
         Predictions(
             np.array(["a", "a", "b"]),
             np.zeros(3, np.int64),
@@ -76,3 +78,14 @@ def test_challenge_modes_keep_the_six_best_by_score() -> None:
     assert cut.num_modes == 6
     assert cut.scores[0].tolist() == pytest.approx([0.9, 0.8, 0.7, 0.6, 0.3, 0.2])
     np.testing.assert_array_equal(cut.trajectories_xy[:, 0], p.trajectories_xy[:, 1])
+
+
+def test_concatenating_nothing_and_zero_modes_say_what_is_wrong() -> None:
+    # Issue 17 (10, 11): "nothing to concatenate", and a file with K = 0 passed as valid.
+    with pytest.raises(DataError, match="no target was predicted"):
+        Predictions.concatenate([])
+    p = make()
+    with pytest.raises(DataError, match="zero trajectories"):
+        Predictions(
+            p.scenario_ids, p.track_ids, p.object_types, p.trajectories_xy[:, :0], p.scores[:, :0]
+        )

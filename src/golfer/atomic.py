@@ -16,6 +16,7 @@ thread-safe).
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import secrets
@@ -97,6 +98,17 @@ def create_temporary(target: str | Path) -> tuple[int, Path]:
     raise FileExistsError(f"{target}: cannot create a temporary file beside it")
 
 
+def check_writable_target(target: Path) -> None:
+    """:class:`OSError` naming the path when ``target`` is a folder or a parent is a file."""
+    if target.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "is a directory, not a file", str(target))
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise NotADirectoryError(errno.ENOTDIR, "is a file, not a directory", str(parent))
+            break
+
+
 def fsync_directory(path: str | Path) -> None:
     """Flush a directory's entries (a rename into it) to disk, where the platform allows it."""
     try:
@@ -133,6 +145,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     For writers that insist on a file name (``torch.export.save``, image libraries).
     """
     target = Path(path)
+    check_writable_target(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = create_temporary(target)
     os.close(fd)

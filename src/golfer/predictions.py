@@ -63,13 +63,34 @@ class Predictions:
             raise DataError("predictions: trajectories_xy and scores must be float32")
         if self.scores.shape != t.shape[:2]:
             raise DataError(f"predictions.scores: expected {t.shape[:2]}, got {self.scores.shape}")
-        if not (np.isfinite(t).all() and np.isfinite(self.scores).all()):
-            raise DataError("predictions: trajectories and scores must be finite")
-        if (self.scores < 0).any():
-            raise DataError("predictions.scores: must be non-negative")
-        keys = set(zip(self.scenario_ids.tolist(), self.track_ids.tolist()))
-        if len(keys) != n:
-            raise DataError("predictions: a (scenario_id, track_id) pair occurs twice")
+        if n and t.shape[1] == 0:
+            raise DataError("predictions: zero trajectories per target (K = 0)")
+        for name, values in (("trajectories_xy", t), ("scores", self.scores)):
+            finite = np.isfinite(values.reshape(n, -1)).all(axis=1)
+            if not finite.all():
+                i = int(np.flatnonzero(~finite)[0])
+                raise DataError(
+                    f"predictions.{name}: non-finite values for scenario "
+                    f"{self.scenario_ids[i]} track {int(self.track_ids[i])} "
+                    f"({int((~finite).sum())} targets affected)"
+                )
+        negative = (self.scores < 0).any(axis=1)
+        if negative.any():
+            i = int(np.flatnonzero(negative)[0])
+            raise DataError(
+                f"predictions.scores: negative score for scenario {self.scenario_ids[i]} "
+                f"track {int(self.track_ids[i])}"
+            )
+        if n:
+            order = np.lexsort((self.track_ids, self.scenario_ids))
+            sid, tid = self.scenario_ids[order], self.track_ids[order]
+            same = (sid[1:] == sid[:-1]) & (tid[1:] == tid[:-1])
+            if same.any():
+                j = int(np.flatnonzero(same)[0])
+                raise DataError(
+                    f"predictions: scenario {sid[j]} track {int(tid[j])} occurs "
+                    f"{int(((sid == sid[j]) & (tid == tid[j])).sum())} times"
+                )
 
     @property
     def num_targets(self) -> int:
@@ -83,7 +104,7 @@ class Predictions:
     def concatenate(cls, parts: list[Predictions]) -> Predictions:
         """Predictions of all ``parts`` (same K) in order."""
         if not parts:
-            raise DataError("predictions: nothing to concatenate")
+            raise DataError("predictions: no predictions to combine (no target was predicted)")
         return cls(
             scenario_ids=np.concatenate([p.scenario_ids for p in parts]),
             track_ids=np.concatenate([p.track_ids for p in parts]),

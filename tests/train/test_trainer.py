@@ -249,3 +249,80 @@ def test_a_diverged_run_says_so_in_its_text_log(
     with pytest.raises(trainer_module.TrainingDivergedError):
         train(tiny_experiment(max_steps=3), tmp_path / "r", dataset=train_samples, progress=False)
     assert "ERROR loss is inf at step 1" in (tmp_path / "r" / "train.log").read_text()
+
+
+# --- issue 17: points 3, 4 and 13 ---------------------------------------------------------
+
+
+def test_a_failing_end_validation_keeps_the_steps(
+    tmp_path: Path, train_samples: list[Sample], womd_dir: Path
+) -> None:
+    # Point 3: the end-of-run validation ran before the last checkpoint; bad validation data
+    # lost every step since the last one (here: all 4), with a traceback for NaN ground truth.
+    import dataclasses
+
+    from golfer.errors import GolferError
+    from golfer.io import read_scenarios, write_scenarios
+
+    scenario = next(iter(read_scenarios(womd_dir / "motion_data_one_scenario.tfrecord")))
+    x = scenario.tracks.x.copy()
+    x[scenario.tracks_to_predict[0], 50] = float("nan")  # a NaN future state, valid
+    bad = dataclasses.replace(scenario, tracks=dataclasses.replace(scenario.tracks, x=x))
+    write_scenarios(tmp_path / "val.tfrecord", [scenario, bad])
+    config = tiny_experiment(
+        f"train.val_data={tmp_path / 'val.tfrecord'}", max_steps=4, checkpoint_every=1000
+    )
+    with pytest.raises(GolferError, match=r"val.tfrecord, record 1: scenario .*: invalid: track"):
+        train(config, tmp_path / "r", dataset=train_samples, progress=False)
+    assert read_checkpoint(tmp_path / "r" / "checkpoints" / "last.pt")["step"] == 4
+
+
+def test_a_folder_that_is_not_a_run_is_refused(tmp_path: Path, train_samples: list[Sample]) -> None:
+    # Point 4: train --out into the user's folder overwrote config.yaml and summary.json.
+    from golfer.errors import ConfigError
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "config.yaml").write_text("my: own settings\n")
+    (mine / "summary.json").write_text("{}")
+    with pytest.raises(ConfigError, match="not a golfer"):
+        train(tiny_experiment(max_steps=1), mine, dataset=train_samples, progress=False)
+    (mine / "config.yaml").unlink()
+    (mine / "notes.txt").write_text("x")
+    with pytest.raises(ConfigError, match=r"not empty and not a golfer run \(it holds notes.txt"):
+        train(tiny_experiment(max_steps=1), mine, dataset=train_samples, progress=False)
+    assert (mine / "summary.json").read_text() == "{}"
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt", "summary.json"]
+    # A run killed before its first checkpoint may start again in its own folder.
+    run = tmp_path / "run"
+    train(tiny_experiment(max_steps=1), run, dataset=train_samples, progress=False)
+    (run / "checkpoints" / "last.pt").unlink()
+    train(tiny_experiment(max_steps=1), run, dataset=train_samples, progress=False)
+    assert [r["step"] for r in _records(run, "train")] == [1]
+
+
+def test_resume_logs_each_step_once_and_summaries_are_strict_json(
+    tmp_path: Path, train_samples: list[Sample]
+) -> None:
+    # Point 13: steps after the last checkpoint were logged twice after a resume; a resume of
+    # a finished run wrote "final_loss": NaN (and grad_norm NaN without clipping).
+    config = tiny_experiment(max_steps=6, checkpoint_every=4, grad_clip_norm=0.0)
+    run = tmp_path / "r"
+    train(config, run, dataset=train_samples, progress=False, stop_after_step=6)
+    # as if killed after step 6 but before its checkpoint: last.pt is the one of step 4
+    state = read_checkpoint(run / "checkpoints" / "last.pt")
+    assert state["step"] == 6
+    four = tmp_path / "four"
+    train(config, four, dataset=train_samples, progress=False, stop_after_step=4)
+    (run / "checkpoints" / "last.pt").write_bytes((four / "checkpoints" / "last.pt").read_bytes())
+    train(config, run, dataset=train_samples, progress=False, resume=True)
+    assert [r["step"] for r in _records(run, "train")] == [1, 2, 3, 4, 5, 6]
+    summary = train(config, run, dataset=train_samples, progress=False, resume=True)
+    assert summary.step == 6
+    strict = json.loads(
+        (run / "summary.json").read_text(),
+        parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"),
+    )
+    assert isinstance(strict["final_loss"], float)
+    for line in (run / "metrics.jsonl").read_text().splitlines():
+        json.loads(line, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
@@ -68,13 +69,39 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        rc = int(args._run(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return rc
     except GolferError as exc:
         print(f"golfer {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"golfer {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # `golfer evaluate --json | head`: the reader left. Point stdout at /dev/null so that
+        # the interpreter's own final flush does not raise again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        print(f"golfer {args.command}: output closed early (broken pipe)", file=sys.stderr)
+        return 141
+    except OSError as exc:
+        print(f"golfer {args.command}: error: {describe_os_error(exc)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"golfer {args.command}: error: out of memory", file=sys.stderr)
+        return 1
+
+
+def describe_os_error(exc: OSError) -> str:
+    """One line naming the file(s) and the system's reason: "out.npz: Permission denied"."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    names = [str(n) for n in (exc.filename, exc.filename2) if n is not None]
+    if not names:
+        return reason
+    if len(names) == 2:
+        return f"{names[1]}: {reason} (writing through {names[0]})"
+    return f"{names[0]}: {reason}"
 
 
 if __name__ == "__main__":

@@ -282,7 +282,7 @@ def _target_samples(
     in_range = steps >= 0
     steps_c = np.clip(steps, 0, num_steps - 1)
     hist_valid = state_ok[:, steps_c] & in_range  # (A, H)
-    has_history: np.ndarray = hist_valid.any(axis=1)
+    has_history = np.asarray(hist_valid.any(axis=1))
     last = h - 1 - np.argmax(hist_valid[:, ::-1], axis=1)  # last valid history slot
     rows_a = np.arange(num_tracks)
     ref_xy = np.stack([tracks.x[rows_a, steps_c[last]], tracks.y[rows_a, steps_c[last]]], -1)

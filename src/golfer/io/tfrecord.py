@@ -28,7 +28,7 @@ from typing import BinaryIO, Literal
 import google_crc32c
 import numpy as np
 
-from golfer.atomic import commit_temporary, create_temporary
+from golfer.atomic import check_writable_target, commit_temporary, create_temporary
 from golfer.errors import DataError, RecordError
 
 log = logging.getLogger(__name__)
@@ -506,6 +506,7 @@ class TFRecordWriter:
         self.compression = compression
         self.count = 0
         parent = self.path.parent
+        check_writable_target(self.path)
         if not parent.is_dir():
             raise DataError(f"{self.path}: directory {parent} does not exist")
         fd, self._tmp = create_temporary(self.path)

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset
 
-from golfer.atomic import atomic_write_text
+from golfer.atomic import atomic_write_text, remove_stale_temporaries
 from golfer.config import changed_keys, dump_yaml, to_dict
 from golfer.data import Batch
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
@@ -81,7 +81,8 @@ class TrainSummary:
         last_checkpoint: ``checkpoints/last.pt``.
         best_checkpoint: ``checkpoints/best.pt`` (``None`` without validation).
         stop_reason: ``"finished"``, ``"stop_after_step"`` or ``"signal"`` (Ctrl-C / SIGTERM).
-        final_loss: training loss of the last step (NaN when no step ran).
+        final_loss: training loss of the last step (of an earlier invocation when this one ran
+            none; NaN when no step ever ran, ``null`` in ``summary.json``).
         validation: last validation summary (``soft_map``, ``map``, ``min_ade``, ..., ``loss``).
         samples_per_s: training samples per second in this invocation (all ranks).
         data_wait_fraction: share of this invocation's loop time spent waiting for batches.
@@ -238,11 +239,84 @@ class _JsonlLog:
     def __init__(self, path: Path | None) -> None:
         self.path = path
 
+    def start(self, step_index: int) -> None:
+        """Keep only the records up to ``step_index`` (0: none), so that a resumed run does
+        not repeat the steps logged after its checkpoint."""
+        if self.path is None or not self.path.is_file():
+            return
+        kept = []
+        for line in self.path.read_text(errors="replace").splitlines():
+            try:
+                record = json.loads(line)
+            except ValueError:
+                continue  # a line cut by a kill
+            if isinstance(record, dict) and int(record.get("step", 0)) <= step_index:
+                kept.append(json.dumps(record) + "\n")
+        atomic_write_text(self.path, "".join(kept))
+
     def write(self, record: dict[str, Any]) -> None:
         if self.path is None:
             return
         with self.path.open("a") as fh:
-            fh.write(json.dumps(record) + "\n")
+            fh.write(json.dumps(json_safe(record), allow_nan=False) + "\n")
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by ``None``: strict JSON has no NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
+
+
+RUN_FILES = frozenset(
+    {"config.yaml", "metrics.jsonl", "summary.json", "tb", "checkpoints", TEXT_LOG_NAME}
+)
+"""What a run directory holds; a folder with anything else is not a golfer run."""
+
+
+def _run_temporary(name: str) -> bool:
+    # ".config.yaml.HOST.PID.RANDOM.tmp" and the like, left by a killed run's atomic write.
+    return (
+        name.startswith(".")
+        and name.endswith(".tmp")
+        and name[1:].split(".")[0] in {f.split(".")[0] for f in RUN_FILES}
+    )
+
+
+def check_run_dir(run_dir: Path) -> None:
+    """:class:`ConfigError` unless ``run_dir`` is absent, empty, or a golfer run's folder.
+
+    A run killed before its first checkpoint may be started again in its folder; a folder of
+    the user's (other files, or a ``config.yaml`` that is no experiment config) is refused, so
+    that nothing of it is overwritten or appended to.
+    """
+    if not run_dir.exists():
+        return
+    if not run_dir.is_dir():
+        raise ConfigError(f"{run_dir} is not a directory; choose another --out")
+    names = {p.name for p in run_dir.iterdir()}
+    foreign = sorted(n for n in names - RUN_FILES if not _run_temporary(n))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (" ..." if len(foreign) > 3 else "")
+        raise ConfigError(
+            f"{run_dir} is not empty and not a golfer run (it holds {shown}); "
+            "choose a new or empty --out"
+        )
+    if "config.yaml" in names:
+        from golfer.config import load_yaml
+        from golfer.experiment.config import experiment_from_dict
+
+        try:
+            experiment_from_dict(load_yaml(run_dir / "config.yaml"), [])
+        except GolferError:
+            raise ConfigError(
+                f"{run_dir}/config.yaml is not a golfer experiment config; choose a new or "
+                "empty --out"
+            ) from None
 
 
 def train(
@@ -387,6 +461,7 @@ def _resume_state(config: ExperimentConfig, run_dir: Path, resume: bool) -> dict
             f"{run_dir} already holds a run ({last_path}); pass --resume {run_dir} to continue it "
             "or choose another --out"
         )
+    check_run_dir(run_dir)
     return None
 
 
@@ -452,6 +527,7 @@ def _restore(run: _Run, state: dict[str, Any]) -> None:
         run.scaler.load_state_dict(state["scaler"])
     restore_rng_state(state["rng"])
     run.step_index = run.last_saved = int(state["step"])
+    run.final_loss = float(state.get("final_loss", math.nan))
     metrics = state.get("metrics") or {}
     run.best_soft_map = float(metrics.get("best_soft_map", -math.inf))
     run.last_val = {k: float(v) for k, v in metrics.items() if k != "best_soft_map"}
@@ -479,9 +555,14 @@ def _open_outputs(run: _Run, resumed: bool) -> None:
     if not run.ctx.is_main:
         return
     run.run_dir.mkdir(parents=True, exist_ok=True)
+    # Temporaries of a killed run's atomic writes (of a target this run may not write again).
+    for target in (run.last_path, run.best_path, run.run_dir / "config.yaml"):
+        remove_stale_temporaries(target)
+    remove_stale_temporaries(run.run_dir / "summary.json")
     atomic_write_text(run.run_dir / "config.yaml", dump_yaml(run.config))
     run.writer = open_writer(run.run_dir / "tb")
     run.jsonl = _JsonlLog(run.run_dir / "metrics.jsonl")
+    run.jsonl.start(run.step_index)
     run.text = _TextLog(run.run_dir / TEXT_LOG_NAME)
     started = (
         f"training on {run.ctx.device} x{run.ctx.world_size}: {run.num_samples} samples, "
@@ -506,6 +587,7 @@ def _checkpoint_state(run: _Run) -> dict[str, Any]:
         "scaler": run.scaler.state_dict(),
         "rng": capture_rng_state(),
         "metrics": {**run.last_val, "best_soft_map": run.best_soft_map},
+        "final_loss": run.final_loss,
         "world_size": run.ctx.world_size,
         # Implied by step and seed; stored to check that the data did not change on resume.
         "data": {
@@ -692,10 +774,17 @@ def _log_step(run: _Run, stats: _StepStats, log_lines: bool) -> None:
 def _after_step(run: _Run, stats: _StepStats, stop_after_step: int | None) -> None:
     """Validate and checkpoint when due; note why the run stops, if it does."""
     tc, step_index = run.tc, run.step_index
-    if tc.val_data and tc.validate_every and step_index % tc.validate_every == 0:
-        if step_index < run.total_steps:
-            _run_validation(run)
-    if step_index % tc.checkpoint_every == 0:
+    if (
+        tc.val_data
+        and tc.validate_every
+        and step_index % tc.validate_every == 0
+        and step_index < run.total_steps
+    ):
+        # The steps are saved first: a failing validation must not lose them.
+        _write_checkpoint(run, run.last_path)
+        run.last_saved = step_index
+        _run_validation(run)
+    if step_index % tc.checkpoint_every == 0:  # (again after a validation: with its metrics)
         _write_checkpoint(run, run.last_path)
         run.last_saved = step_index
     if stats.stop_requested:
@@ -707,10 +796,12 @@ def _after_step(run: _Run, stats: _StepStats, stop_after_step: int | None) -> No
 def _finish(run: _Run) -> TrainSummary:
     """Final validation and checkpoint, ``summary.json``."""
     elapsed = run.elapsed_s()
-    if run.stop_reason == "finished" and run.tc.val_data:
-        _run_validation(run)
+    # The checkpoint comes first: a failing end-of-run validation must not lose the steps.
     if run.last_saved != run.step_index or not run.last_path.is_file():
         _write_checkpoint(run, run.last_path)
+    if run.stop_reason == "finished" and run.tc.val_data:
+        _run_validation(run)
+        _write_checkpoint(run, run.last_path)  # with the validation's metrics
     run.writer.flush()
     run.writer.close()
     summary = TrainSummary(
@@ -726,9 +817,8 @@ def _finish(run: _Run) -> TrainSummary:
         data_wait_fraction=run.wait_s / elapsed,
     )
     if run.ctx.is_main:
-        atomic_write_text(
-            run.run_dir / "summary.json", json.dumps(summary.to_dict(), indent=2) + "\n"
-        )
+        summary_text = json.dumps(json_safe(summary.to_dict()), indent=2, allow_nan=False)
+        atomic_write_text(run.run_dir / "summary.json", summary_text + "\n")
         run.text.write(
             f"stopped ({run.stop_reason}) at step {run.step_index} of {run.total_steps}; "
             f"final loss {run.final_loss:.4f}; "
