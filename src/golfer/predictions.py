@@ -66,7 +66,7 @@ class Predictions:
         if n and t.shape[1] == 0:
             raise DataError("predictions: zero trajectories per target (K = 0)")
         for name, values in (("trajectories_xy", t), ("scores", self.scores)):
-            finite = np.isfinite(values.reshape(n, -1)).all(axis=1)
+            finite = np.isfinite(values).all(axis=tuple(range(1, values.ndim)))
             if not finite.all():
                 i = int(np.flatnonzero(~finite)[0])
                 raise DataError(

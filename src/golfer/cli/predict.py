@@ -16,6 +16,10 @@ with each checkpoint's own feature config. With several
 mode probabilities) into --num-modes modes: the paper's ensemble. --baseline constant-velocity
 writes the classic baseline in the same format instead (no checkpoint needed).
 
+A corrupt record or an invalid scenario stops the command, naming file and record (with
+--skip-corrupt, that record alone is skipped and named). A checkpoint whose outputs are not
+finite is an error, never replaced by the baseline.
+
 examples:
   golfer predict --checkpoint runs/a --data 'sim/validation/*.tfrecord' --out preds.npz
   golfer predict --checkpoint runs/a --checkpoint runs/b --data val.tfrecord --out ens.npz
@@ -69,6 +73,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="no progress (default: a bar on a terminal, else a line every 10 s)",
     )
     parser.add_argument(
+        "--skip-corrupt",
+        action="store_true",
+        help="skip corrupt records and invalid scenarios (each named) instead of stopping",
+    )
+    parser.add_argument(
         "--no-fill-missing",
         action="store_true",
         help="fail instead of predicting targets the features skip with constant velocity",
@@ -99,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
             batch_size=args.batch_size,
             fill_missing=not args.no_fill_missing,
         )
-    result = predictor.run(args.data, progress=not args.no_progress)
+    result = predictor.run(args.data, progress=not args.no_progress, skip_corrupt=args.skip_corrupt)
     what = predictor.describe()
     p = result.predictions
     p.save(args.out)
@@ -112,4 +121,8 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"  {result.num_filled} targets skipped by the features were filled with constant velocity"
         )
+    if result.corrupt_records:
+        print(f"  skipped {len(result.corrupt_records)} corrupt record(s) (--skip-corrupt):")
+        for line in result.corrupt_records[:10]:
+            print(f"    {line}")
     return 0

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from golfer.data import Batch
-from golfer.errors import DataError
+from golfer.errors import CheckpointError, DataError
 from golfer.geometry import agent_to_world
 from golfer.model import ModelOutput
 from golfer.predictions import Predictions
@@ -34,14 +34,34 @@ def output_to_predictions(output: ModelOutput, batch: Batch) -> Predictions:
     )
 
 
+class NoSamplesError(DataError):
+    """The batches held no target at all (nothing was predicted)."""
+
+
+def _check_finite(output: ModelOutput, batch: Batch) -> None:
+    # A model's non-finite output is its failure: it must never pass as (or be replaced by) a
+    # prediction without the user knowing.
+    finite = torch.isfinite(output.means.detach()).flatten(1).all(1) & torch.isfinite(
+        output.logits.detach()
+    ).flatten(1).all(1)
+    if not bool(finite.all()):
+        i = int(torch.nonzero(~finite)[0])
+        raise CheckpointError(
+            f"the model gives non-finite outputs for {int((~finite).sum())} of {finite.numel()} "
+            f"targets of a batch (first: scenario {batch.scenario_id[i]} track "
+            f"{int(batch.track_id[i])}); its weights or inputs are broken"
+        )
+
+
 @torch.no_grad()
 def predict_batches(
     model: torch.nn.Module, batches: Iterable[Batch], device: str | torch.device = "cpu"
 ) -> Predictions:
     """Predictions of every target of ``batches`` with the goal fully masked (inference mode).
 
-    The model is put in eval mode on ``device``. Raises :class:`~golfer.errors.DataError` when
-    ``batches`` is empty.
+    The model is put in eval mode on ``device``. Raises :class:`NoSamplesError` when
+    ``batches`` is empty, :class:`~golfer.errors.CheckpointError` when an output is not finite.
+    Errors of reading the batches (a corrupt record) pass through unchanged.
     """
     # Imported here: golfer.train imports this module (validation predicts with it).
     from golfer.model.step import step
@@ -51,7 +71,8 @@ def predict_batches(
     parts = []
     for batch in batches:
         result = step(model, batch.to(dev), training=False, with_loss=False)
+        _check_finite(result.output, batch)
         parts.append(output_to_predictions(result.output, batch))
     if not parts:
-        raise DataError("predict: no samples to predict (no targets in the data)")
+        raise NoSamplesError("predict: no samples to predict (no targets in the data)")
     return Predictions.concatenate(parts)

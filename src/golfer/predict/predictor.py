@@ -138,16 +138,22 @@ class Predictor:
         """World-frame predictions of every target of ``data`` (see the module docstring)."""
         return self.run(data, progress=progress).predictions
 
-    def run(self, data: ScenarioSource, *, progress: bool = False) -> Any:
+    def run(
+        self, data: ScenarioSource, *, progress: bool = False, skip_corrupt: bool = False
+    ) -> Any:
         """Like :meth:`predict`, with what happened on the way: a
-        :class:`golfer.predict.runner.PredictResult` (targets skipped by the features, filled ones)."""
+        :class:`golfer.predict.runner.PredictResult` (targets skipped by the features, filled ones).
+
+        A corrupt record or an invalid scenario in ``data`` files stops it, naming file and
+        record; with ``skip_corrupt`` that record alone is skipped and listed in
+        ``corrupt_records``. A model with non-finite outputs is a ``CheckpointError``."""
         from golfer.predict.runner import predict_baseline, predict_checkpoints
 
         if not self.checkpoints:
             from golfer.predict.baseline import ConstantVelocityConfig
 
             config = ConstantVelocityConfig(self.speed_factors)
-            return predict_baseline(_as_data(data, reread=False), config)
+            return predict_baseline(_as_data(data, reread=False), config, skip_corrupt=skip_corrupt)
         return predict_checkpoints(
             self.checkpoints,
             _as_data(data, reread=len(self.checkpoints) > 1),
@@ -156,6 +162,7 @@ class Predictor:
             num_clusters=self.num_modes,
             fill_missing=self.fill_missing,
             progress=progress,
+            skip_corrupt=skip_corrupt,
         )
 
     def describe(self) -> str:

@@ -5,10 +5,14 @@ Features are built on the fly from the scenarios with each checkpoint's own
 With several checkpoints, the predictions of all of them are combined by the paper's weighted
 k-means ensemble (:mod:`golfer.predict.ensemble`).
 
-Targets the feature pipeline skips (e.g. a target with a non-finite state) would leave holes that
-``evaluate`` and ``submit`` refuse; with ``fill_missing`` (the default) they are predicted by the
-constant-velocity baseline instead, padded to the model's K modes (the rollout first with score
-1, copies with score 0), and counted in :attr:`PredictResult.num_filled`.
+Targets the feature pipeline skips (e.g. a target invalid at the current step) would leave holes
+that ``evaluate`` and ``submit`` refuse; with ``fill_missing`` (the default) they are predicted by
+the constant-velocity baseline instead, padded to the model's K modes (the rollout first with
+score 1, copies with score 0), and counted in :attr:`PredictResult.num_filled`.
+
+Nothing else is ever filled: a read error stops the prediction (with ``skip_corrupt``, the bad
+record alone is skipped and counted in :attr:`PredictResult.corrupt_records`), and a model whose
+outputs are not finite is a :class:`~golfer.errors.CheckpointError` naming the checkpoint.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from golfer.constants import MAX_TRAJECTORIES
-from golfer.errors import DataError
+from golfer.errors import CheckpointError, DataError
 from golfer.predict.baseline import (
     ConstantVelocityConfig,
     constant_velocity,
@@ -52,22 +56,30 @@ class PredictResult:
         skipped: targets the feature pipeline skipped, by reason (summed over checkpoints).
         num_filled: targets predicted by the constant-velocity fallback (with several
             checkpoints, the most of any one of them).
+        corrupt_records: one line per record skipped (``skip_corrupt``), naming file and record.
     """
 
     predictions: Predictions
     num_models: int
     skipped: Counter[str] = field(default_factory=Counter)
     num_filled: int = 0
+    corrupt_records: list[str] = field(default_factory=list)
 
 
-def _scenarios(data: DataSpec) -> Iterator[Scenario]:
+def _scenarios(
+    data: DataSpec, skip_corrupt: bool = False, messages: list[str] | None = None
+) -> Iterator[Scenario]:
     if isinstance(data, (str, Path)) or (
         isinstance(data, Sequence) and all(isinstance(d, (str, Path)) for d in data)
     ):
-        from golfer.io import read_scenarios
+        from golfer.io import ReadStats, read_scenarios
 
-        return read_scenarios(data)  # type: ignore[arg-type]
-    return iter(data)  # type: ignore[arg-type]
+        stats = ReadStats()
+        yield from read_scenarios(data, skip_corrupt=skip_corrupt, stats=stats)  # type: ignore[arg-type]
+        if messages is not None:
+            messages.extend(stats.messages)
+        return
+    yield from data  # type: ignore[misc]
 
 
 def _pad_modes(p: Predictions, k: int) -> Predictions:
@@ -129,6 +141,7 @@ def predict_checkpoints(
     num_clusters: int = MAX_TRAJECTORIES,
     fill_missing: bool = True,
     progress: bool = False,
+    skip_corrupt: bool = False,
 ) -> PredictResult:
     """Predict every target of ``data`` with each loaded checkpoint, then ensemble.
 
@@ -138,11 +151,15 @@ def predict_checkpoints(
         batch_size: targets per forward pass.
         device: torch device for inference.
         num_clusters: output modes of the ensemble (several checkpoints only).
-        fill_missing: predict targets the features skip with the constant-velocity baseline.
+        fill_missing: predict targets the features skip with the constant-velocity baseline
+            (only those: read errors and model failures are raised, never filled).
+        skip_corrupt: skip corrupt records (and invalid scenarios), listing them in the result,
+            instead of stopping at the first.
         progress: show progress per checkpoint on stderr (:mod:`golfer.progress`).
     """
     from golfer.data import iter_scenario_batches
-    from golfer.predict.inference import predict_batches
+    from golfer.data.sample import SKIP_NO_TARGETS
+    from golfer.predict.inference import NoSamplesError, predict_batches
     from golfer.progress import progress as show_progress
 
     if not checkpoints:
@@ -151,8 +168,9 @@ def predict_checkpoints(
     parts: list[Predictions] = []
     filled_total = 0
     baseline_parts: list[Predictions] = []
+    corrupt: list[str] = []
     for i, ckpt in enumerate(checkpoints):
-        scenarios = _scenarios(data)
+        scenarios = _scenarios(data, skip_corrupt, corrupt if i == 0 else None)
         if fill_missing and i == 0:
             scenarios = _recording_baseline(scenarios, baseline_parts)
         batches = iter_scenario_batches(
@@ -162,14 +180,24 @@ def predict_checkpoints(
         bar = show_progress(batches, desc=desc, unit="batch", enabled=progress)
         try:
             part = predict_batches(ckpt.model, bar, device)
-        except DataError:
+        except NoSamplesError:
+            targets_skipped = sum(n for r, n in skipped.items() if r != SKIP_NO_TARGETS)
+            if not targets_skipped:
+                raise DataError(
+                    "predict: the scenarios hold no tracks_to_predict (nothing to predict)"
+                ) from None
             if not fill_missing:
-                raise
+                raise DataError(
+                    f"predict: none of the {targets_skipped} targets could be featurised "
+                    f"({', '.join(f'{r} {n}' for r, n in sorted(skipped.items()))})"
+                ) from None
             log.warning("checkpoint %s: no target could be featurised", ckpt.path)
             part = _pad_modes(
                 Predictions.concatenate(baseline_parts), int(ckpt.config.model.num_modes)
             )
             filled_total = max(filled_total, part.num_targets)
+        except CheckpointError as exc:
+            raise CheckpointError(f"{ckpt.path}: {exc}") from None
         if fill_missing and baseline_parts:
             part, filled = fill_missing_targets(part, Predictions.concatenate(baseline_parts))
             filled_total = max(filled_total, filled)
@@ -183,9 +211,14 @@ def predict_checkpoints(
         predictions = parts[0].sorted_by_score()
     else:
         predictions = ensemble_predictions(parts, num_clusters)
-    return PredictResult(predictions, len(parts), skipped, filled_total)
+    return PredictResult(predictions, len(parts), skipped, filled_total, corrupt)
 
 
-def predict_baseline(data: DataSpec, config: ConstantVelocityConfig | None = None) -> PredictResult:
+def predict_baseline(
+    data: DataSpec, config: ConstantVelocityConfig | None = None, *, skip_corrupt: bool = False
+) -> PredictResult:
     """Constant-velocity predictions of every target of ``data``."""
-    return PredictResult(constant_velocity(_scenarios(data), config or ConstantVelocityConfig()), 0)
+    corrupt: list[str] = []
+    scenarios = _scenarios(data, skip_corrupt, corrupt)
+    predictions = constant_velocity(scenarios, config or ConstantVelocityConfig())
+    return PredictResult(predictions, 0, corrupt_records=corrupt)
