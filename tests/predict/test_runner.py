@@ -58,10 +58,10 @@ def test_cli_refuses_contradicting_flags(
 
 def _checkpoint(tmp_path: Path, nan: bool = False) -> object:
     import torch
+    from golfer_testing.experiments import tiny_experiment
 
     from golfer.experiment.checkpoint import LoadedCheckpoint
     from golfer.model import GolferModel
-    from golfer_testing.experiments import tiny_experiment
 
     config = tiny_experiment()
     torch.manual_seed(0)
