@@ -286,19 +286,19 @@ def test_a_folder_that_is_not_a_run_is_refused(tmp_path: Path, train_samples: li
     (mine / "config.yaml").write_text("my: own settings\n")
     (mine / "summary.json").write_text("{}")
     with pytest.raises(ConfigError, match="not a golfer"):
-        train(tiny_experiment(max_steps=1), mine, dataset=train_samples, progress=False)
+        train(tiny_experiment(max_steps=3), mine, dataset=train_samples, progress=False)
     (mine / "config.yaml").unlink()
     (mine / "notes.txt").write_text("x")
     with pytest.raises(ConfigError, match=r"not empty and not a golfer run \(it holds notes.txt"):
-        train(tiny_experiment(max_steps=1), mine, dataset=train_samples, progress=False)
+        train(tiny_experiment(max_steps=3), mine, dataset=train_samples, progress=False)
     assert (mine / "summary.json").read_text() == "{}"
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt", "summary.json"]
     # A run killed before its first checkpoint may start again in its own folder.
     run = tmp_path / "run"
-    train(tiny_experiment(max_steps=1), run, dataset=train_samples, progress=False)
+    train(tiny_experiment(max_steps=3), run, dataset=train_samples, progress=False)
     (run / "checkpoints" / "last.pt").unlink()
-    train(tiny_experiment(max_steps=1), run, dataset=train_samples, progress=False)
-    assert [r["step"] for r in _records(run, "train")] == [1]
+    train(tiny_experiment(max_steps=3), run, dataset=train_samples, progress=False)
+    assert [r["step"] for r in _records(run, "train")] == [1, 2, 3]
 
 
 def test_resume_logs_each_step_once_and_summaries_are_strict_json(
