@@ -19,7 +19,7 @@ ONE_PHASE: dict[str, str] = {}
 
 NOT_YET_SPLIT: set[str] = {
     "golfer/challenge/submission.py:prepare_predictions",
-    "golfer/data/features.py:build_samples",
+    "golfer/data/features.py:_target_samples",
     "golfer/data/features.py:road_segments",
     "golfer/data/preprocess.py:preprocess",
     "golfer/io/convert.py:_map_from_view",

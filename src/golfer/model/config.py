@@ -102,6 +102,11 @@ class ModelConfig:
     goal_join_agents_prob: float = 0.5
 
     def __post_init__(self) -> None:
+        self._check_architecture()
+        self._check_decoder()
+        self._check_goal_conditioning()
+
+    def _check_architecture(self) -> None:
         check(self.hidden_dim > 0, f"model.hidden_dim must be positive, got {self.hidden_dim}")
         check(self.num_heads > 0, f"model.num_heads must be positive, got {self.num_heads}")
         check(
@@ -128,6 +133,8 @@ class ModelConfig:
                 f"model.{name}={match!r} does not fit model.mix={self.mix!r} "
                 "(mix 'attention' goes with match 'matmul', and only with it)",
             )
+
+    def _check_decoder(self) -> None:
         check(self.num_modes >= 1, f"model.num_modes must be at least 1, got {self.num_modes}")
         check(
             self.num_future_steps >= 1,
@@ -159,6 +166,8 @@ class ModelConfig:
             0.0 < self.max_correlation < 1.0,
             f"model.max_correlation must lie in (0, 1), got {self.max_correlation}",
         )
+
+    def _check_goal_conditioning(self) -> None:
         check(
             self.goal_mask_unit in ("state", "sample"),
             f"model.goal_mask_unit: unknown {self.goal_mask_unit!r} (known: state, sample)",
