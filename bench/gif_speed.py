@@ -81,7 +81,7 @@ def main() -> None:
             results[name] = {
                 "scenario_id": sc.scenario_id,
                 "agents": sc.tracks.num_tracks,
-                "map_points": len(sc.map.points_xyz),
+                "map_points": len(sc.map.points_xyz.values),
                 "frames": total,
                 "new_s": new_s,
                 "baseline_s": base_s,

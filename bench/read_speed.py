@@ -116,7 +116,7 @@ def main() -> None:
         "scenarios": n,
         "rounds": rounds,
         "mean_tracks": sum(s.tracks.num_tracks for s in scenarios) / n,
-        "mean_map_points": sum(s.map.points_xyz.shape[0] for s in scenarios) / n,
+        "mean_map_points": sum(s.map.points_xyz.values.shape[0] for s in scenarios) / n,
         "mean_record_bytes": sum(map(len, records)) / n,
         "read_convert_scenarios_per_cpu_s": n / rc_cpu,
         "bare_parse_scenarios_per_cpu_s": n / bp_cpu,

@@ -22,8 +22,6 @@ NOT_YET_SPLIT: set[str] = {
     "golfer/data/features.py:_target_samples",
     "golfer/data/features.py:road_segments",
     "golfer/data/preprocess.py:preprocess",
-    "golfer/io/convert.py:_map_from_view",
-    "golfer/io/convert.py:_map_to_proto",
     "golfer/io/tfrecord.py:_file_records",
     "golfer/metrics/evaluate.py:evaluate_predictions",
     "golfer/model/goal.py:build_goal_tokens",
@@ -37,7 +35,6 @@ NOT_YET_SPLIT: set[str] = {
     "golfer/sim/windows.py:cut_window",
     "golfer/stats/spec.py:_specs",
     "golfer/viz/draw.py:_draw_agents",
-    "golfer/viz/draw.py:_draw_map",
 }
 """Still to be split along their phases (issue 13); this set may only shrink."""
 

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+from golfer_testing.maps import unconnected_map
 
 from golfer.constants import MapFeatureKind
+from golfer.csr import RaggedArray
 from golfer.errors import DataError
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 
@@ -73,38 +77,29 @@ def test_bad_indices_and_shapes() -> None:
         Tracks(**{**t.__dict__, "ids": np.zeros(3, np.int64)})
 
 
-def test_map_csr_access() -> None:
-    empty = MapFeatures.empty()
+def test_map_features_are_ragged_rows() -> None:
     pts = np.arange(15, dtype=np.float64).reshape(5, 3)
-    m = MapFeatures(
-        **{
-            **empty.__dict__,
-            "ids": np.array([7, 9], np.int64),
-            "kinds": np.array([MapFeatureKind.LANE, MapFeatureKind.STOP_SIGN], np.int8),
-            "types": np.zeros(2, np.int8),
-            "point_offsets": np.array([0, 4, 5], np.int64),
-            "points_xyz": pts,
-            "speed_limit_mph": np.zeros(2, np.float32),
-            "interpolating": np.zeros(2, bool),
-            **{
-                k: np.zeros(3, np.int64)
-                for k in empty.__dict__
-                if k.endswith("offsets") and k not in ("point_offsets", "neighbor_boundary_offsets")
-            },
-        }
+    m = unconnected_map(
+        [7, 9], [MapFeatureKind.LANE, MapFeatureKind.STOP_SIGN], [0, 0], [pts[:4], pts[4:]]
     )
-    assert np.array_equal(m.points(1), pts[4:5])
-    assert np.array_equal(m.point_feature_index(), [0, 0, 0, 0, 1])
-    with pytest.raises(DataError, match="point_offsets"):
-        MapFeatures(**{**m.__dict__, "point_offsets": np.array([0, 6, 5], np.int64)})
+    assert np.array_equal(m.points_xyz[1], pts[4:5])
+    assert np.array_equal(m.points_xyz.row_index(), [0, 0, 0, 0, 1])
+    with pytest.raises(DataError, match=r"map\.points_xyz: expected 2 rows, got 1"):
+        dataclasses.replace(m, points_xyz=RaggedArray.from_counts([5], pts))
+    with pytest.raises(DataError, match=r"map\.points_xyz values: expected dtype float64"):
+        dataclasses.replace(m, points_xyz=m.points_xyz.with_values(pts.astype(np.float32)))
+    with pytest.raises(DataError, match=r"map\.left_boundaries values: expected shape \(None, 4\)"):
+        dataclasses.replace(m, left_boundaries=RaggedArray.empty(2, (5,)))
+    with pytest.raises(DataError, match=r"map\.neighbor_boundaries: expected 0 rows, got 2"):
+        dataclasses.replace(m, neighbor_boundaries=RaggedArray.empty(2, (4,)))
+    with pytest.raises(DataError, match=r"map\.entry_lane_ids: expected a RaggedArray"):
+        dataclasses.replace(m, entry_lane_ids=np.zeros(0, np.int64))
 
 
-def test_offsets_from_counts() -> None:
-    from golfer.scenario import offsets_from_counts
-
-    off = offsets_from_counts([2, 0, 3])
-    assert off.dtype == np.int64 and off.tolist() == [0, 2, 2, 5]
-    assert offsets_from_counts([]).tolist() == [0]
+def test_empty_map() -> None:
+    m = MapFeatures.empty()
+    assert m.num_features == 0 and m.points_xyz.values.shape == (0, 3)
+    assert m.left_neighbors.values.shape == (0, 5) and m.neighbor_boundaries.num_rows == 0
 
 
 # --- value validation (issue 17, point 5) -------------------------------------------------
@@ -178,25 +173,11 @@ def test_other_invalid_fields_are_named() -> None:
 
 
 def _map(ids: list[int], points: np.ndarray) -> MapFeatures:
-    empty = MapFeatures.empty()
+    """Road edges with ``points`` shared out evenly."""
     f = len(ids)
-    kwargs = {name: getattr(empty, name) for name in empty.__dataclass_fields__}
-    zero_offsets = np.zeros(f + 1, np.int64)
-    for name in kwargs:
-        if name.endswith("offsets"):
-            kwargs[name] = zero_offsets
-    n_left = 0
-    kwargs["neighbor_boundary_offsets"] = np.zeros(n_left + 1, np.int64)
-    kwargs.update(
-        ids=np.array(ids, np.int64),
-        kinds=np.full(f, MapFeatureKind.ROAD_EDGE, np.int8),
-        types=np.ones(f, np.int8),
-        point_offsets=np.linspace(0, len(points), f + 1).astype(np.int64),
-        points_xyz=points,
-        speed_limit_mph=np.zeros(f, np.float32),
-        interpolating=np.zeros(f, bool),
-    )
-    return MapFeatures(**kwargs)
+    offsets = np.linspace(0, len(points), f + 1).astype(np.int64)
+    parts = [points[offsets[i] : offsets[i + 1]] for i in range(f)]
+    return unconnected_map(ids, [MapFeatureKind.ROAD_EDGE] * f, [1] * f, parts)
 
 
 def test_map_problems_name_the_feature_and_point() -> None:

@@ -4,14 +4,14 @@ Shapes use the project legend: A tracks, T steps, F map features, N map points, 
 per step, R required predictions. Values are in the world frame of the scenario, metres, seconds
 and radians. Conversion from and to the ``Scenario`` protobuf lives in :mod:`golfer.io.convert`.
 
-Map features are stored flat ("CSR"): the points of feature ``f`` are
-``points_xyz[point_offsets[f]:point_offsets[f + 1]]``; the same scheme holds for lane
-connectivity lists, so no Python object exists per feature or per point.
+Map features are stored flat: the points of feature ``f`` are ``points_xyz[f]``, a row of a
+:class:`~golfer.csr.RaggedArray`; lane connectivity lists are ragged arrays too, so no Python
+object exists per feature or per point.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -24,6 +24,7 @@ from golfer.constants import (
     RoadLineType,
     SignalState,
 )
+from golfer.csr import RaggedArray
 from golfer.errors import DataError
 
 MAX_ABS_COORDINATE_M = 1.0e7
@@ -51,22 +52,14 @@ def _check_shape(name: str, array: np.ndarray, shape: tuple[int | None, ...], dt
         raise DataError(f"{name}: expected dtype {np.dtype(dtype)}, got {array.dtype}")
 
 
-def _check_offsets(name: str, offsets: np.ndarray, count: int, total: int) -> None:
-    _check_shape(name, offsets, (count + 1,), np.int64)
-    if offsets[0] != 0 or offsets[-1] != total or np.any(np.diff(offsets) < 0):
-        raise DataError(f"{name}: offsets must rise from 0 to {total}")
-
-
-def offsets_from_counts(counts: np.ndarray | list[int]) -> np.ndarray:
-    """(F + 1,) int64 CSR offsets (0, c0, c0 + c1, ...) of (F,) row lengths."""
-    out = np.zeros(len(counts) + 1, np.int64)
-    np.cumsum(counts, out=out[1:])
-    return out
-
-
-def csr_slice(offsets: np.ndarray, values: np.ndarray, index: int) -> np.ndarray:
-    """The values of row ``index`` of a CSR pair ``(offsets, values)``."""
-    return values[offsets[index] : offsets[index + 1]]
+def _check_ragged(
+    name: str, ragged: RaggedArray, rows: int, value_shape: tuple[int, ...], dtype: type
+) -> None:
+    if not isinstance(ragged, RaggedArray):
+        raise DataError(f"{name}: expected a RaggedArray, got {type(ragged).__name__}")
+    if ragged.num_rows != rows:
+        raise DataError(f"{name}: expected {rows} rows, got {ragged.num_rows}")
+    _check_shape(f"{name} values", ragged.values, (None, *value_shape), dtype)
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,80 +119,64 @@ class Tracks:
 class MapFeatures:
     """All static map features of a scenario, flat.
 
+    The per-feature lists are :class:`~golfer.csr.RaggedArray` s with one row per feature
+    (F rows) unless said otherwise.
+
     Attributes:
         ids: (F,) int64 feature ids.
         kinds: (F,) int8 :class:`~golfer.constants.MapFeatureKind`.
         types: (F,) int8 lane type, road-line type or road-edge type by kind; 0 for other kinds.
-        point_offsets: (F + 1,) int64 CSR offsets into ``points_xyz``.
-        points_xyz: (N, 3) float64 polyline or polygon points (a stop sign has its position).
+        points_xyz: values (N, 3) float64 polyline or polygon points of each feature (a stop sign
+            has its position).
         speed_limit_mph: (F,) float32 lane speed limit (0 where unset or not a lane).
         interpolating: (F,) bool ``LaneCenter.interpolating`` (junction-internal lanes).
-        entry_offsets, entry_lane_ids: CSR of each lane's entry lane ids (int64).
-        exit_offsets, exit_lane_ids: CSR of each lane's exit lane ids (int64).
-        stop_sign_offsets, stop_sign_lane_ids: CSR of each stop sign's controlled lane ids (int64).
-        left_boundary_offsets, left_boundaries: CSR of each lane's left boundary segments,
-            rows ``(lane_start_index, lane_end_index, boundary_feature_id, boundary_type)`` int64.
-        right_boundary_offsets, right_boundaries: the same on the right.
-        left_neighbor_offsets, left_neighbors: CSR of each lane's left neighbours, rows
+        entry_lane_ids: values int64, each lane's entry lane ids.
+        exit_lane_ids: values int64, each lane's exit lane ids.
+        stop_sign_lane_ids: values int64, each stop sign's controlled lane ids.
+        left_boundaries: values (M, 4) int64, each lane's left boundary segments, rows
+            ``(lane_start_index, lane_end_index, boundary_feature_id, boundary_type)``.
+        right_boundaries: the same on the right.
+        left_neighbors: values (M, 5) int64, each lane's left neighbours, rows
             ``(feature_id, self_start_index, self_end_index, neighbor_start_index,
-            neighbor_end_index)`` int64.
-        right_neighbor_offsets, right_neighbors: the same on the right.
-        neighbor_boundary_offsets, neighbor_boundaries: CSR over the rows of ``left_neighbors``
-            followed by those of ``right_neighbors``: each neighbour's boundary segments, rows as in
+            neighbor_end_index)``.
+        right_neighbors: the same on the right.
+        neighbor_boundaries: one row per value of ``left_neighbors`` followed by one per value
+            of ``right_neighbors``: each neighbour's boundary segments, values (M, 4) as in
             ``left_boundaries``.
     """
 
     ids: np.ndarray
     kinds: np.ndarray
     types: np.ndarray
-    point_offsets: np.ndarray
-    points_xyz: np.ndarray
+    points_xyz: RaggedArray
     speed_limit_mph: np.ndarray
     interpolating: np.ndarray
-    entry_offsets: np.ndarray
-    entry_lane_ids: np.ndarray
-    exit_offsets: np.ndarray
-    exit_lane_ids: np.ndarray
-    stop_sign_offsets: np.ndarray
-    stop_sign_lane_ids: np.ndarray
-    left_boundary_offsets: np.ndarray
-    left_boundaries: np.ndarray
-    right_boundary_offsets: np.ndarray
-    right_boundaries: np.ndarray
-    left_neighbor_offsets: np.ndarray
-    left_neighbors: np.ndarray
-    right_neighbor_offsets: np.ndarray
-    right_neighbors: np.ndarray
-    neighbor_boundary_offsets: np.ndarray
-    neighbor_boundaries: np.ndarray
+    entry_lane_ids: RaggedArray
+    exit_lane_ids: RaggedArray
+    stop_sign_lane_ids: RaggedArray
+    left_boundaries: RaggedArray
+    right_boundaries: RaggedArray
+    left_neighbors: RaggedArray
+    right_neighbors: RaggedArray
+    neighbor_boundaries: RaggedArray
 
     def __post_init__(self) -> None:
         _check_shape("map.ids", self.ids, (None,), np.int64)
         f = self.ids.shape[0]
         _check_shape("map.kinds", self.kinds, (f,), np.int8)
         _check_shape("map.types", self.types, (f,), np.int8)
-        _check_shape("map.points_xyz", self.points_xyz, (None, 3), np.float64)
-        _check_offsets("map.point_offsets", self.point_offsets, f, self.points_xyz.shape[0])
+        _check_ragged("map.points_xyz", self.points_xyz, f, (3,), np.float64)
         _check_shape("map.speed_limit_mph", self.speed_limit_mph, (f,), np.float32)
         _check_shape("map.interpolating", self.interpolating, (f,), np.bool_)
-        for name in ("entry", "exit", "stop_sign"):
-            values = getattr(self, f"{name}_lane_ids")
-            _check_shape(f"map.{name}_lane_ids", values, (None,), np.int64)
-            _check_offsets(f"map.{name}_offsets", getattr(self, f"{name}_offsets"), f, len(values))
-        for name, width in (("boundar", 4), ("neighbor", 5)):
-            for side in ("left", "right"):
-                rows_name = f"{side}_{name}ies" if name == "boundar" else f"{side}_{name}s"
-                off_name = f"{side}_{'boundary' if name == 'boundar' else name}_offsets"
-                rows = getattr(self, rows_name)
-                _check_shape(f"map.{rows_name}", rows, (None, width), np.int64)
-                _check_offsets(f"map.{off_name}", getattr(self, off_name), f, rows.shape[0])
-        n_neighbors = self.left_neighbors.shape[0] + self.right_neighbors.shape[0]
-        _check_shape("map.neighbor_boundaries", self.neighbor_boundaries, (None, 4), np.int64)
-        _check_offsets(
-            "map.neighbor_boundary_offsets",
-            self.neighbor_boundary_offsets,
-            n_neighbors,
-            self.neighbor_boundaries.shape[0],
+        for name in ("entry_lane_ids", "exit_lane_ids", "stop_sign_lane_ids"):
+            _check_ragged(f"map.{name}", getattr(self, name), f, (), np.int64)
+        for name in ("left_boundaries", "right_boundaries"):
+            _check_ragged(f"map.{name}", getattr(self, name), f, (4,), np.int64)
+        for name in ("left_neighbors", "right_neighbors"):
+            _check_ragged(f"map.{name}", getattr(self, name), f, (5,), np.int64)
+        n_neighbors = len(self.left_neighbors.values) + len(self.right_neighbors.values)
+        _check_ragged(
+            "map.neighbor_boundaries", self.neighbor_boundaries, n_neighbors, (4,), np.int64
         )
         if f and (self.kinds.min() < 0 or self.kinds.max() >= len(MapFeatureKind)):
             raise DataError("map.kinds: values outside MapFeatureKind")
@@ -208,41 +185,31 @@ class MapFeatures:
     def num_features(self) -> int:
         return int(self.ids.shape[0])
 
-    def points(self, index: int) -> np.ndarray:
-        """(V, 3) points of feature ``index``."""
-        return csr_slice(self.point_offsets, self.points_xyz, index)
-
-    def num_points_per_feature(self) -> np.ndarray:
-        """(F,) int64 point counts."""
-        return np.diff(self.point_offsets)
-
-    def point_feature_index(self) -> np.ndarray:
-        """(N,) int64 index of the feature each point belongs to."""
-        return np.repeat(np.arange(self.num_features), self.num_points_per_feature())
-
     @classmethod
     def empty(cls) -> MapFeatures:
         """A map with no features (legal: WOMD test scenarios have empty roadgraphs)."""
-        kwargs: dict[str, np.ndarray] = {}
-        for fl in fields(cls):
-            name = fl.name
-            if name.endswith("offsets"):
-                kwargs[name] = np.zeros(1, np.int64)
-            elif name == "points_xyz":
-                kwargs[name] = np.zeros((0, 3), np.float64)
-            elif name in ("left_boundaries", "right_boundaries", "neighbor_boundaries"):
-                kwargs[name] = np.zeros((0, 4), np.int64)
-            elif name in ("left_neighbors", "right_neighbors"):
-                kwargs[name] = np.zeros((0, 5), np.int64)
-            elif name in ("kinds", "types"):
-                kwargs[name] = np.zeros(0, np.int8)
-            elif name == "speed_limit_mph":
-                kwargs[name] = np.zeros(0, np.float32)
-            elif name == "interpolating":
-                kwargs[name] = np.zeros(0, np.bool_)
-            else:
-                kwargs[name] = np.zeros(0, np.int64)
-        return cls(**kwargs)
+        return cls(
+            ids=np.zeros(0, np.int64),
+            kinds=np.zeros(0, np.int8),
+            types=np.zeros(0, np.int8),
+            points_xyz=RaggedArray.empty(0, (3,), np.float64),
+            speed_limit_mph=np.zeros(0, np.float32),
+            interpolating=np.zeros(0, np.bool_),
+            **{name: RaggedArray.empty(0, shape) for name, shape in _CONNECTIVITY_ROWS.items()},
+        )
+
+
+_CONNECTIVITY_ROWS: dict[str, tuple[int, ...]] = {
+    "entry_lane_ids": (),
+    "exit_lane_ids": (),
+    "stop_sign_lane_ids": (),
+    "left_boundaries": (4,),
+    "right_boundaries": (4,),
+    "left_neighbors": (5,),
+    "right_neighbors": (5,),
+    "neighbor_boundaries": (4,),
+}
+"""Value shape of each int64 connectivity field of :class:`MapFeatures`."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -403,13 +370,14 @@ def _map_problem(m: MapFeatures) -> str | None:
     ids, counts = np.unique(m.ids, return_counts=True)
     if (counts > 1).any():
         return f"map feature id {int(ids[counts > 1][0])} occurs {int(counts.max())} times"
-    bad = ~(np.abs(m.points_xyz) <= MAX_ABS_COORDINATE_M)
+    bad = ~(np.abs(m.points_xyz.values) <= MAX_ABS_COORDINATE_M)
     if bad.any():
         point, axis = _first_bad(bad)
-        f = int(np.searchsorted(m.point_offsets, point, side="right") - 1)
+        offsets = m.points_xyz.offsets
+        f = int(np.searchsorted(offsets, point, side="right") - 1)
         return (
-            f"map feature {f} (id {int(m.ids[f])}), point {point - int(m.point_offsets[f])}: "
-            f"{'xyz'[axis]} is {float(m.points_xyz[point, axis])!r} "
+            f"map feature {f} (id {int(m.ids[f])}), point {point - int(offsets[f])}: "
+            f"{'xyz'[axis]} is {float(m.points_xyz.values[point, axis])!r} "
             f"(allowed: finite, |{'xyz'[axis]}| <= {MAX_ABS_COORDINATE_M:g})"
         )
     bad = ~((m.speed_limit_mph >= 0) & (m.speed_limit_mph <= MAX_SPEED_LIMIT_MPH))

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import numpy as np
 import pytest
+from golfer_testing.maps import unconnected_map
 
 from golfer.constants import MapFeatureKind
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
@@ -48,25 +48,13 @@ def make_map(
     polylines: Sequence[np.ndarray], kinds: Sequence[int], ids: Sequence[int]
 ) -> MapFeatures:
     """Map features from lists of (V, 2) points."""
-    base = MapFeatures.empty()
-    kw: dict[str, Any] = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    f = len(polylines)
-    pts = [np.c_[p, np.zeros(len(p))] for p in polylines]
-    kw.update(
-        ids=np.asarray(ids, np.int64),
-        kinds=np.asarray(kinds, np.int8),
-        types=np.asarray([2 if k == MapFeatureKind.LANE else 1 for k in kinds], np.int8),
-        point_offsets=np.r_[0, np.cumsum([len(p) for p in polylines])].astype(np.int64),
-        points_xyz=np.concatenate(pts) if pts else np.zeros((0, 3)),
-        speed_limit_mph=np.asarray(
-            [30.0 if k == MapFeatureKind.LANE else 0.0 for k in kinds], np.float32
-        ),
-        interpolating=np.zeros(f, bool),
+    return unconnected_map(
+        ids,
+        kinds,
+        [2 if k == MapFeatureKind.LANE else 1 for k in kinds],
+        [np.c_[p, np.zeros(len(p))] for p in polylines],
+        speed_limit_mph=[30.0 if k == MapFeatureKind.LANE else 0.0 for k in kinds],
     )
-    for name in kw:
-        if name.endswith("offsets") and name not in ("point_offsets", "neighbor_boundary_offsets"):
-            kw[name] = np.zeros(f + 1, np.int64)
-    return MapFeatures(**kw)
 
 
 def straight_lane(start: tuple[float, float], direction: float, length: float) -> np.ndarray:

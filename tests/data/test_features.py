@@ -119,10 +119,11 @@ def _moved(scenario: Scenario, angle: float, shift: tuple[float, float]) -> Scen
         velocity_x=vx.astype(np.float32),
         velocity_y=vy.astype(np.float32),
     )
-    pts = scenario.map.points_xyz.copy()
+    pts = scenario.map.points_xyz.values.copy()
     pts[:, 0], pts[:, 1] = move(pts[:, 0], pts[:, 1])
+    points = scenario.map.points_xyz.with_values(pts)
     return dataclasses.replace(
-        scenario, tracks=tracks, map=dataclasses.replace(scenario.map, points_xyz=pts)
+        scenario, tracks=tracks, map=dataclasses.replace(scenario.map, points_xyz=points)
     )
 
 
@@ -206,9 +207,10 @@ def test_all_agents_adds_valid_agents_with_future(scenario: Scenario) -> None:
 
 
 def test_map_with_non_finite_points(scenario: Scenario) -> None:
-    pts = scenario.map.points_xyz.copy()
+    pts = scenario.map.points_xyz.values.copy()
     pts[3] = np.nan
-    moved = dataclasses.replace(scenario, map=dataclasses.replace(scenario.map, points_xyz=pts))
+    points = scenario.map.points_xyz.with_values(pts)
+    moved = dataclasses.replace(scenario, map=dataclasses.replace(scenario.map, points_xyz=points))
     sample = build_samples(moved, CONFIG).samples[0]
     assert np.isfinite(sample.road_tokens).all()
 

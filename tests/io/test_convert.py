@@ -38,12 +38,12 @@ def test_hand_made_scenario_fields() -> None:
     assert m.ids.tolist() == [100, 101, 200, 201, 300, 400, 401, 402]
     assert m.kinds.tolist() == [0, 0, 1, 2, 3, 4, 5, 6]
     assert m.types.tolist() == [2, 3, 7, 2, 0, 0, 0, 0]
-    assert m.num_points_per_feature().tolist() == [4, 1, 3, 2, 1, 4, 4, 4]
-    assert m.points(4).tolist() == [[3.0, 0.0, 0.0]]
-    assert m.points(0)[3].tolist() == [3.0, 1.5, 0.1]
+    assert m.points_xyz.lengths().tolist() == [4, 1, 3, 2, 1, 4, 4, 4]
+    assert m.points_xyz[4].tolist() == [[3.0, 0.0, 0.0]]
+    assert m.points_xyz[0][3].tolist() == [3.0, 1.5, 0.1]
     assert m.speed_limit_mph.tolist() == [25.0, 0, 0, 0, 0, 0, 0, 0]
     assert m.interpolating.tolist() == [True] + [False] * 7
-    assert m.entry_lane_ids.tolist() == [101] and m.entry_offsets.tolist() == [
+    assert m.entry_lane_ids.values.tolist() == [101] and m.entry_lane_ids.offsets.tolist() == [
         0,
         1,
         1,
@@ -54,17 +54,22 @@ def test_hand_made_scenario_fields() -> None:
         1,
         1,
     ]
-    assert m.exit_lane_ids.tolist() == [101, 102]
-    assert m.stop_sign_lane_ids.tolist() == [100, 101] and m.stop_sign_offsets[4:6].tolist() == [
+    assert m.exit_lane_ids.values.tolist() == [101, 102]
+    assert m.stop_sign_lane_ids.values.tolist() == [100, 101]
+    assert m.stop_sign_lane_ids.offsets[4:6].tolist() == [
         0,
         2,
     ]
-    assert m.left_boundaries.tolist() == [[0, 3, 200, 6]]
-    assert m.right_boundaries.tolist() == [[0, 1, 201, 0], [1, 3, 200, 1]]
-    assert m.left_neighbors.tolist() == [[101, 0, 3, 1, 4]]
-    assert m.right_neighbors.tolist() == [[102, 1, 2, 0, 1]]
-    assert m.neighbor_boundary_offsets.tolist() == [0, 2, 3]
-    assert m.neighbor_boundaries.tolist() == [[0, 2, 200, 1], [2, 3, 200, 2], [1, 2, 201, 3]]
+    assert m.left_boundaries.values.tolist() == [[0, 3, 200, 6]]
+    assert m.right_boundaries.values.tolist() == [[0, 1, 201, 0], [1, 3, 200, 1]]
+    assert m.left_neighbors.values.tolist() == [[101, 0, 3, 1, 4]]
+    assert m.right_neighbors.values.tolist() == [[102, 1, 2, 0, 1]]
+    assert m.neighbor_boundaries.offsets.tolist() == [0, 2, 3]
+    assert m.neighbor_boundaries.values.tolist() == [
+        [0, 2, 200, 1],
+        [2, 3, 200, 2],
+        [1, 2, 201, 3],
+    ]
     s = sc.signals
     assert s.valid.tolist() == [[False, False], [True, False], [True, True]]
     assert s.lane_ids.tolist() == [[0, 0], [100, 0], [100, 101]]
@@ -214,7 +219,7 @@ def test_one_scenario_facts(womd_dir: Path, one_scenario_path: Path) -> None:
     counts = np.bincount(sc.map.kinds, minlength=len(MapFeatureKind)).tolist()
     assert counts == [199, 59, 28, 8, 4, 3, 0]
     per_kind = np.bincount(
-        sc.map.kinds, weights=sc.map.num_points_per_feature(), minlength=len(MapFeatureKind)
+        sc.map.kinds, weights=sc.map.points_xyz.lengths(), minlength=len(MapFeatureKind)
     ).tolist()
     assert per_kind == [10135, 4182, 5279, 8, 16, 16, 0]
     assert sc.signals.valid.shape == (91, 12) and sc.signals.valid.all()

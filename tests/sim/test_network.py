@@ -31,12 +31,14 @@ def test_lanes_are_connected_and_typed(road: RoadMap) -> None:
     m = road.map
     lanes = m.kinds == MapFeatureKind.LANE
     ids = set(m.ids[lanes].tolist())
-    assert set(m.entry_lane_ids.tolist()) <= ids
-    assert set(m.exit_lane_ids.tolist()) <= ids
+    assert set(m.entry_lane_ids.values.tolist()) <= ids
+    assert set(m.exit_lane_ids.values.tolist()) <= ids
     # Junction lanes are interpolating and join an entry to an exit.
     inner = np.flatnonzero(lanes & m.interpolating)
     assert inner.size > 0
-    assert all(np.diff(m.entry_offsets)[i] >= 1 and np.diff(m.exit_offsets)[i] >= 1 for i in inner)
+    assert all(
+        m.entry_lane_ids.lengths()[i] >= 1 and m.exit_lane_ids.lengths()[i] >= 1 for i in inner
+    )
     assert set(m.types[lanes].tolist()) <= {
         LaneType.FREEWAY,
         LaneType.SURFACE_STREET,
@@ -52,8 +54,8 @@ def test_lanes_are_connected_and_typed(road: RoadMap) -> None:
 @needs_sumo
 def test_map_points_are_half_a_metre_apart(road: RoadMap) -> None:
     m = road.map
-    owner = m.point_feature_index()
-    step = np.linalg.norm(np.diff(m.points_xyz[:, :2], axis=0), axis=1)
+    owner = m.points_xyz.row_index()
+    step = np.linalg.norm(np.diff(m.points_xyz.values[:, :2], axis=0), axis=1)
     same = owner[1:] == owner[:-1]
     polyline = np.isin(m.kinds, [MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE])[owner[1:]]
     assert step[same & polyline].max() <= 0.5 + 1e-6
@@ -63,15 +65,15 @@ def test_map_points_are_half_a_metre_apart(road: RoadMap) -> None:
 def test_crosswalks_stop_signs_and_signals(road: RoadMap) -> None:
     m = road.map
     cross = np.flatnonzero(m.kinds == MapFeatureKind.CROSSWALK)
-    assert cross.size > 0 and np.all(m.num_points_per_feature()[cross] == 4)
+    assert cross.size > 0 and np.all(m.points_xyz.lengths()[cross] == 4)
     signs = np.flatnonzero(m.kinds == MapFeatureKind.STOP_SIGN)
     assert signs.size > 0
-    assert np.all(np.diff(m.stop_sign_offsets)[signs] == 1)
+    assert np.all(m.stop_sign_lane_ids.lengths()[signs] == 1)
     lane_ids = set(m.ids[m.kinds == MapFeatureKind.LANE].tolist())
-    assert set(m.stop_sign_lane_ids.tolist()) <= lane_ids
+    assert set(m.stop_sign_lane_ids.values.tolist()) <= lane_ids
     assert len(road.link_tls) > 0 and set(road.link_lane_id.tolist()) <= lane_ids
     # The stop point of a signal link is the start of the junction lane it controls.
-    first = m.points_xyz[m.point_offsets[road.link_lane_id]]
+    first = m.points_xyz.values[m.points_xyz.offsets[road.link_lane_id]]
     np.testing.assert_allclose(road.link_stop_xyz[:, :2], first[:, :2], atol=1e-6)
     assert {"traffic_light", "allway_stop"} <= set(road.junction_types)
 
@@ -82,16 +84,16 @@ def test_lane_boundaries_and_neighbours(road: RoadMap) -> None:
     kinds = dict(zip(m.ids.tolist(), m.kinds.tolist()))
     road_lanes = np.flatnonzero((m.kinds == MapFeatureKind.LANE) & ~m.interpolating)
     # Every lane of a road has a boundary on each side: a road line or a road edge.
-    assert np.all(np.diff(m.left_boundary_offsets)[road_lanes] >= 1)
-    assert np.all(np.diff(m.right_boundary_offsets)[road_lanes] >= 1)
+    assert np.all(m.left_boundaries.lengths()[road_lanes] >= 1)
+    assert np.all(m.right_boundaries.lengths()[road_lanes] >= 1)
     for rows in (m.left_boundaries, m.right_boundaries, m.neighbor_boundaries):
-        assert {kinds[i] for i in rows[:, 2].tolist()} <= {
+        assert {kinds[i] for i in rows.values[:, 2].tolist()} <= {
             MapFeatureKind.ROAD_LINE,
             MapFeatureKind.ROAD_EDGE,
         }
-    counts = m.num_points_per_feature()
-    owner = np.repeat(np.arange(m.num_features), np.diff(m.left_neighbor_offsets))
-    nb = m.left_neighbors
+    counts = m.points_xyz.lengths()
+    owner = m.left_neighbors.row_index()
+    nb = m.left_neighbors.values
     assert len(nb) > 0 and {kinds[i] for i in nb[:, 0].tolist()} == {MapFeatureKind.LANE}
     # Ranges cover both lanes fully.
     np.testing.assert_array_equal(nb[:, 2], counts[owner] - 1)
@@ -99,9 +101,11 @@ def test_lane_boundaries_and_neighbours(road: RoadMap) -> None:
     # Neighbourhood is symmetric: my left neighbour has me as its right neighbour.
     right_pairs = set(
         zip(
-            np.repeat(np.arange(m.num_features), np.diff(m.right_neighbor_offsets)).tolist(),
-            m.right_neighbors[:, 0].tolist(),
+            m.right_neighbors.row_index().tolist(),
+            m.right_neighbors.values[:, 0].tolist(),
         )
     )
     assert {(int(b), int(a)) for a, b in zip(owner, nb[:, 0])} == right_pairs
-    assert len(m.neighbor_boundaries) == len(m.left_neighbors) + len(m.right_neighbors)
+    assert len(m.neighbor_boundaries) == len(m.left_neighbors.values) + len(
+        m.right_neighbors.values
+    )

@@ -31,12 +31,17 @@ def _check_schema(s: Scenario, steps: int) -> None:
     assert np.all(np.abs(t.heading[t.valid]) <= np.pi + 1e-6)
     m = s.map
     lane_ids = set(m.ids[m.kinds == MapFeatureKind.LANE].tolist())
-    assert set(m.entry_lane_ids.tolist()) <= lane_ids
-    assert set(m.exit_lane_ids.tolist()) <= lane_ids
-    assert set(m.stop_sign_lane_ids.tolist()) <= lane_ids
+    assert set(m.entry_lane_ids.values.tolist()) <= lane_ids
+    assert set(m.exit_lane_ids.values.tolist()) <= lane_ids
+    assert set(m.stop_sign_lane_ids.values.tolist()) <= lane_ids
     assert set(s.signals.lane_ids[s.signals.valid].tolist()) <= lane_ids
-    assert set(m.left_neighbors[:, 0].tolist()) | set(m.right_neighbors[:, 0].tolist()) <= lane_ids
-    bounds = np.concatenate([m.left_boundaries, m.right_boundaries, m.neighbor_boundaries])
+    assert (
+        set(m.left_neighbors.values[:, 0].tolist()) | set(m.right_neighbors.values[:, 0].tolist())
+        <= lane_ids
+    )
+    bounds = np.concatenate(
+        [m.left_boundaries.values, m.right_boundaries.values, m.neighbor_boundaries.values]
+    )
     assert set(bounds[:, 2].tolist()) <= set(m.ids.tolist())
     assert s.signals.num_steps == steps
 

@@ -1,8 +1,12 @@
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+from golfer_testing.maps import unconnected_map
 
 from golfer.constants import NUM_STEPS, Difficulty, MapFeatureKind, ObjectType
+from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
@@ -14,34 +18,21 @@ from golfer.sim.windows import WindowStats, crop_map, cut_window
 
 def _lanes_map(centres_x: list[float]) -> MapFeatures:
     """Short eastward lanes starting at each x; lane i exits into lane i + 1."""
-    base = MapFeatures.empty()
     n = len(centres_x)
-    pts = np.array([[x, 0.0, 0.0] for c in centres_x for x in (c, c + 1.0)])
     exits = [[i + 1] if i + 1 < n else [] for i in range(n)]
     entries = [[i - 1] if i > 0 else [] for i in range(n)]
-
-    def csr(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
-        off = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
-        return off, np.array([v for r in rows for v in r], dtype=np.int64)
-
-    kw = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    kw.update(
-        ids=np.arange(n, dtype=np.int64),
-        kinds=np.full(n, MapFeatureKind.LANE, np.int8),
-        types=np.full(n, 2, np.int8),
-        point_offsets=np.arange(0, 2 * n + 1, 2, dtype=np.int64),
-        points_xyz=pts,
-        speed_limit_mph=np.full(n, 25.0, np.float32),
-        interpolating=np.zeros(n, np.bool_),
-        stop_sign_offsets=np.zeros(n + 1, np.int64),
-        left_boundary_offsets=np.zeros(n + 1, np.int64),
-        right_boundary_offsets=np.zeros(n + 1, np.int64),
-        left_neighbor_offsets=np.zeros(n + 1, np.int64),
-        right_neighbor_offsets=np.zeros(n + 1, np.int64),
+    lanes = unconnected_map(
+        ids=range(n),
+        kinds=[MapFeatureKind.LANE] * n,
+        types=[2] * n,
+        points=[np.array([[c, 0.0, 0.0], [c + 1.0, 0.0, 0.0]]) for c in centres_x],
+        speed_limit_mph=[25.0] * n,
     )
-    kw["entry_offsets"], kw["entry_lane_ids"] = csr(entries)
-    kw["exit_offsets"], kw["exit_lane_ids"] = csr(exits)
-    return MapFeatures(**kw)
+    return dataclasses.replace(
+        lanes,
+        entry_lane_ids=RaggedArray.from_rows(entries, np.int64),
+        exit_lane_ids=RaggedArray.from_rows(exits, np.int64),
+    )
 
 
 def test_crop_map_keeps_near_features_and_only_their_ids() -> None:
@@ -50,10 +41,10 @@ def test_crop_map_keeps_near_features_and_only_their_ids() -> None:
     np.testing.assert_array_equal(kept, [True, True, False])
     np.testing.assert_array_equal(cropped.ids, [0, 1])
     # Lane 1 exited into the dropped lane 2: that id is gone from its list.
-    np.testing.assert_array_equal(cropped.exit_offsets, [0, 1, 1])
-    np.testing.assert_array_equal(cropped.exit_lane_ids, [1])
-    np.testing.assert_array_equal(cropped.entry_lane_ids, [0])
-    assert cropped.points_xyz.shape == (4, 3)
+    np.testing.assert_array_equal(cropped.exit_lane_ids.offsets, [0, 1, 1])
+    np.testing.assert_array_equal(cropped.exit_lane_ids.values, [1])
+    np.testing.assert_array_equal(cropped.entry_lane_ids.values, [0])
+    assert cropped.points_xyz.values.shape == (4, 3)
 
 
 def _recording(steps: int) -> Recording:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from golfer_testing.maps import unconnected_map
 
 from golfer.constants import MapFeatureKind, ObjectType, SignalState
-from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
+from golfer.scenario import Scenario, Tracks, TrafficSignals
 
 
 def tracks_from(
@@ -46,22 +47,11 @@ def two_car_scenario() -> Scenario:
     valid[2, 20:41] = True
     types = [ObjectType.VEHICLE, ObjectType.VEHICLE, ObjectType.PEDESTRIAN]
     tracks = tracks_from(xy, np.zeros((3, t)), valid, types, velocity)
-    base = MapFeatures.empty()
-    kw = {f: getattr(base, f) for f in base.__dataclass_fields__}
     lane = np.array([[0.0, 0.0, 0.0], [6.0, 0.0, 0.0], [6.0, 8.0, 0.0]])  # 14 m
     stop = np.array([[6.0, 8.0, 0.0]])
-    kw.update(
-        ids=np.array([0, 1], np.int64),
-        kinds=np.array([MapFeatureKind.LANE, MapFeatureKind.STOP_SIGN], np.int8),
-        types=np.array([2, 0], np.int8),
-        point_offsets=offsets_from_counts([3, 1]),
-        points_xyz=np.concatenate([lane, stop]),
-        speed_limit_mph=np.zeros(2, np.float32),
-        interpolating=np.zeros(2, bool),
+    road = unconnected_map(
+        [0, 1], [MapFeatureKind.LANE, MapFeatureKind.STOP_SIGN], [2, 0], [lane, stop]
     )
-    for name in kw:
-        if name.endswith("offsets") and name not in ("point_offsets", "neighbor_boundary_offsets"):
-            kw[name] = np.zeros(3, np.int64)
     signals = TrafficSignals(
         lane_ids=np.zeros((t, 1), np.int64),
         states=np.full((t, 1), SignalState.GO, np.int8),
@@ -77,6 +67,6 @@ def two_car_scenario() -> Scenario:
         tracks_to_predict=np.array([0], np.int64),
         tracks_to_predict_difficulty=np.zeros(1, np.int8),
         objects_of_interest=np.zeros(0, np.int64),
-        map=MapFeatures(**kw),
+        map=road,
         signals=signals,
     )

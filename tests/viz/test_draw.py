@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from golfer_testing.maps import unconnected_map
 
 from golfer.constants import MapFeatureKind, RoadLineType, SignalState
 from golfer.errors import DataError
@@ -31,38 +32,18 @@ def make_map() -> MapFeatures:
     cross = np.array([[10, -4, 0], [14, -4, 0], [14, 4, 0], [10, 4, 0]], np.float64)
     stop = np.array([[8.0, -3.0, 0.0]])
     parts = [lane, yellow, white, edge, cross, stop]
-    f = len(parts)
-    base = MapFeatures.empty()
-    zeros = np.zeros(f + 1, np.int64)
-    return dataclasses.replace(
-        base,
-        ids=np.arange(f, dtype=np.int64) + 100,
-        kinds=np.array(
-            [
-                MapFeatureKind.LANE,
-                MapFeatureKind.ROAD_LINE,
-                MapFeatureKind.ROAD_LINE,
-                MapFeatureKind.ROAD_EDGE,
-                MapFeatureKind.CROSSWALK,
-                MapFeatureKind.STOP_SIGN,
-            ],
-            np.int8,
-        ),
-        types=np.array(
-            [2, RoadLineType.SOLID_DOUBLE_YELLOW, RoadLineType.BROKEN_SINGLE_WHITE, 1, 0, 0],
-            np.int8,
-        ),
-        point_offsets=np.concatenate([[0], np.cumsum([len(p) for p in parts])]).astype(np.int64),
-        points_xyz=np.concatenate(parts).astype(np.float64),
-        speed_limit_mph=np.zeros(f, np.float32),
-        interpolating=np.zeros(f, bool),
-        entry_offsets=zeros,
-        exit_offsets=zeros,
-        stop_sign_offsets=zeros,
-        left_boundary_offsets=zeros,
-        right_boundary_offsets=zeros,
-        left_neighbor_offsets=zeros,
-        right_neighbor_offsets=zeros,
+    return unconnected_map(
+        ids=[100 + i for i in range(len(parts))],
+        kinds=[
+            MapFeatureKind.LANE,
+            MapFeatureKind.ROAD_LINE,
+            MapFeatureKind.ROAD_LINE,
+            MapFeatureKind.ROAD_EDGE,
+            MapFeatureKind.CROSSWALK,
+            MapFeatureKind.STOP_SIGN,
+        ],
+        types=[2, RoadLineType.SOLID_DOUBLE_YELLOW, RoadLineType.BROKEN_SINGLE_WHITE, 1, 0, 0],
+        points=parts,
     )
 
 

@@ -87,7 +87,7 @@ def summarize(scenario: Scenario) -> dict[str, Any]:
         "num_steps": scenario.num_steps,
         "current_time_index": scenario.current_time_index,
         "map_feature_counts": {name: int(kinds[i]) for i, name in enumerate(_KIND_NAMES)},
-        "num_map_points": int(scenario.map.points_xyz.shape[0]),
+        "num_map_points": int(scenario.map.points_xyz.values.shape[0]),
         "num_dynamic_map_states": scenario.signals.num_steps,
     }
 

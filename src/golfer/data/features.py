@@ -115,8 +115,8 @@ def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     """Cut the scenario's map into segments (shared by all targets of the scenario)."""
     m: MapFeatures = scenario.map
     v = config.points_per_polyline
-    xy = m.points_xyz[:, :2]
-    feature = m.point_feature_index()
+    xy = m.points_xyz.values[:, :2]
+    feature = m.points_xyz.row_index()
     keep = np.isfinite(xy).all(axis=1)
     order = np.flatnonzero(keep)
     if config.close_polygons and m.num_features:

@@ -16,14 +16,16 @@ headings are kept as stored, so a read -> write -> read round trip gives equal a
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import chain
 from operator import attrgetter
+from typing import Any
 
 import numpy as np
 from google.protobuf.message import DecodeError
 
 from golfer.constants import MapFeatureKind
+from golfer.csr import RaggedArray
 from golfer.errors import DataError
 from golfer.io.protos import map_pb2, scenario_pb2
 from golfer.io.protos import scenario_view_pb2 as view_pb2
@@ -32,7 +34,6 @@ from golfer.scenario import (
     Scenario,
     Tracks,
     TrafficSignals,
-    offsets_from_counts,
     validate_scenario,
 )
 
@@ -299,119 +300,124 @@ def _add_neighbors(
     return len(neighbors)
 
 
-def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
-    ids: list[int] = []
-    kinds: list[int] = []
-    types: list[int] = []
-    point_counts: list[int] = []
-    point_blocks: list[Sequence[bytes]] = []
-    speed: list[float] = []
-    interp: list[bool] = []
-    entry_counts: list[int] = []
-    entry: list[int] = []
-    exit_counts: list[int] = []
-    exit_: list[int] = []
-    stop_counts: list[int] = []
-    stop: list[int] = []
-    lb_counts: list[int] = []
-    lb: list[tuple[int, ...]] = []
-    rb_counts: list[int] = []
-    rb: list[tuple[int, ...]] = []
-    ln_counts: list[int] = []
-    ln: list[tuple[int, ...]] = []
-    rn_counts: list[int] = []
-    rn: list[tuple[int, ...]] = []
-    # Boundaries of neighbours: those of all left neighbours first, then right (MapFeatures).
-    lnb_counts: list[int] = []
-    lnb: list[tuple[int, ...]] = []
-    rnb_counts: list[int] = []
-    rnb: list[tuple[int, ...]] = []
-    no_points: tuple[bytes, ...] = ()
+@dataclass
+class _MapRead:
+    """A map being read feature by feature, as Python lists (arrays are built once, at the end).
 
+    ``counts`` has one tuple per feature: its number of points, entry lanes, exit lanes,
+    stop-sign lanes, left and right boundary segments, left and right neighbours.
+    """
+
+    ids: list[int] = field(default_factory=list)
+    kinds: list[int] = field(default_factory=list)
+    types: list[int] = field(default_factory=list)
+    speed: list[float] = field(default_factory=list)
+    interp: list[bool] = field(default_factory=list)
+    point_blocks: list[Sequence[bytes]] = field(default_factory=list)
+    counts: list[tuple[int, ...]] = field(default_factory=list)
+    entry: list[int] = field(default_factory=list)
+    exit_: list[int] = field(default_factory=list)
+    stop: list[int] = field(default_factory=list)
+    lb: list[tuple[int, ...]] = field(default_factory=list)
+    rb: list[tuple[int, ...]] = field(default_factory=list)
+    ln: list[tuple[int, ...]] = field(default_factory=list)
+    rn: list[tuple[int, ...]] = field(default_factory=list)
+    # Boundaries of neighbours: those of all left neighbours first, then right (MapFeatures).
+    lnb_counts: list[int] = field(default_factory=list)
+    lnb: list[tuple[int, ...]] = field(default_factory=list)
+    rnb_counts: list[int] = field(default_factory=list)
+    rnb: list[tuple[int, ...]] = field(default_factory=list)
+
+
+def _read_lane(lane: view_pb2.LaneView, m: _MapRead) -> None:
+    pts = lane.polyline
+    m.point_blocks.append(pts)
+    m.types.append(lane.type)
+    m.speed.append(lane.speed_limit_mph)
+    m.interp.append(lane.interpolating)
+    # Each container is fetched once: every access builds a new wrapper object.
+    values = lane.entry_lanes
+    if n_entry := len(values):
+        m.entry.extend(values)
+    values = lane.exit_lanes
+    if n_exit := len(values):
+        m.exit_.extend(values)
+    segments = lane.left_boundaries
+    if n_lb := len(segments):
+        m.lb.extend(map(_get_boundary, segments))
+    segments = lane.right_boundaries
+    if n_rb := len(segments):
+        m.rb.extend(map(_get_boundary, segments))
+    n_ln = _add_neighbors(lane.left_neighbors, m.ln, m.lnb, m.lnb_counts)
+    n_rn = _add_neighbors(lane.right_neighbors, m.rn, m.rnb, m.rnb_counts)
+    m.counts.append((len(pts), n_entry, n_exit, 0, n_lb, n_rb, n_ln, n_rn))
+
+
+def _read_other(
+    feat: view_pb2.MapFeatureView, kind: MapFeatureKind, which: str, m: _MapRead
+) -> None:
+    """Read a feature that is not a lane: a road line or edge, a stop sign or a polygon."""
+    m.speed.append(0.0)
+    m.interp.append(False)
+    n_stop = 0
+    pts: Sequence[bytes]
+    if kind == MapFeatureKind.ROAD_LINE or kind == MapFeatureKind.ROAD_EDGE:
+        line = feat.road_line if kind == MapFeatureKind.ROAD_LINE else feat.road_edge
+        pts = line.polyline
+        m.types.append(line.type)
+    elif kind == MapFeatureKind.STOP_SIGN:
+        sign = feat.stop_sign
+        m.types.append(0)
+        pts = (sign.position,)
+        if sign.lane:
+            m.stop.extend(sign.lane)
+            n_stop = len(sign.lane)
+    else:
+        pts = getattr(feat, which).polygon
+        m.types.append(0)
+    m.point_blocks.append(pts)
+    m.counts.append((len(pts), 0, 0, n_stop, 0, 0, 0, 0))
+
+
+def _map_features(m: _MapRead) -> MapFeatures:
+    """The arrays of the map read into ``m``."""
+    counts = np.array(m.counts, dtype=np.int64).reshape(-1, 8).T
+    points = _decode_points(list(chain.from_iterable(m.point_blocks)))
+    return MapFeatures(
+        ids=np.array(m.ids, dtype=np.int64),
+        kinds=np.array(m.kinds, dtype=np.int8),
+        types=np.array(m.types, dtype=np.int8),
+        points_xyz=RaggedArray.from_counts(counts[0], points),
+        speed_limit_mph=np.array(m.speed, dtype=np.float32),
+        interpolating=np.array(m.interp, dtype=np.bool_),
+        entry_lane_ids=RaggedArray.from_counts(counts[1], np.array(m.entry, dtype=np.int64)),
+        exit_lane_ids=RaggedArray.from_counts(counts[2], np.array(m.exit_, dtype=np.int64)),
+        stop_sign_lane_ids=RaggedArray.from_counts(counts[3], np.array(m.stop, dtype=np.int64)),
+        left_boundaries=RaggedArray.from_counts(counts[4], _rows(m.lb, 4)),
+        right_boundaries=RaggedArray.from_counts(counts[5], _rows(m.rb, 4)),
+        left_neighbors=RaggedArray.from_counts(counts[6], _rows(m.ln, 5)),
+        right_neighbors=RaggedArray.from_counts(counts[7], _rows(m.rn, 5)),
+        neighbor_boundaries=RaggedArray.from_counts(
+            m.lnb_counts + m.rnb_counts, _rows(m.lnb + m.rnb, 4)
+        ),
+    )
+
+
+def _map_from_view(features: Sequence[view_pb2.MapFeatureView]) -> MapFeatures:
+    m = _MapRead()
     for feat in features:
         which = feat.WhichOneof("feature_data")
         if which is None:
             # A feature without data carries nothing golfer can use; WOMD has none.
             continue
         kind = _KIND_OF_FIELD[which]
-        ids.append(feat.id)
-        kinds.append(kind)
-        n_entry = n_exit = n_stop = n_lb = n_rb = n_ln = n_rn = 0
-        pts: Sequence[bytes] = no_points
+        m.ids.append(feat.id)
+        m.kinds.append(kind)
         if kind == MapFeatureKind.LANE:
-            lane = feat.lane
-            pts = lane.polyline
-            types.append(lane.type)
-            speed.append(lane.speed_limit_mph)
-            interp.append(lane.interpolating)
-            # Each container is fetched once: every access builds a new wrapper object.
-            values = lane.entry_lanes
-            if n_entry := len(values):
-                entry.extend(values)
-            values = lane.exit_lanes
-            if n_exit := len(values):
-                exit_.extend(values)
-            segments = lane.left_boundaries
-            if n_lb := len(segments):
-                lb.extend(map(_get_boundary, segments))
-            segments = lane.right_boundaries
-            if n_rb := len(segments):
-                rb.extend(map(_get_boundary, segments))
-            n_ln = _add_neighbors(lane.left_neighbors, ln, lnb, lnb_counts)
-            n_rn = _add_neighbors(lane.right_neighbors, rn, rnb, rnb_counts)
+            _read_lane(feat.lane, m)
         else:
-            speed.append(0.0)
-            interp.append(False)
-            if kind == MapFeatureKind.ROAD_LINE or kind == MapFeatureKind.ROAD_EDGE:
-                line = feat.road_line if kind == MapFeatureKind.ROAD_LINE else feat.road_edge
-                pts = line.polyline
-                types.append(line.type)
-            elif kind == MapFeatureKind.STOP_SIGN:
-                sign = feat.stop_sign
-                types.append(0)
-                pts = (sign.position,)
-                if sign.lane:
-                    stop.extend(sign.lane)
-                    n_stop = len(sign.lane)
-            else:
-                polygon = getattr(feat, which)
-                pts = polygon.polygon
-                types.append(0)
-        point_counts.append(len(pts))
-        point_blocks.append(pts)
-        entry_counts.append(n_entry)
-        exit_counts.append(n_exit)
-        stop_counts.append(n_stop)
-        lb_counts.append(n_lb)
-        rb_counts.append(n_rb)
-        ln_counts.append(n_ln)
-        rn_counts.append(n_rn)
-
-    return MapFeatures(
-        ids=np.array(ids, dtype=np.int64),
-        kinds=np.array(kinds, dtype=np.int8),
-        types=np.array(types, dtype=np.int8),
-        point_offsets=offsets_from_counts(point_counts),
-        points_xyz=_decode_points(list(chain.from_iterable(point_blocks))),
-        speed_limit_mph=np.array(speed, dtype=np.float32),
-        interpolating=np.array(interp, dtype=np.bool_),
-        entry_offsets=offsets_from_counts(entry_counts),
-        entry_lane_ids=np.array(entry, dtype=np.int64),
-        exit_offsets=offsets_from_counts(exit_counts),
-        exit_lane_ids=np.array(exit_, dtype=np.int64),
-        stop_sign_offsets=offsets_from_counts(stop_counts),
-        stop_sign_lane_ids=np.array(stop, dtype=np.int64),
-        left_boundary_offsets=offsets_from_counts(lb_counts),
-        left_boundaries=_rows(lb, 4),
-        right_boundary_offsets=offsets_from_counts(rb_counts),
-        right_boundaries=_rows(rb, 4),
-        left_neighbor_offsets=offsets_from_counts(ln_counts),
-        left_neighbors=_rows(ln, 5),
-        right_neighbor_offsets=offsets_from_counts(rn_counts),
-        right_neighbors=_rows(rn, 5),
-        neighbor_boundary_offsets=offsets_from_counts(lnb_counts + rnb_counts),
-        neighbor_boundaries=_rows(lnb + rnb, 4),
-    )
+            _read_other(feat, kind, which, m)
+    return _map_features(m)
 
 
 def _signals_from_proto(steps: Sequence[scenario_pb2.DynamicMapState]) -> TrafficSignals:
@@ -520,13 +526,14 @@ def _encode_points(m: MapFeatures) -> tuple[bytes, int]:
 
     Point ``i`` occupies ``[i * size, (i + 1) * size)``, tagged with its feature's field.
     """
-    block = np.empty(m.points_xyz.shape[0], dtype=_framed(_POINT_FULL))
+    xyz = m.points_xyz.values
+    block = np.empty(xyz.shape[0], dtype=_framed(_POINT_FULL))
     _fill(block, 0, _POINT_FULL)
     fields = _POINT_FIELD_OF_KIND[m.kinds.astype(np.intp)]
-    block["tag"] = np.repeat((fields << 3) | 2, m.num_points_per_feature())
-    block["m"]["x"] = m.points_xyz[:, 0]
-    block["m"]["y"] = m.points_xyz[:, 1]
-    block["m"]["z"] = m.points_xyz[:, 2]
+    block["tag"] = np.repeat((fields << 3) | 2, m.points_xyz.lengths())
+    block["m"]["x"] = xyz[:, 0]
+    block["m"]["y"] = xyz[:, 1]
+    block["m"]["z"] = xyz[:, 2]
     return block.tobytes(), block.dtype.itemsize
 
 
@@ -641,70 +648,114 @@ def _boundary_kwargs(row: list[int]) -> dict[str, int]:
     }
 
 
+@dataclass(frozen=True)
+class _ListRows:
+    """A ragged array as Python lists: per-row slices in the writing loop are list slices."""
+
+    offsets: list[int]
+    values: list[Any]
+
+    @classmethod
+    def of(cls, ragged: RaggedArray) -> _ListRows:
+        return cls(ragged.offsets.tolist(), ragged.values.tolist())
+
+    def __getitem__(self, row: int) -> list[Any]:
+        return self.values[self.offsets[row] : self.offsets[row + 1]]
+
+
+@dataclass(frozen=True)
+class _MapLists:
+    """The arrays of a map as Python lists, converted once for the per-feature writing loop."""
+
+    entry: _ListRows
+    exit_: _ListRows
+    stop: _ListRows
+    lb: _ListRows
+    rb: _ListRows
+    ln: _ListRows
+    rn: _ListRows
+    nb: _ListRows
+    speed: list[float]
+    interp: list[bool]
+    types: list[int]
+
+    @classmethod
+    def of(cls, m: MapFeatures) -> _MapLists:
+        return cls(
+            entry=_ListRows.of(m.entry_lane_ids),
+            exit_=_ListRows.of(m.exit_lane_ids),
+            stop=_ListRows.of(m.stop_sign_lane_ids),
+            lb=_ListRows.of(m.left_boundaries),
+            rb=_ListRows.of(m.right_boundaries),
+            ln=_ListRows.of(m.left_neighbors),
+            rn=_ListRows.of(m.right_neighbors),
+            nb=_ListRows.of(m.neighbor_boundaries),
+            speed=m.speed_limit_mph.astype(np.float64).tolist(),
+            interp=m.interpolating.tolist(),
+            types=m.types.tolist(),
+        )
+
+
+def _add_neighbor_rows(
+    target: Any, neighbors: _ListRows, boundaries: _ListRows, f: int, base: int
+) -> None:
+    """Add lane ``f``'s neighbours; ``base``: the boundaries' row of the side's first neighbour."""
+    for j in range(neighbors.offsets[f], neighbors.offsets[f + 1]):
+        r = neighbors.values[j]
+        n = target.add(
+            feature_id=r[0],
+            self_start_index=r[1],
+            self_end_index=r[2],
+            neighbor_start_index=r[3],
+            neighbor_end_index=r[4],
+        )
+        for row in boundaries[base + j]:
+            n.boundaries.add(**_boundary_kwargs(row))
+
+
+def _write_lane(data: Any, f: int, lists: _MapLists, n_left: int) -> None:
+    """Fill the LaneCenter message ``data`` with lane ``f`` (protobuf enums take plain ints)."""
+    data.speed_limit_mph = lists.speed[f]
+    data.type = lists.types[f]
+    if lists.interp[f]:  # WOMD leaves the field unset when false
+        data.interpolating = True
+    data.entry_lanes.extend(lists.entry[f])
+    data.exit_lanes.extend(lists.exit_[f])
+    for row in lists.lb[f]:
+        data.left_boundaries.add(**_boundary_kwargs(row))
+    for row in lists.rb[f]:
+        data.right_boundaries.add(**_boundary_kwargs(row))
+    _add_neighbor_rows(data.left_neighbors, lists.ln, lists.nb, f, 0)
+    _add_neighbor_rows(data.right_neighbors, lists.rn, lists.nb, f, n_left)
+
+
+def _write_stop_sign(
+    data: map_pb2.StopSign, feature_id: int, points: np.ndarray, lanes: list[int]
+) -> None:
+    data.SetInParent()
+    if len(points) > 1:
+        raise DataError(f"map feature {feature_id}: a stop sign has one position")
+    if len(points):
+        data.position.x, data.position.y, data.position.z = points[0].tolist()
+    data.lane.extend(lanes)
+
+
 def _map_to_proto(m: MapFeatures, msg: scenario_pb2.Scenario) -> None:
-    po = m.point_offsets.tolist()
-    eo, xo, so = m.entry_offsets.tolist(), m.exit_offsets.tolist(), m.stop_sign_offsets.tolist()
-    lbo, rbo = m.left_boundary_offsets.tolist(), m.right_boundary_offsets.tolist()
-    lno, rno = m.left_neighbor_offsets.tolist(), m.right_neighbor_offsets.tolist()
-    nbo = m.neighbor_boundary_offsets.tolist()
-    n_left = m.left_neighbors.shape[0]
-    entry, exit_, stop = (
-        m.entry_lane_ids.tolist(),
-        m.exit_lane_ids.tolist(),
-        m.stop_sign_lane_ids.tolist(),
-    )
-    lb, rb = m.left_boundaries.tolist(), m.right_boundaries.tolist()
-    ln, rn = m.left_neighbors.tolist(), m.right_neighbors.tolist()
-    nb = m.neighbor_boundaries.tolist()
-    speed = m.speed_limit_mph.astype(np.float64).tolist()
-    interp = m.interpolating.tolist()
-    types = m.types.tolist()
+    lists = _MapLists.of(m)
+    n_left = len(m.left_neighbors.values)
     points, size = _encode_points(m)
-
-    def add_neighbors(
-        target: object, rows: list[list[int]], first: int, last: int, base: int
-    ) -> None:
-        for j in range(first, last):
-            r = rows[j]
-            n = target.add(  # type: ignore[attr-defined]
-                feature_id=r[0],
-                self_start_index=r[1],
-                self_end_index=r[2],
-                neighbor_start_index=r[3],
-                neighbor_end_index=r[4],
-            )
-            k = base + j
-            for row in nb[nbo[k] : nbo[k + 1]]:
-                n.boundaries.add(**_boundary_kwargs(row))
-
+    po = m.points_xyz.offsets.tolist()
     for f, (feature_id, kind) in enumerate(zip(m.ids.tolist(), m.kinds.tolist())):
         feat = msg.map_features.add(id=feature_id)
-        name = _KIND_FIELDS[kind]
-        data = getattr(feat, name)
+        data = getattr(feat, _KIND_FIELDS[kind])
         start, end = po[f], po[f + 1]
         if kind == MapFeatureKind.STOP_SIGN:
-            data.SetInParent()
-            if end - start > 1:
-                raise DataError(f"map feature {feature_id}: a stop sign has one position")
-            if end > start:
-                data.position.x, data.position.y, data.position.z = m.points_xyz[start].tolist()
-            data.lane.extend(stop[so[f] : so[f + 1]])
+            _write_stop_sign(data, feature_id, m.points_xyz[f], lists.stop[f])
             continue
         if kind == MapFeatureKind.LANE:
-            data.speed_limit_mph = speed[f]
-            data.type = types[f]
-            if interp[f]:  # WOMD leaves the field unset when false
-                data.interpolating = True
-            data.entry_lanes.extend(entry[eo[f] : eo[f + 1]])
-            data.exit_lanes.extend(exit_[xo[f] : xo[f + 1]])
-            for row in lb[lbo[f] : lbo[f + 1]]:
-                data.left_boundaries.add(**_boundary_kwargs(row))
-            for row in rb[rbo[f] : rbo[f + 1]]:
-                data.right_boundaries.add(**_boundary_kwargs(row))
-            add_neighbors(data.left_neighbors, ln, lno[f], lno[f + 1], 0)
-            add_neighbors(data.right_neighbors, rn, rno[f], rno[f + 1], n_left)
+            _write_lane(data, f, lists, n_left)
         elif kind in (MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE):
-            data.type = types[f]
+            data.type = lists.types[f]
         else:
             data.SetInParent()
         if end > start:

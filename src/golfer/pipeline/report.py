@@ -257,9 +257,9 @@ def _thumbnail_map(
 ) -> list[str]:
     """Lanes, road lines and edges, clipped to the view (runs of points inside it)."""
     m = scenario.map
-    xy = m.points_xyz[:, :2]
+    xy = m.points_xyz.values[:, :2]
     inside = (np.abs(xy[:, 0] - cx) < half * 1.1) & (np.abs(xy[:, 1] - cy) < half * 1.1)
-    feature = np.repeat(np.arange(m.num_features), np.diff(m.point_offsets))
+    feature = m.points_xyz.row_index()
     out = []
     for kind, color, width in (
         (MapFeatureKind.LANE, "#cccccc", 0.8),

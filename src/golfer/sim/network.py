@@ -14,7 +14,6 @@ import itertools
 import subprocess
 import xml.etree.ElementTree as ET
 from collections import defaultdict
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,8 +27,9 @@ from golfer.constants import (
     RoadEdgeType,
     RoadLineType,
 )
+from golfer.csr import RaggedArray, offsets_from_counts
 from golfer.errors import GolferError
-from golfer.scenario import MapFeatures, offsets_from_counts
+from golfer.scenario import MapFeatures
 from golfer.sim import _sumo
 from golfer.sim.polyline import offset_left, parse_shape, resample
 
@@ -289,18 +289,6 @@ class _FeatureSink:
         return len(self.kinds) - 1
 
 
-def _csr(
-    rows: Sequence[Sequence[object]], width: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """CSR of integer values per feature: (offsets (F + 1,), values (M,) or (M, width)).
-
-    With ``width``, each value is a tuple of ``width`` integers.
-    """
-    offsets = offsets_from_counts(np.array([len(r) for r in rows], dtype=np.int64))
-    values = np.array([v for r in rows for v in r], dtype=np.int64)
-    return offsets, values if width is None else values.reshape(-1, width)
-
-
 def read_road_map(net_path: Path) -> RoadMap:
     """Convert a SUMO ``.net.xml`` into a :class:`RoadMap` (map points ~0.5 m apart)."""
     root = ET.parse(net_path).getroot()
@@ -476,14 +464,14 @@ def read_road_map(net_path: Path) -> RoadMap:
     out_pts[~is_poly_point, :2] = points[~sel]
 
     n = len(kinds)
-    entry_offsets, entry_ids = _csr([sorted(entries.get(f, ())) for f in range(n)])
-    exit_offsets, exit_ids = _csr([sorted(exits.get(f, ())) for f in range(n)])
-    stop_offsets, stop_ids = _csr(sink.stop_lanes)
+    entry = RaggedArray.from_rows([sorted(entries.get(f, ())) for f in range(n)], np.int64)
+    exit_ = RaggedArray.from_rows([sorted(exits.get(f, ())) for f in range(n)], np.int64)
+    stop = RaggedArray.from_rows(sink.stop_lanes, np.int64)
     last = new_counts - 1  # index of each feature's last point after resampling
 
-    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
+    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> RaggedArray:
         rows = [[(0, int(last[f]), b, t) for b, t in table.get(f, ())] for f in range(n)]
-        return _csr(rows, 4)
+        return RaggedArray.from_rows(rows, np.int64, (4,))
 
     def neighbour_rows(table: dict[int, list[tuple[int, int, int]]]) -> list[list[tuple[int, ...]]]:
         return [
@@ -493,8 +481,8 @@ def read_road_map(net_path: Path) -> RoadMap:
 
     left_b = boundary_rows(left_of)
     right_b = boundary_rows(right_of)
-    left_n = _csr(neighbour_rows(left_nb), 5)
-    right_n = _csr(neighbour_rows(right_nb), 5)
+    left_n = RaggedArray.from_rows(neighbour_rows(left_nb), np.int64, (5,))
+    right_n = RaggedArray.from_rows(neighbour_rows(right_nb), np.int64, (5,))
     # One boundary segment per neighbour row: left rows first, then right rows.
     nb_bounds = [
         [(0, int(last[f]), line, line_type)]
@@ -502,31 +490,22 @@ def read_road_map(net_path: Path) -> RoadMap:
         for f in range(n)
         for _, line, line_type in table.get(f, ())
     ]
-    nb_b = _csr(nb_bounds, 4)
+    nb_b = RaggedArray.from_rows(nb_bounds, np.int64, (4,))
     features = MapFeatures(
         ids=np.arange(n, dtype=np.int64),
         kinds=kinds,
         types=np.array(sink.types, dtype=np.int8),
-        point_offsets=out_offsets,
-        points_xyz=out_pts,
+        points_xyz=RaggedArray(out_offsets, out_pts),
         speed_limit_mph=np.array(sink.speed_mph, dtype=np.float32),
         interpolating=np.array(sink.interpolating, dtype=np.bool_),
-        entry_offsets=entry_offsets,
-        entry_lane_ids=entry_ids,
-        exit_offsets=exit_offsets,
-        exit_lane_ids=exit_ids,
-        stop_sign_offsets=stop_offsets,
-        stop_sign_lane_ids=stop_ids,
-        left_boundary_offsets=left_b[0],
-        left_boundaries=left_b[1],
-        right_boundary_offsets=right_b[0],
-        right_boundaries=right_b[1],
-        left_neighbor_offsets=left_n[0],
-        left_neighbors=left_n[1],
-        right_neighbor_offsets=right_n[0],
-        right_neighbors=right_n[1],
-        neighbor_boundary_offsets=nb_b[0],
-        neighbor_boundaries=nb_b[1],
+        entry_lane_ids=entry,
+        exit_lane_ids=exit_,
+        stop_sign_lane_ids=stop,
+        left_boundaries=left_b,
+        right_boundaries=right_b,
+        left_neighbors=left_n,
+        right_neighbors=right_n,
+        neighbor_boundaries=nb_b,
     )
     links.sort(key=lambda item: (item[0], item[1]))
     tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))

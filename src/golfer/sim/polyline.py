@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.scenario import offsets_from_counts
+from golfer.csr import offsets_from_counts
 
 
 def resample(

@@ -205,7 +205,7 @@ def _run_job(job: _Job) -> _JobResult:
                 m = road.map
                 lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
                 veh_rate, ped_rate = _demand_rates(
-                    _lane_length_m(m.points_xyz, m.point_offsets, lanes)
+                    _lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes)
                 )
                 routes = workdir / "demand.rou.xml"
                 write_demand(

@@ -20,8 +20,9 @@ from golfer.constants import (
     Difficulty,
     ObjectType,
 )
+from golfer.csr import RaggedArray
 from golfer.geometry import wrap_angle
-from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals, offsets_from_counts
+from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
 from golfer.sim.parking import ParkedCars
@@ -313,27 +314,16 @@ def _objects_of_interest(d: _Dense, targets: np.ndarray) -> np.ndarray:
     return targets[[min(i, j), max(i, j)]]
 
 
-def _filter_csr(
-    offsets: np.ndarray,
-    values: np.ndarray,
-    keep_rows: np.ndarray,
-    keep_ids: np.ndarray | None,
-    id_column: int = 0,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The CSR ``(offsets, values)`` restricted to rows ``keep_rows`` (bool per row) and, when
-    ``keep_ids`` (bool per feature id) is given, to values whose id (``values[:, id_column]``
-    for 2-D values) it keeps.
-
-    Returns:
-        (offsets over the kept rows, kept values, (M,) bool mask of the kept values).
+def _keep_known(
+    rows: RaggedArray, kept: np.ndarray, id_column: int = 0
+) -> tuple[RaggedArray, np.ndarray]:
+    """The rows ``kept`` (F,) bool keeps, with only the values whose feature id
+    (``values[:, id_column]`` for 2-D values) it keeps too; and the (V,) bool mask of the kept
+    values.
     """
-    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
-    sel = keep_rows[owner]
-    if keep_ids is not None:
-        ids = values if values.ndim == 1 else values[:, id_column]
-        sel &= keep_ids[ids]
-    counts = np.bincount(owner[sel], minlength=len(offsets) - 1)[keep_rows]
-    return offsets_from_counts(counts), values[sel], sel
+    ids = rows.values if rows.values.ndim == 1 else rows.values[:, id_column]
+    known = kept[ids]
+    return rows.keep(kept, known), kept[rows.row_index()] & known
 
 
 def crop_map(
@@ -349,50 +339,33 @@ def crop_map(
         ids are dense indices (``ids == arange(F)``), so the mask can be indexed by id.
     """
     f = features.num_features
-    pts = features.points_xyz[:, :2]
+    pts = features.points_xyz.values[:, :2]
     # A bounding-box test first leaves few points for the exact distance test.
     lo, hi = centres_xy.min(axis=0) - radius_m, centres_xy.max(axis=0) + radius_m
     candidates = np.flatnonzero(np.all((pts >= lo) & (pts <= hi), axis=1))
     d2 = ((pts[candidates, None, :] - centres_xy[None]) ** 2).sum(axis=2).min(axis=1)
     near = candidates[d2 <= radius_m * radius_m]
-    owner = features.point_feature_index()
+    owner = features.points_xyz.row_index()
     kept = np.bincount(owner[near], minlength=f) > 0
-    point_offsets, points, _ = _filter_csr(features.point_offsets, features.points_xyz, kept, None)
-    entry = _filter_csr(features.entry_offsets, features.entry_lane_ids, kept, kept)
-    exit_ = _filter_csr(features.exit_offsets, features.exit_lane_ids, kept, kept)
-    stop = _filter_csr(features.stop_sign_offsets, features.stop_sign_lane_ids, kept, kept)
-    left_b = _filter_csr(features.left_boundary_offsets, features.left_boundaries, kept, kept, 2)
-    right_b = _filter_csr(features.right_boundary_offsets, features.right_boundaries, kept, kept, 2)
-    left_n = _filter_csr(features.left_neighbor_offsets, features.left_neighbors, kept, kept)
-    right_n = _filter_csr(features.right_neighbor_offsets, features.right_neighbors, kept, kept)
-    # Neighbour boundaries are a CSR over the neighbour rows (left rows, then right rows).
-    neighbour_kept = np.concatenate([left_n[2], right_n[2]])
-    nb_b = _filter_csr(
-        features.neighbor_boundary_offsets, features.neighbor_boundaries, neighbour_kept, kept, 2
-    )
+    left_n, left_kept = _keep_known(features.left_neighbors, kept)
+    right_n, right_kept = _keep_known(features.right_neighbors, kept)
+    # Neighbour boundaries have a row per neighbour (left rows, then right rows).
+    nb = features.neighbor_boundaries
+    nb_b = nb.keep(np.concatenate([left_kept, right_kept]), kept[nb.values[:, 2]])
     cropped = MapFeatures(
         ids=features.ids[kept],
         kinds=features.kinds[kept],
         types=features.types[kept],
-        point_offsets=point_offsets,
-        points_xyz=points,
+        points_xyz=features.points_xyz.keep(kept),
         speed_limit_mph=features.speed_limit_mph[kept],
         interpolating=features.interpolating[kept],
-        entry_offsets=entry[0],
-        entry_lane_ids=entry[1],
-        exit_offsets=exit_[0],
-        exit_lane_ids=exit_[1],
-        stop_sign_offsets=stop[0],
-        stop_sign_lane_ids=stop[1],
-        left_boundary_offsets=left_b[0],
-        left_boundaries=left_b[1],
-        right_boundary_offsets=right_b[0],
-        right_boundaries=right_b[1],
-        left_neighbor_offsets=left_n[0],
-        left_neighbors=left_n[1],
-        right_neighbor_offsets=right_n[0],
-        right_neighbors=right_n[1],
-        neighbor_boundary_offsets=nb_b[0],
-        neighbor_boundaries=nb_b[1],
+        entry_lane_ids=_keep_known(features.entry_lane_ids, kept)[0],
+        exit_lane_ids=_keep_known(features.exit_lane_ids, kept)[0],
+        stop_sign_lane_ids=_keep_known(features.stop_sign_lane_ids, kept)[0],
+        left_boundaries=_keep_known(features.left_boundaries, kept, 2)[0],
+        right_boundaries=_keep_known(features.right_boundaries, kept, 2)[0],
+        left_neighbors=left_n,
+        right_neighbors=right_n,
+        neighbor_boundaries=nb_b,
     )
     return cropped, kept

@@ -174,8 +174,8 @@ def _map_samples(scenario: Scenario) -> Samples:
     out: Samples = {"map_feature_kind": kinds}
     for i, name in enumerate(MAP_KINDS):
         out[f"map_features_per_scenario.{name}"] = np.array([int(per_kind[i])])
-    pts = m.points_xyz[:, :2]
-    owner = m.point_feature_index()
+    pts = m.points_xyz.values[:, :2]
+    owner = m.points_xyz.row_index()
     seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
     same = owner[1:] == owner[:-1]
     length = np.bincount(owner[1:][same], weights=seg[same], minlength=m.num_features)

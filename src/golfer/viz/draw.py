@@ -34,9 +34,10 @@ from golfer.constants import (
     RoadLineType,
     SignalState,
 )
+from golfer.csr import RaggedArray
 from golfer.errors import MissingDependencyError
 from golfer.predictions import Predictions
-from golfer.scenario import Scenario
+from golfer.scenario import MapFeatures, Scenario
 
 INSTALL_HINT = "pip install 'golfer[viz]'"
 
@@ -141,23 +142,17 @@ def target_hues(scenario: Scenario, predictions: Predictions) -> list[float]:
     return [float(TARGET_HUES[rank[t] % len(TARGET_HUES)]) for t in predictions.track_ids.tolist()]
 
 
-def _segments(points_xy: np.ndarray, offsets: np.ndarray, features: np.ndarray) -> list[np.ndarray]:
+def _segments(points_xy: RaggedArray, features: np.ndarray) -> list[np.ndarray]:
     """The (V, 2) point arrays of the given features (views into ``points_xy``)."""
-    return [points_xy[offsets[f] : offsets[f + 1]] for f in features.tolist()]
+    return [points_xy[f] for f in features.tolist()]
 
 
-def _add_lines(
-    ax: Any,
-    points_xy: np.ndarray,
-    offsets: np.ndarray,
-    features: np.ndarray,
-    **style: Any,
-) -> None:
+def _add_lines(ax: Any, points_xy: RaggedArray, features: np.ndarray, **style: Any) -> None:
     """One LineCollection of the given features' polylines (nothing when there are none)."""
     from matplotlib.collections import LineCollection
 
     if len(features):
-        ax.add_collection(LineCollection(_segments(points_xy, offsets, features), **style))
+        ax.add_collection(LineCollection(_segments(points_xy, features), **style))
 
 
 def _view(
@@ -202,81 +197,108 @@ def _boxes(
     )
 
 
-def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
-    from matplotlib.collections import PolyCollection
+def _draw_lanes(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
-    m = scenario.map
-    xy = m.points_xyz[:, :2]
-    kinds, types, off = m.kinds, m.types, m.point_offsets
-    handles: list[Any] = []
-
-    lanes = np.flatnonzero(kinds == MapFeatureKind.LANE)
+    lanes = np.flatnonzero(m.kinds == MapFeatureKind.LANE)
     for sel, style in (
         (lanes[~m.interpolating[lanes]], "solid"),
         (lanes[m.interpolating[lanes]], (0, (1, 2))),
     ):
-        _add_lines(ax, xy, off, sel, colors="#c8c8c8", linewidths=0.8, linestyles=style, zorder=1)
+        _add_lines(ax, xy, sel, colors="#c8c8c8", linewidths=0.8, linestyles=style, zorder=1)
     if len(lanes):
-        handles.append(Line2D([], [], color="#c8c8c8", lw=1, label="lane centre"))
-    lines = np.flatnonzero(kinds == MapFeatureKind.ROAD_LINE)
-    if len(lines):
-        lt = types[lines]
-        yellow = np.isin(lt, [int(t) for t in _YELLOW])
-        broken = np.isin(lt, [int(t) for t in _BROKEN])
-        double = np.isin(lt, [int(t) for t in _DOUBLE])
-        for is_y in (False, True):
-            for is_b in (False, True):
-                group = (yellow == is_y) & (broken == is_b)
-                _add_lines(
-                    ax,
-                    xy,
-                    off,
-                    lines[group],
-                    colors="#e0b000" if is_y else "#9a9a9a",
-                    linewidths=np.where(double[group], 1.8, 1.0),
-                    linestyles=(0, (4, 3)) if is_b else "solid",
-                    zorder=2,
-                )
-        handles.append(Line2D([], [], color="#9a9a9a", lw=1, label="road line (white)"))
-        if yellow.any():
-            handles.append(Line2D([], [], color="#e0b000", lw=1, label="road line (yellow)"))
-    edges = np.flatnonzero(kinds == MapFeatureKind.ROAD_EDGE)
-    if len(edges):
-        median = types[edges] == RoadEdgeType.MEDIAN
-        for sel, style in ((edges[~median], "solid"), (edges[median], (0, (6, 2)))):
+        return [Line2D([], [], color="#c8c8c8", lw=1, label="lane centre")]
+    return []
+
+
+def _draw_road_lines(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    lines = np.flatnonzero(m.kinds == MapFeatureKind.ROAD_LINE)
+    if not len(lines):
+        return []
+    lt = m.types[lines]
+    yellow = np.isin(lt, [int(t) for t in _YELLOW])
+    broken = np.isin(lt, [int(t) for t in _BROKEN])
+    double = np.isin(lt, [int(t) for t in _DOUBLE])
+    for is_y in (False, True):
+        for is_b in (False, True):
+            group = (yellow == is_y) & (broken == is_b)
             _add_lines(
-                ax, xy, off, sel, colors="#303030", linewidths=1.2, linestyles=style, zorder=2
+                ax,
+                xy,
+                lines[group],
+                colors="#e0b000" if is_y else "#9a9a9a",
+                linewidths=np.where(double[group], 1.8, 1.0),
+                linestyles=(0, (4, 3)) if is_b else "solid",
+                zorder=2,
             )
-        handles.append(Line2D([], [], color="#303030", lw=1.2, label="road edge"))
+    handles = [Line2D([], [], color="#9a9a9a", lw=1, label="road line (white)")]
+    if yellow.any():
+        handles.append(Line2D([], [], color="#e0b000", lw=1, label="road line (yellow)"))
+    return handles
+
+
+def _draw_road_edges(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    edges = np.flatnonzero(m.kinds == MapFeatureKind.ROAD_EDGE)
+    if not len(edges):
+        return []
+    median = m.types[edges] == RoadEdgeType.MEDIAN
+    for sel, style in ((edges[~median], "solid"), (edges[median], (0, (6, 2)))):
+        _add_lines(ax, xy, sel, colors="#303030", linewidths=1.2, linestyles=style, zorder=2)
+    return [Line2D([], [], color="#303030", lw=1.2, label="road edge")]
+
+
+def _draw_polygons(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    handles: list[Any] = []
     for kind, color, label in (
         (MapFeatureKind.CROSSWALK, "#b0b0ff", "crosswalk"),
         (MapFeatureKind.SPEED_BUMP, "#ffb0b0", "speed bump"),
         (MapFeatureKind.DRIVEWAY, "#d8e8d0", "driveway"),
     ):
         assert kind in POLYGON_KINDS
-        sel = np.flatnonzero(kinds == kind)
+        sel = np.flatnonzero(m.kinds == kind)
         if len(sel):
-            polys = [p for p in _segments(xy, off, sel) if len(p) >= 3]
+            polys = [p for p in _segments(xy, sel) if len(p) >= 3]
             ax.add_collection(
                 PolyCollection(polys, facecolors=color, edgecolors="none", alpha=0.5, zorder=0)
             )
             handles.append(Patch(color=color, alpha=0.5, label=label))
-    stops = np.flatnonzero(kinds == MapFeatureKind.STOP_SIGN)
-    if len(stops):
-        p = xy[off[stops]]
-        ax.scatter(
-            p[:, 0],
-            p[:, 1],
-            marker="8",
-            s=60,
-            c="#d62728",
-            edgecolors="white",
-            linewidths=0.8,
-            zorder=6,
-        )
-        handles.append(Line2D([], [], marker="8", color="#d62728", lw=0, label="stop sign"))
+    return handles
+
+
+def _draw_stop_signs(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    stops = np.flatnonzero(m.kinds == MapFeatureKind.STOP_SIGN)
+    if not len(stops):
+        return []
+    p = xy.values[xy.offsets[stops]]
+    ax.scatter(
+        p[:, 0],
+        p[:, 1],
+        marker="8",
+        s=60,
+        c="#d62728",
+        edgecolors="white",
+        linewidths=0.8,
+        zorder=6,
+    )
+    return [Line2D([], [], marker="8", color="#d62728", lw=0, label="stop sign")]
+
+
+def _draw_map(ax: Any, scenario: Scenario, step: int) -> list[Any]:
+    """Draw the map's features, kind by kind; returns their legend handles."""
+    m = scenario.map
+    xy = m.points_xyz.with_values(m.points_xyz.values[:, :2])
+    handles: list[Any] = []
+    for draw in (_draw_lanes, _draw_road_lines, _draw_road_edges, _draw_polygons, _draw_stop_signs):
+        handles.extend(draw(ax, m, xy))
     return handles
 
 

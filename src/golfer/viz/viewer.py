@@ -87,10 +87,10 @@ def map_styles(scenario: Scenario) -> np.ndarray:
 
 def _map_payload(scenario: Scenario, origin: np.ndarray) -> dict[str, Any]:
     m = scenario.map
-    counts = np.diff(m.point_offsets)
-    features = np.stack([map_styles(scenario), m.point_offsets[:-1], counts], -1)
+    points = m.points_xyz
+    features = np.stack([map_styles(scenario), points.offsets[:-1], points.lengths()], -1)
     return {
-        "points": _b64(m.points_xyz[:, :2] - origin, np.float32),
+        "points": _b64(points.values[:, :2] - origin, np.float32),
         "features": _b64(features, np.int32),
         "num_features": int(m.num_features),
     }
@@ -185,8 +185,8 @@ def scenario_payload(
     sdc = scenario.sdc_track_index
     if 0 <= sdc < tr.num_tracks and tr.valid[sdc, cur]:
         origin = np.array([tr.x[sdc, cur], tr.y[sdc, cur]], np.float64)
-    elif len(scenario.map.points_xyz):
-        origin = scenario.map.points_xyz[:, :2].mean(axis=0)
+    elif len(scenario.map.points_xyz.values):
+        origin = scenario.map.points_xyz.values[:, :2].mean(axis=0)
     else:
         origin = np.zeros(2)
     origin = np.round(origin, 1)
