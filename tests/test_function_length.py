@@ -19,12 +19,9 @@ ONE_PHASE: dict[str, str] = {}
 
 NOT_YET_SPLIT: set[str] = {
     "golfer/challenge/submission.py:prepare_predictions",
-    "golfer/data/features.py:_target_samples",
-    "golfer/data/features.py:road_segments",
     "golfer/data/preprocess.py:preprocess",
     "golfer/io/tfrecord.py:_file_records",
     "golfer/metrics/evaluate.py:evaluate_predictions",
-    "golfer/model/goal.py:build_goal_tokens",
     "golfer/pipeline/demo.py:run_demo",
     "golfer/predict/runner.py:predict_checkpoints",
     "golfer/sim/engine.py:_record",

@@ -11,7 +11,8 @@ import torch
 
 from golfer.constants import LaneType, MapFeatureKind, ObjectType, SignalState
 from golfer.data import FeatureConfig, build_samples, collate, iter_scenario_batches
-from golfer.data.batch import (
+from golfer.data.sample import SKIP_NO_TARGETS
+from golfer.data.tokens import (
     AGENT_CTX_IS_SDC,
     AGENT_CTX_IS_TARGET,
     AGENT_CTX_TYPE,
@@ -22,7 +23,6 @@ from golfer.data.batch import (
     ROAD_CTX_SIGNAL,
     ROAD_CTX_SPEED_LIMIT,
 )
-from golfer.data.sample import SKIP_NO_TARGETS
 from golfer.errors import DataError
 from golfer.scenario import Scenario
 

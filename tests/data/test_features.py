@@ -9,7 +9,8 @@ import pytest
 
 from golfer.constants import MapFeatureKind, SignalState
 from golfer.data import FeatureConfig, build_samples, collate, road_segments
-from golfer.data.batch import (
+from golfer.data.sample import SKIP_NO_TARGETS, SKIP_NONFINITE, SKIP_TARGET_INVALID
+from golfer.data.tokens import (
     AGENT_COS_HEADING,
     AGENT_SIN_HEADING,
     AGENT_TIME,
@@ -18,14 +19,9 @@ from golfer.data.batch import (
     AGENT_VY,
     AGENT_X,
     AGENT_Y,
+    NO_SIGNAL,
     ROAD_DIR_X,
     ROAD_DIR_Y,
-)
-from golfer.data.sample import (
-    NO_SIGNAL,
-    SKIP_NO_TARGETS,
-    SKIP_NONFINITE,
-    SKIP_TARGET_INVALID,
 )
 from golfer.errors import ConfigError
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals

@@ -8,8 +8,8 @@ import numpy as np
 
 from golfer.constants import MapFeatureKind
 from golfer.data import FeatureConfig, build_samples, collate, preprocess
-from golfer.data.batch import AGENT_COS_HEADING, AGENT_SIN_HEADING, AGENT_X, AGENT_Y
 from golfer.data.dataset import CacheDataset
+from golfer.data.tokens import AGENT_COS_HEADING, AGENT_SIN_HEADING, AGENT_X, AGENT_Y
 from golfer.geometry import agent_to_world
 from golfer.io import read_scenarios
 

@@ -7,28 +7,30 @@ speed checks need.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from golfer.constants import NUM_FUTURE_STEPS, NUM_HISTORY_STEPS, NUM_OBJECT_TYPES, STEP_S
-from golfer.data.batch import (
-    AGENT_CONTEXT_DIM,
-    AGENT_COS_HEADING,
-    AGENT_CTX_IS_TARGET,
-    AGENT_CTX_TYPE,
+from golfer.data.batch import Batch
+from golfer.data.tokens import (
+    AGENT_HEIGHT,
+    AGENT_LENGTH,
     AGENT_POINT_DIM,
-    AGENT_SIN_HEADING,
-    AGENT_TIME,
-    AGENT_VALID,
     AGENT_VX,
     AGENT_VY,
+    AGENT_WIDTH,
     AGENT_X,
     AGENT_Y,
-    ROAD_CONTEXT_DIM,
+    NO_SIGNAL,
     ROAD_CTX_KIND,
-    ROAD_DIR_X,
-    ROAD_DIR_Y,
     ROAD_POINT_DIM,
-    Batch,
+    ROAD_X,
+    ROAD_Y,
+    agent_context,
+    encode_agent_tokens,
+    encode_road_tokens,
+    history_time_s,
+    road_context,
 )
 
 
@@ -61,11 +63,10 @@ def random_batch(
     def randn(*shape: int) -> torch.Tensor:
         return torch.randn(shape, generator=g)
 
-    agent_tokens = randn(b, a, t, AGENT_POINT_DIM) * 5.0
+    # One draw per token channel (the time and valid ones unused), as the batches always were.
+    state = randn(b, a, t, AGENT_POINT_DIM) * 5.0
     heading = rand(b, a, t) * 6.2832
-    agent_tokens[..., AGENT_SIN_HEADING] = heading.sin()
-    agent_tokens[..., AGENT_COS_HEADING] = heading.cos()
-    agent_tokens[..., AGENT_TIME] = (torch.arange(t) - (t - 1)).float() * STEP_S
+    time_s = torch.from_numpy(history_time_s(t)).float()
     # The target drives along a parabola through the origin: its history and its future are one
     # motion, so a model can learn the future from the inputs.
     speed = rand(b, 1) * 15.0
@@ -75,13 +76,12 @@ def random_batch(
         travelled = speed * time_s
         return travelled, 0.5 * curvature * travelled.square()
 
-    hist_x, hist_y = along(agent_tokens[:, 0, :, AGENT_TIME])
-    agent_tokens[:, 0, :, AGENT_X] = hist_x
-    agent_tokens[:, 0, :, AGENT_Y] = hist_y
-    agent_tokens[:, 0, :, AGENT_VX] = speed
-    agent_tokens[:, 0, :, AGENT_VY] = curvature * speed * hist_x
-    agent_tokens[:, 0, :, AGENT_SIN_HEADING] = 0.0
-    agent_tokens[:, 0, :, AGENT_COS_HEADING] = 1.0
+    hist_x, hist_y = along(time_s)
+    state[:, 0, :, AGENT_X] = hist_x
+    state[:, 0, :, AGENT_Y] = hist_y
+    state[:, 0, :, AGENT_VX] = speed
+    state[:, 0, :, AGENT_VY] = curvature * speed * hist_x
+    heading[:, 0] = 0.0
     if full:
         agent_token_mask = torch.ones(b, a, t, dtype=torch.bool)
         agent_mask = torch.ones(b, a, dtype=torch.bool)
@@ -99,27 +99,42 @@ def random_batch(
         future_mask = rand(b, num_future_steps) < 0.9
     agent_token_mask &= agent_mask.unsqueeze(-1)
     road_token_mask &= road_mask.unsqueeze(-1)
-    agent_tokens[..., AGENT_VALID] = agent_token_mask.float()
-    agent_tokens = torch.where(agent_token_mask.unsqueeze(-1), agent_tokens, 0.0)
-
-    agent_context = torch.zeros(b, a, AGENT_CONTEXT_DIM)
+    agent_tokens = encode_agent_tokens(
+        torch.empty(b, a, t, AGENT_POINT_DIM),
+        agent_token_mask,
+        x=state[..., AGENT_X],
+        y=state[..., AGENT_Y],
+        velocity_x=state[..., AGENT_VX],
+        velocity_y=state[..., AGENT_VY],
+        heading=heading,
+        length=state[..., AGENT_LENGTH],
+        width=state[..., AGENT_WIDTH],
+        height=state[..., AGENT_HEIGHT],
+        time_s=time_s,
+    )
     types = torch.randint(1, NUM_OBJECT_TYPES, (b, a), generator=g)
-    agent_context[..., AGENT_CTX_TYPE] = torch.nn.functional.one_hot(
-        types, NUM_OBJECT_TYPES
-    ).float()
-    agent_context[:, 0, AGENT_CTX_IS_TARGET] = 1.0
+    no_sdc = torch.zeros(b, a, dtype=torch.bool)
+    context = agent_context(types.numpy(), no_sdc.numpy(), agent_mask.numpy())
 
-    road_tokens = randn(b, p, v, ROAD_POINT_DIM) * 20.0
+    road_xy = randn(b, p, v, ROAD_POINT_DIM) * 20.0
     angle = rand(b, p, v) * 6.2832
-    road_tokens[..., ROAD_DIR_X] = angle.cos()
-    road_tokens[..., ROAD_DIR_Y] = angle.sin()
-    road_tokens = torch.where(road_token_mask.unsqueeze(-1), road_tokens, 0.0)
-    road_context = torch.zeros(b, p, ROAD_CONTEXT_DIM)
-    kind_slice = ROAD_CTX_KIND
-    kinds = torch.randint(0, kind_slice.stop - kind_slice.start, (b, p), generator=g)
-    road_context[..., kind_slice] = torch.nn.functional.one_hot(
-        kinds, kind_slice.stop - kind_slice.start
-    ).float()
+    road_tokens = encode_road_tokens(
+        torch.empty(b, p, v, ROAD_POINT_DIM),
+        road_token_mask,
+        x=road_xy[..., ROAD_X],
+        y=road_xy[..., ROAD_Y],
+        direction_x=angle.cos(),
+        direction_y=angle.sin(),
+    )
+    num_kinds = ROAD_CTX_KIND.stop - ROAD_CTX_KIND.start
+    kinds = torch.randint(0, num_kinds, (b, p), generator=g).numpy()
+    road = road_context(
+        kinds,
+        np.zeros_like(kinds),
+        np.full_like(kinds, NO_SIGNAL),
+        np.zeros(kinds.shape, np.float32),
+        road_mask.numpy(),
+    )
 
     fut_x, fut_y = along(torch.arange(1, num_future_steps + 1).float() * STEP_S)
     future = torch.stack([fut_x, fut_y], dim=-1)
@@ -127,11 +142,11 @@ def random_batch(
     batch = Batch(
         agent_tokens=agent_tokens,
         agent_token_mask=agent_token_mask,
-        agent_context=agent_context,
+        agent_context=torch.from_numpy(context),
         agent_mask=agent_mask,
         road_tokens=road_tokens,
         road_token_mask=road_token_mask,
-        road_context=road_context,
+        road_context=torch.from_numpy(road),
         road_mask=road_mask,
         target_future_xy=future,
         target_future_mask=future_mask,

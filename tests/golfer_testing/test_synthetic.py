@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import torch
 
-from golfer.data.batch import AGENT_VALID, AGENT_X
+from golfer.data.tokens import AGENT_VALID, AGENT_X
 from golfer_testing.synthetic import random_batch
 
 

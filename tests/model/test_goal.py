@@ -6,7 +6,7 @@ import pytest
 import torch
 from golfer_testing.synthetic import random_batch
 
-from golfer.data.batch import (
+from golfer.data.tokens import (
     AGENT_TIME,
     AGENT_VALID,
     AGENT_X,

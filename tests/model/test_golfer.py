@@ -195,7 +195,7 @@ def test_tiny_model_overfits_a_handful_of_samples(tiny_config: ModelConfig) -> N
 
 
 def test_input_scaling_divides_positions_and_velocities(tiny_config: ModelConfig) -> None:
-    from golfer.data.batch import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
+    from golfer.data.tokens import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
 
     batch = random_batch(3, 4, 5, 6, generator=torch.Generator().manual_seed(3))
     scaled = dataclasses.replace(tiny_config, position_scale_m=20.0, velocity_scale_mps=5.0)
@@ -221,7 +221,7 @@ def test_input_scaling_divides_positions_and_velocities(tiny_config: ModelConfig
 def test_constant_velocity_anchor_is_the_baseline_of_a_zero_decoder(
     tiny_config: ModelConfig,
 ) -> None:
-    from golfer.data.batch import AGENT_VX, AGENT_VY
+    from golfer.data.tokens import AGENT_VX, AGENT_VY
 
     config = dataclasses.replace(tiny_config, trajectory_anchor="constant_velocity")
     model = GolferModel(config).eval()

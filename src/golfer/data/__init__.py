@@ -2,13 +2,14 @@
 
 from golfer.data.batch import Batch
 from golfer.data.cache import CacheMeta
-from golfer.data.collate import agent_context, collate, road_context
+from golfer.data.collate import collate
 from golfer.data.config import FeatureConfig
 from golfer.data.dataset import CacheDataset
 from golfer.data.features import RoadSegments, build_samples, road_segments, select_targets
 from golfer.data.online import iter_scenario_batches, iter_scenario_samples
 from golfer.data.preprocess import PreprocessSummary, preprocess
-from golfer.data.sample import NO_SIGNAL, Sample, SampleSet
+from golfer.data.sample import Sample, SampleSet
+from golfer.data.tokens import NO_SIGNAL, agent_context, road_context
 
 __all__ = [
     "NO_SIGNAL",

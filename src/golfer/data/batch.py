@@ -1,12 +1,11 @@
-"""The typed model input: a batch of agent-centric samples, and the layout of its feature vectors.
+"""The typed model input: a batch of agent-centric samples.
 
 Legend: B batch (one sample per target agent), A agents, P polylines, V points per polyline,
 T steps, D features. Every array travels with its valid mask. All positions and directions are
 in the target's agent frame (origin at the target's current position, +x along its heading).
 
-Agent 0 of every sample is the target itself. The feature layouts below are the contract between
-the feature pipeline (:mod:`golfer.data.features`) and the model (:mod:`golfer.model`): both
-import these constants, neither hard-codes a column.
+Agent 0 of every sample is the target itself. The layout of the feature vectors (tokens and
+context vectors) is :mod:`golfer.data.tokens`.
 """
 
 from __future__ import annotations
@@ -16,56 +15,8 @@ from typing import Any
 
 import torch
 
-from golfer.constants import (
-    NUM_MAP_FEATURE_KINDS,
-    NUM_OBJECT_TYPES,
-    NUM_SIGNAL_STATES,
-    LaneType,
-    RoadEdgeType,
-    RoadLineType,
-)
+from golfer.data.tokens import AGENT_CONTEXT_DIM, AGENT_POINT_DIM, ROAD_CONTEXT_DIM, ROAD_POINT_DIM
 from golfer.errors import ShapeError
-
-# --- agent point tokens: one per history step --------------------------------------------------
-AGENT_X, AGENT_Y = 0, 1  # position, m
-AGENT_VX, AGENT_VY = 2, 3  # velocity, m/s
-AGENT_SIN_HEADING, AGENT_COS_HEADING = 4, 5
-AGENT_LENGTH, AGENT_WIDTH, AGENT_HEIGHT = 6, 7, 8  # m
-AGENT_TIME = 9  # seconds relative to the current step (-1.0 ... 0.0; > 0 for future tokens)
-AGENT_VALID = 10  # 1.0 for a valid state
-AGENT_POINT_DIM = 11
-
-# --- agent context vector ----------------------------------------------------------------------
-AGENT_CTX_TYPE = slice(0, NUM_OBJECT_TYPES)  # one-hot ObjectType
-AGENT_CTX_IS_TARGET = NUM_OBJECT_TYPES
-AGENT_CTX_IS_SDC = NUM_OBJECT_TYPES + 1
-AGENT_CONTEXT_DIM = NUM_OBJECT_TYPES + 2
-
-# --- road point tokens ---------------------------------------------------------------------------
-ROAD_X, ROAD_Y = 0, 1  # position, m
-ROAD_DIR_X, ROAD_DIR_Y = 2, 3  # unit direction to the next point (last point: from the previous)
-ROAD_POINT_DIM = 4
-
-# --- road context vector -------------------------------------------------------------------------
-_o = 0
-ROAD_CTX_KIND = slice(_o, _o + NUM_MAP_FEATURE_KINDS)  # one-hot MapFeatureKind
-_o += NUM_MAP_FEATURE_KINDS
-ROAD_CTX_LANE_TYPE = slice(_o, _o + len(LaneType))  # one-hot, lanes only
-_o += len(LaneType)
-ROAD_CTX_LINE_TYPE = slice(_o, _o + len(RoadLineType))  # one-hot, road lines only
-_o += len(RoadLineType)
-ROAD_CTX_EDGE_TYPE = slice(_o, _o + len(RoadEdgeType))  # one-hot, road edges only
-_o += len(RoadEdgeType)
-ROAD_CTX_SIGNAL = slice(_o, _o + NUM_SIGNAL_STATES)  # one-hot signal state at the current step
-_o += NUM_SIGNAL_STATES
-ROAD_CTX_HAS_SIGNAL = _o  # 1.0 where the lane is controlled by a signal at the current step
-_o += 1
-ROAD_CTX_SPEED_LIMIT = _o  # lane speed limit in m/s divided by 30 (0 where unknown)
-_o += 1
-ROAD_CTX_IS_GOAL = _o  # 1.0 for the masked-goal token the model adds (never set by features)
-_o += 1
-ROAD_CONTEXT_DIM = _o
-del _o
 
 
 @dataclass(frozen=True, eq=False)

@@ -44,19 +44,17 @@ import numpy as np
 
 from golfer.atomic import atomic_write_text, fsync_directory, owner_tag, stale_owner
 from golfer.config import describe_differences, from_dict, to_dict
-from golfer.constants import NUM_FUTURE_STEPS, STEP_S
-from golfer.data.batch import (
-    AGENT_POINT_DIM,
-    AGENT_TIME,
-    AGENT_VALID,
-    ROAD_DIR_X,
-    ROAD_DIR_Y,
-    ROAD_POINT_DIM,
-    ROAD_X,
-    ROAD_Y,
-)
+from golfer.constants import NUM_FUTURE_STEPS
 from golfer.data.config import FeatureConfig
 from golfer.data.sample import Sample
+from golfer.data.tokens import (
+    ROAD_DIRECTION,
+    ROAD_POINT_DIM,
+    ROAD_XY,
+    encode_road_tokens,
+    pack_agent_tokens,
+    unpack_agent_tokens,
+)
 from golfer.errors import ConfigError, DataError
 
 FORMAT_VERSION = 2
@@ -98,9 +96,6 @@ _ARRAYS: dict[str, tuple[str, str]] = {
     "road_offsets": ("int64", "offsets"),
     "point_offsets": ("int64", "offsets"),
 }
-_STATE_CHANNELS = np.array(
-    [c for c in range(AGENT_POINT_DIM) if c not in (AGENT_TIME, AGENT_VALID)]
-)
 _DIR_SCALE = 127.0
 _FP16_MAX = float(np.finfo(np.float16).max)
 
@@ -234,7 +229,7 @@ class ShardWriter:
         scenario_index = len(self.scenario_ids) - 1
         parts: dict[str, list[np.ndarray]] = {name: [] for name in _ARRAYS}
         for s in samples:  # per sample: slicing into lists, one write per array below
-            states = s.agent_tokens[s.agent_token_mask][:, _STATE_CHANNELS]
+            states = pack_agent_tokens(s.agent_tokens, s.agent_token_mask)
             points = s.road_tokens[s.road_token_mask]
             parts["agent_token_mask"].append(s.agent_token_mask)
             parts["agent_types"].append(s.agent_types)
@@ -245,8 +240,8 @@ class ShardWriter:
             parts["road_types"].append(s.road_types)
             parts["road_signal_states"].append(s.road_signal_states)
             parts["road_speed_limit_mps"].append(s.road_speed_limit_mps)
-            parts["road_xy"].append(points[:, [ROAD_X, ROAD_Y]])
-            parts["road_dir"].append(np.rint(points[:, [ROAD_DIR_X, ROAD_DIR_Y]] * _DIR_SCALE))
+            parts["road_xy"].append(points[:, ROAD_XY])
+            parts["road_dir"].append(np.rint(points[:, ROAD_DIRECTION] * _DIR_SCALE))
             parts["future_xy"].append(s.future_xy[None])
             parts["future_mask"].append(s.future_mask[None])
             parts["origin_xy"].append(s.origin_xy[None])
@@ -497,24 +492,22 @@ class ShardReader:
         agents, states = self._span("agent", i), self._span("state", i)
         roads, points = self._span("road", i), self._span("point", i)
         mask = np.array(arr["agent_token_mask"][agents])
-        tokens = np.zeros((*mask.shape, AGENT_POINT_DIM), np.float32)
-        tokens[:, :, AGENT_TIME] = (np.arange(mask.shape[1]) - (mask.shape[1] - 1)) * STEP_S
-        tokens[:, :, AGENT_VALID] = 1.0
-        tokens *= mask[..., None]
-        full = np.zeros((int(mask.sum()), AGENT_POINT_DIM), np.float32)
-        full[:, _STATE_CHANNELS] = arr["agent_states"][states]
-        full[:, [AGENT_TIME, AGENT_VALID]] = tokens[mask][:, [AGENT_TIME, AGENT_VALID]]
-        tokens[mask] = full
+        tokens = unpack_agent_tokens(np.asarray(arr["agent_states"][states]), mask)
         counts = np.asarray(arr["road_point_count"][roads])
         road_mask = np.arange(self._v)[None] < counts[:, None]
+        xy = np.asarray(arr["road_xy"][points], np.float32)
         direction = np.asarray(arr["road_dir"][points], np.float32)
         norm = np.linalg.norm(direction, axis=1, keepdims=True)
         direction = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 0)
         road = np.zeros((*road_mask.shape, ROAD_POINT_DIM), np.float32)
-        flat = np.empty((len(direction), ROAD_POINT_DIM), np.float32)
-        flat[:, [ROAD_X, ROAD_Y]] = arr["road_xy"][points]
-        flat[:, [ROAD_DIR_X, ROAD_DIR_Y]] = direction
-        road[road_mask] = flat
+        road[road_mask] = encode_road_tokens(
+            np.empty((len(xy), ROAD_POINT_DIM), np.float32),
+            np.ones(len(xy), bool),
+            x=xy[:, 0],
+            y=xy[:, 1],
+            direction_x=direction[:, 0],
+            direction_y=direction[:, 1],
+        )
         return Sample(
             agent_tokens=tokens,
             agent_token_mask=mask,

@@ -11,70 +11,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from golfer.constants import NUM_FUTURE_STEPS, MapFeatureKind
-from golfer.data.batch import (
-    AGENT_CONTEXT_DIM,
-    AGENT_CTX_IS_SDC,
-    AGENT_CTX_IS_TARGET,
-    AGENT_CTX_TYPE,
-    ROAD_CONTEXT_DIM,
-    ROAD_CTX_EDGE_TYPE,
-    ROAD_CTX_HAS_SIGNAL,
-    ROAD_CTX_KIND,
-    ROAD_CTX_LANE_TYPE,
-    ROAD_CTX_LINE_TYPE,
-    ROAD_CTX_SIGNAL,
-    ROAD_CTX_SPEED_LIMIT,
-    Batch,
-)
-from golfer.data.sample import NO_SIGNAL, Sample
+from golfer.constants import NUM_FUTURE_STEPS
+from golfer.data.batch import Batch
+from golfer.data.sample import Sample
+from golfer.data.tokens import NO_SIGNAL, agent_context, road_context
 from golfer.errors import DataError
-
-SPEED_LIMIT_SCALE_MPS = 30.0
-"""Speed limits enter the road context divided by this."""
-
-
-def agent_context(types: np.ndarray, is_sdc: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """(..., A, AGENT_CONTEXT_DIM) float32 context from (..., A) type codes and flags.
-
-    Slot 0 is the target; unused slots (``mask`` false) are zeros.
-    """
-    out = np.zeros((*types.shape, AGENT_CONTEXT_DIM), np.float32)
-    type_dim = AGENT_CTX_TYPE.stop - AGENT_CTX_TYPE.start
-    out[..., AGENT_CTX_TYPE] = np.eye(type_dim, dtype=np.float32)[np.clip(types, 0, type_dim - 1)]
-    out[..., 0, AGENT_CTX_IS_TARGET] = 1.0
-    out[..., AGENT_CTX_IS_SDC] = is_sdc
-    out[~mask] = 0.0
-    return out
-
-
-def _one_hot_where(out: np.ndarray, block: slice, codes: np.ndarray, where: np.ndarray) -> None:
-    dim = block.stop - block.start
-    hot = np.eye(dim, dtype=np.float32)[np.clip(codes, 0, dim - 1)]
-    out[..., block] = np.where(where[..., None], hot, 0.0)
-
-
-def road_context(
-    kinds: np.ndarray,
-    types: np.ndarray,
-    signal_states: np.ndarray,
-    speed_limit_mps: np.ndarray,
-    mask: np.ndarray,
-) -> np.ndarray:
-    """(..., P, ROAD_CONTEXT_DIM) float32 context from (..., P) codes; zeros where ``mask`` is false."""
-    out = np.zeros((*kinds.shape, ROAD_CONTEXT_DIM), np.float32)
-    kinds = kinds.astype(np.int64)
-    types = types.astype(np.int64)
-    _one_hot_where(out, ROAD_CTX_KIND, kinds, np.ones_like(mask))
-    _one_hot_where(out, ROAD_CTX_LANE_TYPE, types, kinds == MapFeatureKind.LANE)
-    _one_hot_where(out, ROAD_CTX_LINE_TYPE, types, kinds == MapFeatureKind.ROAD_LINE)
-    _one_hot_where(out, ROAD_CTX_EDGE_TYPE, types, kinds == MapFeatureKind.ROAD_EDGE)
-    has_signal = signal_states != NO_SIGNAL
-    _one_hot_where(out, ROAD_CTX_SIGNAL, signal_states.astype(np.int64), has_signal)
-    out[..., ROAD_CTX_HAS_SIGNAL] = has_signal
-    out[..., ROAD_CTX_SPEED_LIMIT] = speed_limit_mps / SPEED_LIMIT_SCALE_MPS
-    out[~mask] = 0.0
-    return out
 
 
 def collate(

@@ -23,36 +23,23 @@ from golfer.constants import (
     MPH_TO_MPS,
     NUM_FUTURE_STEPS,
     POLYGON_KINDS,
-    STEP_S,
     MapFeatureKind,
-)
-from golfer.data.batch import (
-    AGENT_COS_HEADING,
-    AGENT_HEIGHT,
-    AGENT_LENGTH,
-    AGENT_POINT_DIM,
-    AGENT_SIN_HEADING,
-    AGENT_TIME,
-    AGENT_VALID,
-    AGENT_VX,
-    AGENT_VY,
-    AGENT_WIDTH,
-    AGENT_X,
-    AGENT_Y,
-    ROAD_DIR_X,
-    ROAD_DIR_Y,
-    ROAD_POINT_DIM,
-    ROAD_X,
-    ROAD_Y,
 )
 from golfer.data.config import FeatureConfig
 from golfer.data.sample import (
-    NO_SIGNAL,
     SKIP_NO_TARGETS,
     SKIP_NONFINITE,
     SKIP_TARGET_INVALID,
     Sample,
     SampleSet,
+)
+from golfer.data.tokens import (
+    AGENT_POINT_DIM,
+    NO_SIGNAL,
+    ROAD_POINT_DIM,
+    encode_agent_tokens,
+    encode_road_tokens,
+    history_time_s,
 )
 from golfer.geometry import rotate_into_frame, world_to_agent
 from golfer.scenario import MapFeatures, Scenario
@@ -114,27 +101,8 @@ def _runs(feat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     """Cut the scenario's map into segments (shared by all targets of the scenario)."""
     m: MapFeatures = scenario.map
-    v = config.points_per_polyline
-    xy = m.points_xyz.values[:, :2]
     feature = m.points_xyz.row_index()
-    keep = np.isfinite(xy).all(axis=1)
-    order = np.flatnonzero(keep)
-    if config.close_polygons and m.num_features:
-        # A closing point is a copy of the first valid point, sorted after the feature's last.
-        is_polygon = np.isin(m.kinds, np.asarray(POLYGON_KINDS, np.int8))
-        counts = np.bincount(feature[order], minlength=m.num_features)
-        first = np.full(m.num_features, -1, np.int64)
-        first_pos = np.r_[0, np.cumsum(counts)[:-1]]
-        has = counts > 0
-        first[has] = order[first_pos[has]]
-        closing = first[is_polygon & (counts >= 3)]
-        idx = np.concatenate([order, closing])
-        tie = np.concatenate([np.zeros(order.size, np.int8), np.ones(closing.size, np.int8)])
-        rank = np.concatenate([order, np.full(closing.size, np.iinfo(np.int64).max)])
-        sort = np.lexsort((rank, tie, feature[idx]))
-        idx = idx[sort]
-    else:
-        idx = order
+    idx = _point_order(m, feature, close_polygons=config.close_polygons)
     feat = feature[idx]
     # Thin polylines to every stride-th point of their feature, keeping each feature's last point.
     _, rank = _runs(feat)
@@ -143,44 +111,79 @@ def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     polygon = np.isin(m.kinds[feat], np.asarray(POLYGON_KINDS, np.int8))
     kept = (rank % config.road_point_stride == 0) | last | polygon
     idx, feat = idx[kept], feat[kept]
-    pts = xy[idx]
-    n = idx.size
+    pts = m.points_xyz.values[:, :2][idx]
+    xy, direction, mask, segment_feature = _cut_segments(
+        pts, _directions(pts, feat), feat, config.points_per_polyline
+    )
+    signal = _signal_states_at(scenario, scenario.current_time_index)
+    return RoadSegments(
+        xy=xy,
+        direction=direction,
+        mask=mask,
+        kinds=m.kinds[segment_feature],
+        types=m.types[segment_feature],
+        signal_states=signal[segment_feature],
+        speed_limit_mps=(m.speed_limit_mph[segment_feature] * MPH_TO_MPS).astype(np.float32),
+    )
 
+
+def _point_order(m: MapFeatures, feature: np.ndarray, *, close_polygons: bool) -> np.ndarray:
+    """Indices of the finite map points in feature order, each polygon closed if asked.
+
+    ``feature`` is the (N,) feature index of each point. A closing point is a copy of the
+    polygon's first valid point, sorted after its last.
+    """
+    keep = np.isfinite(m.points_xyz.values[:, :2]).all(axis=1)
+    order = np.flatnonzero(keep)
+    if not (close_polygons and m.num_features):
+        return order
+    is_polygon = np.isin(m.kinds, np.asarray(POLYGON_KINDS, np.int8))
+    counts = np.bincount(feature[order], minlength=m.num_features)
+    first = np.full(m.num_features, -1, np.int64)
+    first_pos = np.r_[0, np.cumsum(counts)[:-1]]
+    has = counts > 0
+    first[has] = order[first_pos[has]]
+    closing = first[is_polygon & (counts >= 3)]
+    idx = np.concatenate([order, closing])
+    tie = np.concatenate([np.zeros(order.size, np.int8), np.ones(closing.size, np.int8)])
+    rank = np.concatenate([order, np.full(closing.size, np.iinfo(np.int64).max)])
+    return idx[np.lexsort((rank, tie, feature[idx]))]
+
+
+def _directions(pts: np.ndarray, feat: np.ndarray) -> np.ndarray:
+    """(N, 2) unit direction of each point to the next of its feature (the last: from the
+    previous; zeros for a feature of one point), for (N, 2) ``pts`` of features ``feat``."""
     direction = np.zeros_like(pts)
-    if n:
-        same_next = np.r_[feat[1:] == feat[:-1], False]
-        same_prev = np.r_[False, feat[1:] == feat[:-1]]
-        step = np.zeros_like(pts)
-        step[:-1] = pts[1:] - pts[:-1]
-        direction[same_next] = step[same_next]
-        back = same_prev & ~same_next
-        direction[back] = step[np.flatnonzero(back) - 1]
-        norm = np.linalg.norm(direction, axis=1, keepdims=True)
-        direction = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 1e-9)
+    if not pts.shape[0]:
+        return direction
+    same_next = np.r_[feat[1:] == feat[:-1], False]
+    same_prev = np.r_[False, feat[1:] == feat[:-1]]
+    step = np.zeros_like(pts)
+    step[:-1] = pts[1:] - pts[:-1]
+    direction[same_next] = step[same_next]
+    back = same_prev & ~same_next
+    direction[back] = step[np.flatnonzero(back) - 1]
+    norm = np.linalg.norm(direction, axis=1, keepdims=True)
+    return np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 1e-9)
 
-    # Segments: consecutive runs of at most V points of one feature.
+
+def _cut_segments(
+    pts: np.ndarray, direction: np.ndarray, feat: np.ndarray, v: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Consecutive runs of at most ``v`` points of one feature: (S, V, 2) points, (S, V, 2)
+    directions, (S, V) mask and (S,) feature of each segment."""
     starts, rank = _runs(feat)
     new_segment = starts | (rank % v == 0)
     segment = np.cumsum(new_segment) - 1
     slot = rank % v
-    s = int(segment[-1]) + 1 if n else 0
+    s = int(segment[-1]) + 1 if pts.shape[0] else 0
     seg_xy = np.zeros((s, v, 2))
     seg_dir = np.zeros((s, v, 2))
     seg_mask = np.zeros((s, v), bool)
     seg_xy[segment, slot] = pts
     seg_dir[segment, slot] = direction
     seg_mask[segment, slot] = True
-    seg_feature = feat[new_segment]
-    signal = _signal_states_at(scenario, scenario.current_time_index)
-    return RoadSegments(
-        xy=seg_xy,
-        direction=seg_dir,
-        mask=seg_mask,
-        kinds=m.kinds[seg_feature],
-        types=m.types[seg_feature],
-        signal_states=signal[seg_feature],
-        speed_limit_mps=(m.speed_limit_mph[seg_feature] * MPH_TO_MPS).astype(np.float32),
-    )
+    return seg_xy, seg_dir, seg_mask, feat[new_segment]
 
 
 def _finite_states(scenario: Scenario) -> np.ndarray:
@@ -260,6 +263,59 @@ def build_samples(
     return result
 
 
+@dataclass(frozen=True, eq=False)
+class _Frames:
+    """The agent frames of R targets: each target's pose at the current step.
+
+    Attributes:
+        origin: (R, 2) float64 world position.
+        heading: (R,) float64 world heading, radians.
+    """
+
+    origin: np.ndarray
+    heading: np.ndarray
+
+    @property
+    def cos(self) -> np.ndarray:
+        """(R, 1, 1) float64 cosine of the heading (broadcasts over two trailing axes)."""
+        return np.cos(self.heading)[:, None, None]
+
+    @property
+    def sin(self) -> np.ndarray:
+        """(R, 1, 1) float64 sine of the heading."""
+        return np.sin(self.heading)[:, None, None]
+
+
+@dataclass(frozen=True, eq=False)
+class _Selection:
+    """The slots chosen for R targets, nearest first, padded to the largest count.
+
+    Attributes:
+        index: (R, K) int64 chosen track or segment of each slot.
+        used: (R, K) bool slot holds a choice (a prefix of each row).
+        count: (R,) int64 slots used.
+    """
+
+    index: np.ndarray
+    used: np.ndarray
+    count: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _History:
+    """The history window of every track at the current step.
+
+    Attributes:
+        steps: (H,) int64 scenario steps of the window (negative before the scenario starts).
+        steps_clipped: (H,) the same, clipped into the scenario.
+        valid: (A, H) bool valid, finite, in-range state.
+    """
+
+    steps: np.ndarray
+    steps_clipped: np.ndarray
+    valid: np.ndarray
+
+
 def _target_samples(
     scenario: Scenario,
     config: FeatureConfig,
@@ -268,27 +324,77 @@ def _target_samples(
     state_ok: np.ndarray,
 ) -> list[Sample]:
     """The samples of (R,) ``targets``; ``seg`` and (A, T) ``state_ok`` are the scenario's."""
-    samples: list[Sample] = []
     tracks = scenario.tracks
     cur = scenario.current_time_index
-    num_tracks, num_steps = tracks.num_tracks, tracks.num_steps
+    frames = _Frames(
+        origin=np.stack([tracks.x[targets, cur], tracks.y[targets, cur]], axis=-1),
+        heading=tracks.heading[targets, cur].astype(np.float64),
+    )
+    history = _history(scenario, config, state_ok)
+    agents = _select_agents(scenario, config, targets, frames, history)
+    agent_tokens, agent_token_mask = _agent_tokens(scenario, config, frames, history, agents)
+    roads = _select_roads(config, seg, frames)
+    road_tokens, road_token_mask = _road_tokens(seg, frames, roads)
+    future_xy, future_mask = _future(scenario, targets, frames, state_ok)
+    agent_types = tracks.object_types[agents.index]
+    agent_is_sdc = (agents.index == scenario.sdc_track_index) & agents.used
+    samples: list[Sample] = []
+    for r in range(targets.size):  # split padded arrays into samples: slicing only
+        a, p = int(agents.count[r]), int(roads.count[r])
+        segments = roads.index[r, :p]
+        samples.append(
+            Sample(
+                agent_tokens=agent_tokens[r, :a],
+                agent_token_mask=agent_token_mask[r, :a],
+                agent_types=agent_types[r, :a],
+                agent_is_sdc=agent_is_sdc[r, :a],
+                road_tokens=road_tokens[r, :p],
+                road_token_mask=road_token_mask[r, :p],
+                road_kinds=seg.kinds[segments],
+                road_types=seg.types[segments],
+                road_signal_states=seg.signal_states[segments],
+                road_speed_limit_mps=seg.speed_limit_mps[segments],
+                future_xy=future_xy[r],
+                future_mask=future_mask[r],
+                origin_xy=frames.origin[r],
+                heading=float(frames.heading[r]),
+                scenario_id=scenario.scenario_id,
+                track_id=int(tracks.ids[targets[r]]),
+                object_type=int(tracks.object_types[targets[r]]),
+            )
+        )
+    return samples
 
-    origin = np.stack([tracks.x[targets, cur], tracks.y[targets, cur]], axis=-1)  # (R, 2)
-    heading = tracks.heading[targets, cur].astype(np.float64)  # (R,)
 
-    # --- agents -------------------------------------------------------------------------------
+def _history(scenario: Scenario, config: FeatureConfig, state_ok: np.ndarray) -> _History:
+    """The ``config.num_history_steps`` steps up to the current one, and which states count."""
     h = config.num_history_steps
+    cur = scenario.current_time_index
     steps = np.arange(cur - h + 1, cur + 1)
-    in_range = steps >= 0
-    steps_c = np.clip(steps, 0, num_steps - 1)
-    hist_valid = state_ok[:, steps_c] & in_range  # (A, H)
-    has_history = np.asarray(hist_valid.any(axis=1))
-    last = h - 1 - np.argmax(hist_valid[:, ::-1], axis=1)  # last valid history slot
+    steps_c = np.clip(steps, 0, scenario.tracks.num_steps - 1)
+    return _History(steps=steps, steps_clipped=steps_c, valid=state_ok[:, steps_c] & (steps >= 0))
+
+
+def _select_agents(
+    scenario: Scenario,
+    config: FeatureConfig,
+    targets: np.ndarray,
+    frames: _Frames,
+    history: _History,
+) -> _Selection:
+    """Each target first, then the SDC, then the nearest agents within the radius."""
+    tracks = scenario.tracks
+    num_tracks = tracks.num_tracks
+    h = config.num_history_steps
+    has_history = np.asarray(history.valid.any(axis=1))
+    last = h - 1 - np.argmax(history.valid[:, ::-1], axis=1)  # last valid history slot
     rows_a = np.arange(num_tracks)
-    ref_xy = np.stack([tracks.x[rows_a, steps_c[last]], tracks.y[rows_a, steps_c[last]]], -1)
+    at_last = history.steps_clipped[last]
+    ref_xy = np.stack([tracks.x[rows_a, at_last], tracks.y[rows_a, at_last]], -1)
     # Distances in whole centimetres: ties then break by index, not by rounding noise, so the
     # selection is the same under a rigid motion of the scene.
-    dist = np.round(np.linalg.norm(ref_xy[None] - origin[:, None], axis=-1) * 100.0) / 100.0
+    dist = np.linalg.norm(ref_xy[None] - frames.origin[:, None], axis=-1)
+    dist = np.round(dist * 100.0) / 100.0
     key = np.where(has_history[None] & (dist <= config.agent_radius_m), dist, np.inf)
     sdc = scenario.sdc_track_index
     if 0 <= sdc < num_tracks and has_history[sdc]:
@@ -296,117 +402,113 @@ def _target_samples(
     key[np.arange(targets.size), targets] = -2.0
     num_slots = min(config.max_agents, num_tracks)
     sel = np.argsort(key, axis=1, kind="stable")[:, :num_slots]  # (R, A')
-    agent_count = np.minimum(np.isfinite(key).sum(axis=1), num_slots)
-    slot_used = np.arange(num_slots)[None] < agent_count[:, None]  # (R, A')
+    count = np.minimum(np.isfinite(key).sum(axis=1), num_slots)
+    used = np.arange(num_slots)[None] < count[:, None]  # (R, A')
+    a_max = int(count.max())
+    return _Selection(index=sel[:, :a_max], used=used[:, :a_max], count=count)
 
-    a_max = int(agent_count.max())
-    sel, slot_used = sel[:, :a_max], slot_used[:, :a_max]
-    tok_mask = hist_valid[sel] & slot_used[..., None]  # (R, A', H)
+
+_STATE_FIELDS = ("x", "y", "velocity_x", "velocity_y", "heading", "length", "width", "height")
+
+
+def _agent_tokens(
+    scenario: Scenario,
+    config: FeatureConfig,
+    frames: _Frames,
+    history: _History,
+    agents: _Selection,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(R, A', H, AGENT_POINT_DIM) float32 history tokens of the chosen agents, and their mask."""
+    tracks = scenario.tracks
+    mask = history.valid[agents.index] & agents.used[..., None]  # (R, A', H)
     # Gather the history window of every field once, then the selected agents of each target.
     window = np.stack(
-        [
-            getattr(tracks, name)[:, steps_c]
-            for name in (
-                "x",
-                "y",
-                "velocity_x",
-                "velocity_y",
-                "heading",
-                "length",
-                "width",
-                "height",
-            )
-        ],
-        axis=-1,
-    )[sel]  # (R, A', H, 8) float64
+        [getattr(tracks, name)[:, history.steps_clipped] for name in _STATE_FIELDS], axis=-1
+    )[agents.index]  # (R, A', H, 8) float64
     # Invalid states carry stale or non-finite values: zero them before any arithmetic.
-    window = np.where(tok_mask[..., None], window, 0.0)
-    cos_h = np.cos(heading)[:, None, None]
-    sin_h = np.sin(heading)[:, None, None]
-    dx = window[..., 0] - origin[:, 0, None, None]
-    dy = window[..., 1] - origin[:, 1, None, None]
-    vx, vy = window[..., 2], window[..., 3]
-    rel_heading = window[..., 4] - heading[:, None, None]
-    tokens = np.empty((*tok_mask.shape, AGENT_POINT_DIM), np.float32)
-    tokens[..., AGENT_X], tokens[..., AGENT_Y] = rotate_into_frame(dx, dy, cos_h, sin_h)
-    tokens[..., AGENT_VX], tokens[..., AGENT_VY] = rotate_into_frame(vx, vy, cos_h, sin_h)
-    tokens[..., AGENT_SIN_HEADING] = np.sin(rel_heading)
-    tokens[..., AGENT_COS_HEADING] = np.cos(rel_heading)
-    tokens[..., AGENT_LENGTH] = window[..., 5]
-    tokens[..., AGENT_WIDTH] = window[..., 6]
-    tokens[..., AGENT_HEIGHT] = window[..., 7]
-    tokens[..., AGENT_TIME] = ((steps - cur) * STEP_S)[None, None]
-    tokens[..., AGENT_VALID] = 1.0
-    tokens *= tok_mask[..., None]
-    agent_types = tracks.object_types[sel]
-    agent_is_sdc = (sel == sdc) & slot_used
-
-    # --- road ---------------------------------------------------------------------------------
-    s = seg.num_segments
-    num_roads = min(config.max_polylines, s)
-    if s:
-        # Squared distances to every point; padding points sit far away instead of being masked.
-        far = np.where(seg.mask[..., None], seg.xy, 1e9)
-        ddx = far[None, ..., 0] - origin[:, 0, None, None]
-        ddy = far[None, ..., 1] - origin[:, 1, None, None]
-        d = np.sqrt((ddx * ddx + ddy * ddy).min(axis=2))  # (R, S)
-        d = np.round(d * 100.0) / 100.0
-        d[d > config.road_radius_m] = np.inf
-        if num_roads < s:
-            part = np.argpartition(d, num_roads - 1, axis=1)[:, :num_roads]
-            inner = np.argsort(np.take_along_axis(d, part, 1), axis=1, kind="stable")
-            road_sel = np.take_along_axis(part, inner, 1)
-        else:
-            road_sel = np.argsort(d, axis=1, kind="stable")
-        road_count = np.minimum(np.isfinite(d).sum(axis=1), num_roads)
-        road_sel = road_sel[:, : int(road_count.max())]
-    else:
-        road_sel = np.zeros((targets.size, 0), np.int64)
-        road_count = np.zeros(targets.size, np.int64)
-    road_used = np.arange(road_sel.shape[1])[None] < road_count[:, None]
-    road_mask = seg.mask[road_sel] & road_used[..., None]  # (R, P, V)
-    pts = seg.xy[road_sel]  # (R, P, V, 2)
-    dirs = seg.direction[road_sel]
-    rdx = (pts[..., 0] - origin[:, 0, None, None]).astype(np.float32)
-    rdy = (pts[..., 1] - origin[:, 1, None, None]).astype(np.float32)
-    c32, s32 = cos_h.astype(np.float32), sin_h.astype(np.float32)
-    road_tokens = np.empty((*road_mask.shape, ROAD_POINT_DIM), np.float32)
-    road_tokens[..., ROAD_X], road_tokens[..., ROAD_Y] = rotate_into_frame(rdx, rdy, c32, s32)
-    road_tokens[..., ROAD_DIR_X], road_tokens[..., ROAD_DIR_Y] = rotate_into_frame(
-        dirs[..., 0], dirs[..., 1], c32, s32
+    window = np.where(mask[..., None], window, 0.0)
+    x, y = rotate_into_frame(
+        window[..., 0] - frames.origin[:, 0, None, None],
+        window[..., 1] - frames.origin[:, 1, None, None],
+        frames.cos,
+        frames.sin,
     )
-    road_tokens *= road_mask[..., None]
+    vx, vy = rotate_into_frame(window[..., 2], window[..., 3], frames.cos, frames.sin)
+    tokens = encode_agent_tokens(
+        np.empty((*mask.shape, AGENT_POINT_DIM), np.float32),
+        mask,
+        x=x,
+        y=y,
+        velocity_x=vx,
+        velocity_y=vy,
+        heading=window[..., 4] - frames.heading[:, None, None],
+        length=window[..., 5],
+        width=window[..., 6],
+        height=window[..., 7],
+        time_s=history_time_s(config.num_history_steps)[None, None],
+    )
+    return tokens, mask
 
-    # --- future -------------------------------------------------------------------------------
+
+def _select_roads(config: FeatureConfig, seg: RoadSegments, frames: _Frames) -> _Selection:
+    """The nearest ``config.max_polylines`` segments within the radius (by their nearest point)."""
+    r, s = frames.heading.size, seg.num_segments
+    num_roads = min(config.max_polylines, s)
+    if not s:
+        empty = np.zeros((r, 0), np.int64)
+        return _Selection(index=empty, used=empty.astype(bool), count=np.zeros(r, np.int64))
+    # Squared distances to every point; padding points sit far away instead of being masked.
+    far = np.where(seg.mask[..., None], seg.xy, 1e9)
+    ddx = far[None, ..., 0] - frames.origin[:, 0, None, None]
+    ddy = far[None, ..., 1] - frames.origin[:, 1, None, None]
+    d = np.sqrt((ddx * ddx + ddy * ddy).min(axis=2))  # (R, S)
+    d = np.round(d * 100.0) / 100.0
+    d[d > config.road_radius_m] = np.inf
+    if num_roads < s:
+        part = np.argpartition(d, num_roads - 1, axis=1)[:, :num_roads]
+        inner = np.argsort(np.take_along_axis(d, part, 1), axis=1, kind="stable")
+        sel = np.take_along_axis(part, inner, 1)
+    else:
+        sel = np.argsort(d, axis=1, kind="stable")
+    count = np.minimum(np.isfinite(d).sum(axis=1), num_roads)
+    sel = sel[:, : int(count.max())]
+    return _Selection(index=sel, used=np.arange(sel.shape[1])[None] < count[:, None], count=count)
+
+
+def _road_tokens(
+    seg: RoadSegments, frames: _Frames, roads: _Selection
+) -> tuple[np.ndarray, np.ndarray]:
+    """(R, P, V, ROAD_POINT_DIM) float32 point tokens of the chosen segments, and their mask."""
+    mask = seg.mask[roads.index] & roads.used[..., None]  # (R, P, V)
+    pts = seg.xy[roads.index]  # (R, P, V, 2)
+    dirs = seg.direction[roads.index]
+    # Offsets in float32 before the rotation (as the cache was always built).
+    rdx = (pts[..., 0] - frames.origin[:, 0, None, None]).astype(np.float32)
+    rdy = (pts[..., 1] - frames.origin[:, 1, None, None]).astype(np.float32)
+    c32, s32 = frames.cos.astype(np.float32), frames.sin.astype(np.float32)
+    x, y = rotate_into_frame(rdx, rdy, c32, s32)
+    dir_x, dir_y = rotate_into_frame(dirs[..., 0], dirs[..., 1], c32, s32)
+    tokens = encode_road_tokens(
+        np.empty((*mask.shape, ROAD_POINT_DIM), np.float32),
+        mask,
+        x=x,
+        y=y,
+        direction_x=dir_x,
+        direction_y=dir_y,
+    )
+    return tokens, mask
+
+
+def _future(
+    scenario: Scenario, targets: np.ndarray, frames: _Frames, state_ok: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(R, 80, 2) float32 future of each target in its frame (zeros where invalid), and mask."""
+    tracks = scenario.tracks
+    cur, num_steps = scenario.current_time_index, tracks.num_steps
     fsteps = np.arange(cur + 1, cur + 1 + NUM_FUTURE_STEPS)
-    f_in = fsteps < num_steps
     fsteps_c = np.clip(fsteps, 0, max(num_steps - 1, 0))
-    f_mask = state_ok[targets][:, fsteps_c] & f_in  # (R, 80)
-    f_xy = np.stack([tracks.x[targets][:, fsteps_c], tracks.y[targets][:, fsteps_c]], -1)
-    f_agent = world_to_agent(np.where(f_mask[..., None], f_xy, origin[:, None]), origin, heading)
-    f_agent = np.where(f_mask[..., None], f_agent, 0.0).astype(np.float32)
-
-    for r in range(targets.size):  # split padded arrays into samples: slicing only
-        a, p = int(agent_count[r]), int(road_count[r])
-        samples.append(
-            Sample(
-                agent_tokens=tokens[r, :a],
-                agent_token_mask=tok_mask[r, :a],
-                agent_types=agent_types[r, :a],
-                agent_is_sdc=agent_is_sdc[r, :a],
-                road_tokens=road_tokens[r, :p],
-                road_token_mask=road_mask[r, :p],
-                road_kinds=seg.kinds[road_sel[r, :p]],
-                road_types=seg.types[road_sel[r, :p]],
-                road_signal_states=seg.signal_states[road_sel[r, :p]],
-                road_speed_limit_mps=seg.speed_limit_mps[road_sel[r, :p]],
-                future_xy=f_agent[r],
-                future_mask=f_mask[r],
-                origin_xy=origin[r],
-                heading=float(heading[r]),
-                scenario_id=scenario.scenario_id,
-                track_id=int(tracks.ids[targets[r]]),
-                object_type=int(tracks.object_types[targets[r]]),
-            )
-        )
-    return samples
+    mask = state_ok[targets][:, fsteps_c] & (fsteps < num_steps)  # (R, 80)
+    xy = np.stack([tracks.x[targets][:, fsteps_c], tracks.y[targets][:, fsteps_c]], -1)
+    origin = frames.origin
+    agent = world_to_agent(np.where(mask[..., None], xy, origin[:, None]), origin, frames.heading)
+    return np.where(mask[..., None], agent, 0.0).astype(np.float32), mask

@@ -3,7 +3,7 @@
 Legend: A agents (target at index 0), T history steps, P polyline segments, V points per
 segment, D features. Positions and directions are in the target's agent frame. Context vectors
 are kept as small integer codes here and in the cache; :func:`golfer.data.collate.collate`
-expands them into the one-hot layouts of :mod:`golfer.data.batch`.
+expands them into the one-hot layouts of :mod:`golfer.data.tokens`.
 """
 
 from __future__ import annotations
@@ -14,11 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from golfer.constants import NUM_FUTURE_STEPS
-from golfer.data.batch import AGENT_POINT_DIM, ROAD_POINT_DIM
+from golfer.data.tokens import AGENT_POINT_DIM, ROAD_POINT_DIM
 from golfer.errors import ShapeError
-
-NO_SIGNAL = -1
-"""``road_signal_states`` code of a segment no traffic signal controls at the current step."""
 
 # Skip reasons, counted per item (a scenario or a target), never a crash of a whole run.
 SKIP_NO_TARGETS = "no_tracks_to_predict"
@@ -42,7 +39,7 @@ class Sample:
         road_kinds: (P,) int8 :class:`~golfer.constants.MapFeatureKind`.
         road_types: (P,) int8 lane, road-line or road-edge type by kind (0 otherwise).
         road_signal_states: (P,) int8 :class:`~golfer.constants.SignalState` at the current
-            step, :data:`NO_SIGNAL` where no signal controls the lane.
+            step, :data:`~golfer.data.tokens.NO_SIGNAL` where no signal controls the lane.
         road_speed_limit_mps: (P,) float32 (0 where unknown).
         future_xy: (80, 2) float32 target future, agent frame (zeros where invalid).
         future_mask: (80,) bool (all false on the testing split).

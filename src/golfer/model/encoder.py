@@ -17,7 +17,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from golfer.data.batch import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
+from golfer.data.tokens import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
 from golfer.model.config import MatchKind, ModelConfig
 from golfer.model.layers import MLP, Norm, masked_max
 from golfer.model.mnm import MnMContextBlock

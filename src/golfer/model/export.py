@@ -14,13 +14,8 @@ from torch import nn
 
 from golfer.atomic import atomic_path
 from golfer.constants import NUM_HISTORY_STEPS
-from golfer.data.batch import (
-    AGENT_CONTEXT_DIM,
-    AGENT_POINT_DIM,
-    ROAD_CONTEXT_DIM,
-    ROAD_POINT_DIM,
-    Batch,
-)
+from golfer.data.batch import Batch
+from golfer.data.tokens import AGENT_CONTEXT_DIM, AGENT_POINT_DIM, ROAD_CONTEXT_DIM, ROAD_POINT_DIM
 from golfer.model.decoder import ModelOutput
 from golfer.model.golfer import GolferModel, batch_inputs
 

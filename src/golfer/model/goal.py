@@ -15,24 +15,18 @@ from dataclasses import dataclass
 import torch
 
 from golfer.constants import STEP_S
-from golfer.data.batch import (
+from golfer.data.batch import Batch
+from golfer.data.tokens import (
     AGENT_CONTEXT_DIM,
-    AGENT_COS_HEADING,
     AGENT_CTX_IS_SDC,
     AGENT_CTX_IS_TARGET,
-    AGENT_HEIGHT,
-    AGENT_LENGTH,
     AGENT_POINT_DIM,
-    AGENT_TIME,
-    AGENT_VALID,
-    AGENT_X,
-    AGENT_Y,
+    AGENT_SIZE,
     ROAD_CONTEXT_DIM,
     ROAD_CTX_IS_GOAL,
     ROAD_POINT_DIM,
-    ROAD_X,
-    ROAD_Y,
-    Batch,
+    encode_agent_tokens,
+    encode_road_tokens,
 )
 from golfer.errors import ShapeError
 from golfer.model.config import ModelConfig
@@ -151,8 +145,9 @@ def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> 
     """Tokens of the visible future states of each target, in time order.
 
     The goal agent copies the target's size and object type from its current state; velocity and
-    heading are unknown at a future state and stay zero (``cos = 1``); ``AGENT_TIME`` is the step's
+    heading are unknown at a future state and stay zero (``cos = 1``); its time is the step's
     time after the current one. The goal polyline has zero direction and ``ROAD_CTX_IS_GOAL = 1``.
+    Token slots past a sample's visible states are zeros.
 
     Args:
         batch: the batch the conditioning was drawn for.
@@ -162,6 +157,45 @@ def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> 
     Raises:
         ShapeError: on shape mismatch, or more visible states than ``num_tokens``.
     """
+    states = _visible_states(batch, goal, num_tokens)
+    has_goal = states.mask.any(dim=1)
+    agent_mask = (has_goal & goal.join_agents).unsqueeze(1)
+    road_mask = (has_goal & ~goal.join_agents).unsqueeze(1)
+    agent_context = batch.agent_context[:, :1].clone()
+    agent_context[..., AGENT_CTX_IS_TARGET] = 0.0
+    agent_context[..., AGENT_CTX_IS_SDC] = 0.0
+    assert agent_context.shape[-1] == AGENT_CONTEXT_DIM
+    road_context = batch.agent_tokens.new_zeros(states.mask.shape[0], 1, ROAD_CONTEXT_DIM)
+    road_context[..., ROAD_CTX_IS_GOAL] = 1.0
+    return GoalTokens(
+        agent_tokens=_goal_agent_tokens(batch, states).unsqueeze(1),
+        agent_token_mask=(states.mask & agent_mask).unsqueeze(1),
+        agent_context=agent_context,
+        agent_mask=agent_mask,
+        road_tokens=_goal_road_tokens(batch, states).unsqueeze(1),
+        road_token_mask=(states.mask & road_mask).unsqueeze(1),
+        road_context=road_context,
+        road_mask=road_mask,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _VisibleStates:
+    """The visible future states of each target, first G steps in time order, padded.
+
+    Attributes:
+        mask: (B, G) bool slot holds a visible state.
+        xy: (B, G, 2) position, agent frame (a masked slot holds some other future step's).
+        time_s: (B, G) time after the current step.
+    """
+
+    mask: torch.Tensor
+    xy: torch.Tensor
+    time_s: torch.Tensor
+
+
+def _visible_states(batch: Batch, goal: GoalConditioning, num_tokens: int) -> _VisibleStates:
+    """The visible states of ``goal`` in at most ``num_tokens`` slots (see build_goal_tokens)."""
     visible = goal.visible_mask & batch.target_future_mask
     b, t = visible.shape
     if tuple(goal.visible_mask.shape) != tuple(batch.target_future_mask.shape):
@@ -174,40 +208,41 @@ def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> 
         raise ShapeError(f"goal: more than {g} visible future states in a sample")
     # A stable sort of "not visible" puts each sample's visible steps first, in time order.
     order = torch.sort((~visible).to(torch.int8), dim=1, stable=True).indices[:, :g]
-    token_mask = torch.gather(visible, 1, order)  # (B, G)
     xy = torch.gather(batch.target_future_xy, 1, order.unsqueeze(-1).expand(b, g, 2))
-    time_s = (order + 1).to(xy.dtype) * STEP_S
-    has_goal = token_mask.any(dim=1)
-    dtype, device = batch.agent_tokens.dtype, batch.agent_tokens.device
+    return _VisibleStates(
+        mask=torch.gather(visible, 1, order),
+        xy=xy,
+        time_s=(order + 1).to(xy.dtype) * STEP_S,
+    )
 
-    agent = torch.zeros(b, g, AGENT_POINT_DIM, dtype=dtype, device=device)
-    agent[..., AGENT_X] = xy[..., 0]
-    agent[..., AGENT_Y] = xy[..., 1]
-    agent[..., AGENT_COS_HEADING] = 1.0  # heading unknown: 0 rad
-    size = batch.agent_tokens[:, 0, -1, AGENT_LENGTH : AGENT_HEIGHT + 1]
-    agent[..., AGENT_LENGTH : AGENT_HEIGHT + 1] = size.unsqueeze(1)
-    agent[..., AGENT_TIME] = time_s
-    agent[..., AGENT_VALID] = token_mask.to(dtype)
-    agent_context = batch.agent_context[:, :1].clone()
-    agent_context[..., AGENT_CTX_IS_TARGET] = 0.0
-    agent_context[..., AGENT_CTX_IS_SDC] = 0.0
-    agent_mask = (has_goal & goal.join_agents).unsqueeze(1)
 
-    road = torch.zeros(b, g, ROAD_POINT_DIM, dtype=dtype, device=device)
-    road[..., ROAD_X] = xy[..., 0]
-    road[..., ROAD_Y] = xy[..., 1]
-    road_context = torch.zeros(b, 1, ROAD_CONTEXT_DIM, dtype=dtype, device=device)
-    road_context[..., ROAD_CTX_IS_GOAL] = 1.0
-    road_mask = (has_goal & ~goal.join_agents).unsqueeze(1)
+def _goal_agent_tokens(batch: Batch, states: _VisibleStates) -> torch.Tensor:
+    """(B, G, AGENT_POINT_DIM) the visible states as tokens of the target at a later time."""
+    b, g = states.mask.shape
+    size = batch.agent_tokens[:, 0, -1, AGENT_SIZE].unsqueeze(1)  # (B, 1, 3)
+    return encode_agent_tokens(
+        batch.agent_tokens.new_empty(b, g, AGENT_POINT_DIM),
+        states.mask,
+        x=states.xy[..., 0],
+        y=states.xy[..., 1],
+        velocity_x=0.0,  # velocity and heading are unknown at a future state
+        velocity_y=0.0,
+        heading=0.0,
+        length=size[..., 0],
+        width=size[..., 1],
+        height=size[..., 2],
+        time_s=states.time_s,
+    )
 
-    assert agent_context.shape[-1] == AGENT_CONTEXT_DIM
-    return GoalTokens(
-        agent_tokens=agent.unsqueeze(1),
-        agent_token_mask=(token_mask & agent_mask).unsqueeze(1),
-        agent_context=agent_context,
-        agent_mask=agent_mask,
-        road_tokens=road.unsqueeze(1),
-        road_token_mask=(token_mask & road_mask).unsqueeze(1),
-        road_context=road_context,
-        road_mask=road_mask,
+
+def _goal_road_tokens(batch: Batch, states: _VisibleStates) -> torch.Tensor:
+    """(B, G, ROAD_POINT_DIM) the visible states as points of a polyline without direction."""
+    b, g = states.mask.shape
+    return encode_road_tokens(
+        batch.agent_tokens.new_empty(b, g, ROAD_POINT_DIM),
+        states.mask,
+        x=states.xy[..., 0],
+        y=states.xy[..., 1],
+        direction_x=0.0,
+        direction_y=0.0,
     )

@@ -12,14 +12,13 @@ import torch
 from torch import nn
 
 from golfer.constants import STEP_S
-from golfer.data.batch import (
+from golfer.data.batch import Batch
+from golfer.data.tokens import (
     AGENT_CONTEXT_DIM,
     AGENT_POINT_DIM,
-    AGENT_VX,
-    AGENT_VY,
+    AGENT_VELOCITY,
     ROAD_CONTEXT_DIM,
     ROAD_POINT_DIM,
-    Batch,
 )
 from golfer.model.config import ModelConfig
 from golfer.model.decoder import GMMDecoder, ModelOutput
@@ -122,7 +121,7 @@ def constant_velocity_anchor(
     fresh network already predicts the baseline and training learns the departures from it.
     """
     current = agent_tokens[:, 0, -1]  # (B, AGENT_POINT_DIM)
-    velocity = current[:, AGENT_VX : AGENT_VY + 1] * agent_token_mask[:, 0, -1, None]
+    velocity = current[:, AGENT_VELOCITY] * agent_token_mask[:, 0, -1, None]
     time_s = torch.arange(1, num_steps + 1, dtype=velocity.dtype, device=velocity.device) * STEP_S
     return velocity.unsqueeze(1) * time_s.view(1, -1, 1)
 
