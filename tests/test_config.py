@@ -15,6 +15,7 @@ from golfer.config import (
     load_yaml,
     merge_overrides,
     parse_override,
+    resolve_device,
     to_dict,
 )
 from golfer.errors import ConfigError
@@ -113,3 +114,16 @@ def test_unknown_key_suggests_the_key_meant() -> None:
     with pytest.raises(ConfigError) as info:
         from_dict(Outer, {"zzz": 3})
     assert "did you mean" not in str(info.value)
+
+
+def test_resolve_device() -> None:
+    import torch
+
+    assert resolve_device("cpu") == "cpu"
+    assert resolve_device("auto") == ("cuda" if torch.cuda.is_available() else "cpu")
+    with pytest.raises(ConfigError, match="expected auto, cpu or cuda, got 'tpu'"):
+        resolve_device("tpu")
+    if not torch.cuda.is_available():
+        for device in ("cuda", "cuda:1"):
+            with pytest.raises(ConfigError, match="no CUDA device"):
+                resolve_device(device)

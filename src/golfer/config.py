@@ -261,6 +261,29 @@ def check_split(split: str) -> str:
     return split
 
 
+DEVICES = ("auto", "cpu", "cuda")
+"""What ``--device`` accepts: ``auto`` is CUDA where a CUDA device is available, else the CPU."""
+
+
+def resolve_device(device: str) -> str:
+    """The torch device that ``device`` (one of :data:`DEVICES`, or ``cuda:N``) names here.
+
+    Raises:
+        ConfigError: an unknown device, or CUDA where none is available.
+    """
+    cuda = device == "cuda" or device.startswith("cuda:")
+    check(cuda or device in DEVICES, f"device: expected auto, cpu or cuda, got {device!r}")
+    if device == "cpu":
+        return device
+    import torch  # deferred: the rest of the config helpers need no torch
+
+    available = torch.cuda.is_available()
+    check(available or not cuda, f"device {device}: no CUDA device is available")
+    if device == "auto":
+        return "cuda" if available else "cpu"
+    return device
+
+
 def check(condition: bool, message: str) -> None:
     """Raise :class:`ConfigError` with ``message`` unless ``condition`` holds (for ``__post_init__``)."""
     if not condition:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from golfer.config import DEVICES
+
 HELP = "run the whole pipeline end to end on simulated data (simulate ... submit)"
 DESCRIPTION = """\
 End to end on golfer's embedded default data: simulate WOMD-format scenarios with SUMO
@@ -24,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="tiny data, a few steps: a smoke test")
     parser.add_argument("--out", type=Path, default=Path("golfer-demo"), help="output directory")
     parser.add_argument("--workers", type=int, default=2, help="processes for simulate/preprocess")
-    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    parser.add_argument("--device", choices=DEVICES, default="auto")
     parser.add_argument("--seed", type=int, default=0, help="simulation and training seed")
     parser.add_argument("--train-steps", type=int, default=None, help="override the training steps")
     parser.add_argument(

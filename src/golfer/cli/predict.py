@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from golfer.config import DEVICES
+
 HELP = "predict trajectories with trained checkpoints (ensemble of several) or a baseline"
 DESCRIPTION = """\
 Predict the tracks_to_predict of every scenario in DATA and write a predictions file (.npz,
@@ -63,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--batch-size", type=int, default=64, help="targets per forward pass")
     parser.add_argument(
         "--device",
-        choices=("auto", "cpu", "cuda"),
+        choices=DEVICES,
         default="auto",
         help="where the models run (default auto: cuda if available)",
     )

@@ -8,6 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+from golfer.config import DEVICES
+
 HELP = "train the Golfer model (one process, or many GPUs/machines under torchrun)"
 DESCRIPTION = """\
 Train the Golfer model on a cache written by `golfer preprocess`.
@@ -34,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="continue the run in RUN_DIR from checkpoints/last.pt (config from RUN_DIR/config.yaml "
         "unless --config is given; overrides still apply)",
     )
-    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    parser.add_argument("--device", choices=DEVICES, default="auto")
     parser.add_argument(
         "--stop-after-step",
         type=int,

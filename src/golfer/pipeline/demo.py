@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from golfer.atomic import atomic_write_text
-from golfer.config import check
+from golfer.config import check, resolve_device
 from golfer.errors import ConfigError
 from golfer.metrics.result import LEADERBOARD_KEYS
 
@@ -181,8 +181,6 @@ def run_demo(
     log: Callable[[str], None] = print,
 ) -> DemoResult:
     """Run the whole pipeline into ``out_dir`` (see the module docstring)."""
-    import torch
-
     from golfer.challenge.submission import (
         RequiredTargets,
         SubmissionMetadata,
@@ -204,7 +202,7 @@ def run_demo(
     if (out / "run").exists():
         raise ConfigError(f"{out}: holds an earlier demo run; give a new or empty --out")
     out.mkdir(parents=True, exist_ok=True)
-    dev = ("cuda" if torch.cuda.is_available() else "cpu") if device == "auto" else device
+    dev = resolve_device(device)
     timings: dict[str, float] = {}
     paths: dict[str, Path] = {}
     started = time.perf_counter()

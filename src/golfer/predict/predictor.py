@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from golfer.config import resolve_device
 from golfer.constants import MAX_TRAJECTORIES
 from golfer.errors import ConfigError
 from golfer.predictions import Predictions
@@ -35,15 +36,6 @@ from golfer.scenario import Scenario
 
 ScenarioSource = Scenario | Iterable[Scenario] | str | Path | Sequence[str | Path]
 """What :meth:`Predictor.predict` takes: scenarios, or files of them."""
-
-
-def resolve_device(device: str) -> str:
-    """``"auto"`` -> ``"cuda"`` when a GPU is available, else ``"cpu"``; others as given."""
-    if device == "auto":
-        import torch
-
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    return device
 
 
 def _as_data(source: ScenarioSource, reread: bool) -> Any:

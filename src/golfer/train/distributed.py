@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import torch
 import torch.distributed as dist
 
-from golfer.errors import ConfigError
+from golfer.config import resolve_device
 
 
 @dataclass(frozen=True)
@@ -41,13 +41,11 @@ class DistContext:
 
 
 def _pick_device(device: str, local_rank: int) -> torch.device:
-    if device not in ("auto", "cpu", "cuda"):
-        raise ConfigError(f"--device: expected auto, cpu or cuda, got {device!r}")
-    if device == "cuda" and not torch.cuda.is_available():
-        raise ConfigError("--device cuda: no CUDA device is available")
-    if device == "cuda" or (device == "auto" and torch.cuda.is_available()):
+    """This rank's device: with CUDA, the GPU of its local rank."""
+    resolved = resolve_device(device)
+    if resolved == "cuda":
         return torch.device("cuda", local_rank % max(1, torch.cuda.device_count()))
-    return torch.device("cpu")
+    return torch.device(resolved)
 
 
 def init_distributed(device: str = "auto") -> DistContext:
