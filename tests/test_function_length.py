@@ -18,9 +18,7 @@ ONE_PHASE: dict[str, str] = {}
 """Functions of 61-80 lines that do one thing in one pass; splitting them would only scatter it."""
 
 NOT_YET_SPLIT: set[str] = {
-    "golfer/challenge/submission.py:prepare_predictions",
     "golfer/data/preprocess.py:preprocess",
-    "golfer/io/tfrecord.py:_file_records",
     "golfer/metrics/evaluate.py:evaluate_predictions",
     "golfer/pipeline/demo.py:run_demo",
     "golfer/predict/runner.py:predict_checkpoints",
@@ -30,8 +28,6 @@ NOT_YET_SPLIT: set[str] = {
     "golfer/sim/runner.py:simulate",
     "golfer/sim/traffic.py:write_demand",
     "golfer/sim/windows.py:cut_window",
-    "golfer/stats/spec.py:_specs",
-    "golfer/viz/draw.py:_draw_agents",
 }
 """Still to be split along their phases (issue 13); this set may only shrink."""
 

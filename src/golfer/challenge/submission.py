@@ -178,6 +178,57 @@ def _name_pairs(pairs: Iterable[tuple[str, int]], limit: int = 10) -> str:
     return text + (f" and {len(items) - limit} more" if len(items) > limit else "")
 
 
+def _keep_required(predictions: Predictions, required: RequiredTargets) -> tuple[Predictions, int]:
+    """The predictions of the required targets (all must be there), and how many were dropped."""
+    have = _pairs(predictions.scenario_ids, predictions.track_ids)
+    need = _pairs(required.scenario_ids, required.track_ids)
+    missing = need - have
+    if missing:
+        raise DataError(
+            f"submission: {len(missing)} required targets have no prediction: "
+            f"{_name_pairs(missing)}"
+        )
+    if not have - need:
+        return predictions, 0
+    keep = np.array(
+        [
+            (s, t) in need
+            for s, t in zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist())
+        ]
+    )
+    dropped = int((~keep).sum())
+    log.warning(
+        "submission: dropping %d predicted targets that are not tracks_to_predict of the data",
+        dropped,
+    )
+    return predictions.select(keep), dropped
+
+
+def _check_submittable(predictions: Predictions) -> None:
+    """:class:`DataError` unless there are targets, at most 8 per scenario, finite submitted
+    values and int32 track ids."""
+    if predictions.num_targets == 0:
+        raise DataError("submission: no predictions to submit")
+    _, counts = np.unique(predictions.scenario_ids, return_counts=True)
+    if counts.max() > MAX_PREDICTION_AGENTS:
+        too_many = np.unique(predictions.scenario_ids)[counts > MAX_PREDICTION_AGENTS]
+        raise DataError(
+            f"submission: scenarios {too_many[:5].tolist()} have more than "
+            f"{MAX_PREDICTION_AGENTS} predicted objects (the challenge allows {MAX_PREDICTION_AGENTS})"
+        )
+    points = predictions.trajectories_xy[:, :, SUBMISSION_FUTURE_INDEX]
+    bad = ~(np.isfinite(points).all(axis=(1, 2, 3)) & np.isfinite(predictions.scores).all(axis=1))
+    if bad.any():
+        i = np.flatnonzero(bad)
+        raise DataError(
+            "submission: values are not finite for "
+            f"{_name_pairs(zip(predictions.scenario_ids[i].tolist(), predictions.track_ids[i].tolist()))}"
+        )
+    ids = predictions.track_ids
+    if (ids < np.iinfo(np.int32).min).any() or (ids > np.iinfo(np.int32).max).any():
+        raise DataError("submission: track ids must fit the proto's int32 object_id")
+
+
 def prepare_predictions(
     predictions: Predictions,
     required: RequiredTargets | None = None,
@@ -199,50 +250,8 @@ def prepare_predictions(
     """
     dropped = 0
     if required is not None:
-        have = _pairs(predictions.scenario_ids, predictions.track_ids)
-        need = _pairs(required.scenario_ids, required.track_ids)
-        missing = need - have
-        if missing:
-            raise DataError(
-                f"submission: {len(missing)} required targets have no prediction: "
-                f"{_name_pairs(missing)}"
-            )
-        extra = have - need
-        if extra:
-            keep = np.array(
-                [
-                    (s, t) in need
-                    for s, t in zip(
-                        predictions.scenario_ids.tolist(), predictions.track_ids.tolist()
-                    )
-                ]
-            )
-            dropped = int((~keep).sum())
-            log.warning(
-                "submission: dropping %d predicted targets that are not tracks_to_predict of the data",
-                dropped,
-            )
-            predictions = predictions.select(keep)
-    if predictions.num_targets == 0:
-        raise DataError("submission: no predictions to submit")
-    _, counts = np.unique(predictions.scenario_ids, return_counts=True)
-    if counts.max() > MAX_PREDICTION_AGENTS:
-        too_many = np.unique(predictions.scenario_ids)[counts > MAX_PREDICTION_AGENTS]
-        raise DataError(
-            f"submission: scenarios {too_many[:5].tolist()} have more than "
-            f"{MAX_PREDICTION_AGENTS} predicted objects (the challenge allows {MAX_PREDICTION_AGENTS})"
-        )
-    points = predictions.trajectories_xy[:, :, SUBMISSION_FUTURE_INDEX]
-    bad = ~(np.isfinite(points).all(axis=(1, 2, 3)) & np.isfinite(predictions.scores).all(axis=1))
-    if bad.any():
-        i = np.flatnonzero(bad)
-        raise DataError(
-            "submission: values are not finite for "
-            f"{_name_pairs(zip(predictions.scenario_ids[i].tolist(), predictions.track_ids[i].tolist()))}"
-        )
-    ids = predictions.track_ids
-    if (ids < np.iinfo(np.int32).min).any() or (ids > np.iinfo(np.int32).max).any():
-        raise DataError("submission: track ids must fit the proto's int32 object_id")
+        predictions, dropped = _keep_required(predictions, required)
+    _check_submittable(predictions)
     k = predictions.num_modes
     cut = predictions.sorted_by_score(max_trajectories)
     return cut, dropped, (k - cut.num_modes) * predictions.num_targets

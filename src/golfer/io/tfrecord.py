@@ -21,6 +21,7 @@ import struct
 import zlib
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
 from types import TracebackType
 from typing import BinaryIO, Literal
@@ -253,72 +254,99 @@ class _Reader:
         self.stream.seek(pos)
 
 
-def _file_records(
-    path: Path,
-    *,
-    compression: Compression | Literal["auto"],
-    skip_corrupt: bool,
-    stats: ReadStats,
-    first_global_index: int,
-    shard_index: int,
-    num_shards: int,
-    allow_empty: bool,
-    counter: list[int],
-) -> Iterator[tuple[int, bytes]]:
+@dataclass(frozen=True)
+class _FilePlan:
+    """How to read one file: its place in the global record numbering, the shard to yield and
+    what to do with bad records."""
+
+    path: Path
+    compression: Compression | Literal["auto"]
+    skip_corrupt: bool
+    stats: ReadStats
+    first_global_index: int = 0
+    shard_index: int = 0
+    num_shards: int = 1
+    allow_empty: bool = False
+
+    def in_shard(self, index: int) -> bool:
+        return (self.first_global_index + index) % self.num_shards == self.shard_index
+
+    def skip_or_raise(self, error: RecordError) -> None:
+        if not self.skip_corrupt:
+            raise error
+        self.stats.skip(error)
+
+
+@dataclass
+class _FileCount:
+    """Records framed in a file so far (read or skipped): the next file's first global index."""
+
+    records: int = 0
+
+
+class _Next(Enum):
+    """What reading one record gave, when it gave no data to yield."""
+
+    END = "end"  # the file ends here
+    SKIPPED = "skipped"  # outside the shard, or corrupt and skipped
+    LOST = "lost"  # framing lost and no intact record after it: the rest is unreadable
+
+
+def _next_record(plan: _FilePlan, reader: _Reader) -> bytes | _Next:
+    """Read record ``reader.index``: its data, if it is intact and in the shard."""
+    start = reader.stream.tell() if reader.seekable else 0
+    try:
+        length = reader.read_header()
+        if length is None:
+            return _Next.END
+        if not plan.in_shard(reader.index):
+            reader.skip_body(length)
+            return _Next.SKIPPED
+        try:
+            return reader.read_body(length)
+        except RecordError as exc:
+            # The length was sound, so the next record can still be found.
+            if not plan.skip_corrupt or not exc.reason.startswith(DATA_CHECKSUM_ERROR):
+                raise
+            plan.stats.skip(exc)
+            return _Next.SKIPPED
+    except RecordError as exc:
+        plan.skip_or_raise(exc)
+        # Past a bad length the framing is lost: look for the next intact record (plain
+        # files); a GZIP stream cannot be searched, so it ends there.
+        if not reader.seekable or not reader.resync(start):
+            return _Next.LOST
+        return _Next.SKIPPED
+
+
+def _file_records(plan: _FilePlan, count: _FileCount) -> Iterator[tuple[int, bytes]]:
     """``(record_index, data)`` of one file's records whose global index falls in the shard.
 
-    ``counter[0]`` ends up as the number of records framed in the file (read or skipped).
+    ``count.records`` ends up as the number of records framed in the file (read or skipped).
     """
-    size = _check_file(path)
+    size = _check_file(plan.path)
     if size == 0:
-        error = RecordError(path, None, "empty file (no records)")
-        if allow_empty:
-            return
-        if not skip_corrupt:
-            raise error
-        stats.skip(error)
+        if not plan.allow_empty:
+            plan.skip_or_raise(RecordError(plan.path, None, "empty file (no records)"))
         return
-    with _open_stream(path, compression) as stream:
-        reader = _Reader(path, stream)
+    with _open_stream(plan.path, plan.compression) as stream:
+        reader = _Reader(plan.path, stream)
         while True:
-            counter[0] = reader.index
-            start = stream.tell() if reader.seekable else 0
-            try:
-                length = reader.read_header()
-                if length is None:
-                    break
-                if (first_global_index + reader.index) % num_shards != shard_index:
-                    reader.skip_body(length)
-                    reader.index += 1
-                    continue
-                try:
-                    data = reader.read_body(length)
-                except RecordError as exc:
-                    # The length was sound, so the next record can still be found.
-                    if not skip_corrupt or not exc.reason.startswith(DATA_CHECKSUM_ERROR):
-                        raise
-                    stats.skip(exc)
-                    reader.index += 1
-                    continue
-            except RecordError as exc:
-                if not skip_corrupt:
-                    raise
-                stats.skip(exc)
-                # Past a bad length the framing is lost: look for the next intact record (plain
-                # files); a GZIP stream cannot be searched, so it ends there.
-                if not reader.seekable or not reader.resync(start):
-                    return
-                reader.index += 1
-                continue
-            stats.records += 1
-            yield reader.index, data
+            count.records = reader.index
+            got = _next_record(plan, reader)
+            if got is _Next.END:
+                break
+            if got is _Next.LOST:
+                return
+            if isinstance(got, bytes):
+                plan.stats.records += 1
+                yield reader.index, got
             reader.index += 1
-        counter[0] = reader.index
-        if reader.index == 0 and not allow_empty:
-            error = RecordError(path, None, "no records (the file holds only an empty stream)")
-            if not skip_corrupt:
-                raise error
-            stats.skip(error)
+        count.records = reader.index
+        if reader.index == 0 and not plan.allow_empty:
+            plan.skip_or_raise(
+                RecordError(plan.path, None, "no records (the file holds only an empty stream)")
+            )
 
 
 def _check_shard(shard_index: int, num_shards: int) -> None:
@@ -355,17 +383,16 @@ def iter_records(
         RecordError: missing, empty, truncated or corrupted file, naming the file and record.
     """
     _check_shard(shard_index, num_shards)
-    for _, data in _file_records(
+    plan = _FilePlan(
         Path(path),
         compression=compression,
         skip_corrupt=skip_corrupt,
         stats=stats if stats is not None else ReadStats(),
-        first_global_index=0,
         shard_index=shard_index,
         num_shards=num_shards,
         allow_empty=allow_empty,
-        counter=[0],
-    ):
+    )
+    for _, data in _file_records(plan, _FileCount()):
         yield data
 
 
@@ -387,8 +414,7 @@ def iter_records_many(
     stats = stats if stats is not None else ReadStats()
     seen = 0
     for path in paths:
-        counter = [0]
-        for index, data in _file_records(
+        plan = _FilePlan(
             path,
             compression="auto",
             skip_corrupt=skip_corrupt,
@@ -396,11 +422,11 @@ def iter_records_many(
             first_global_index=seen,
             shard_index=shard_index,
             num_shards=num_shards,
-            allow_empty=False,
-            counter=counter,
-        ):
+        )
+        count = _FileCount()
+        for index, data in _file_records(plan, count):
             yield path, index, data
-        seen += counter[0]
+        seen += count.records
 
 
 @dataclass(frozen=True)

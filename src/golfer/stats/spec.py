@@ -97,8 +97,8 @@ def _k(name: str, group: str, help_: str, categories: tuple[str, ...]) -> StatSp
     return StatSpec(name, group, StatKind.CATEGORICAL, "share", help_, categories=categories)
 
 
-def _specs() -> tuple[StatSpec, ...]:
-    specs = [
+def _track_specs() -> list[StatSpec]:
+    return [
         _c("tracks_per_scenario", "tracks", "tracks", "tracks of a scenario", 0, 300, 5),
         *(
             _c(
@@ -118,6 +118,10 @@ def _specs() -> tuple[StatSpec, ...]:
         ),
         _k("validity_pattern", "tracks", "shape of a track's valid mask", VALIDITY_PATTERNS),
     ]
+
+
+def _motion_specs() -> list[StatSpec]:
+    specs: list[StatSpec] = []
     for t in OBJECT_TYPES:
         specs += [
             _c(f"speed_mps.{t}", "motion", "m/s", f"speed at a valid {t} step", 0, 40, 0.5),
@@ -149,7 +153,11 @@ def _specs() -> tuple[StatSpec, ...]:
                 0.05,
             ),
         ]
-    specs += [
+    return specs
+
+
+def _target_specs() -> list[StatSpec]:
+    return [
         _c(
             "targets_per_scenario", "targets", "targets", "tracks_to_predict of a scenario", 0, 9, 1
         ),
@@ -186,6 +194,11 @@ def _specs() -> tuple[StatSpec, ...]:
             10,
             1,
         ),
+    ]
+
+
+def _map_specs() -> list[StatSpec]:
+    return [
         _k("map_feature_kind", "map", "kind of a map feature", MAP_KINDS),
         *(
             _c(
@@ -209,6 +222,11 @@ def _specs() -> tuple[StatSpec, ...]:
             1_000_000,
             10_000,
         ),
+    ]
+
+
+def _signal_specs() -> list[StatSpec]:
+    return [
         _k(
             "signal_state", "signals", "state of a valid signal lane state, any step", SIGNAL_STATES
         ),
@@ -222,7 +240,12 @@ def _specs() -> tuple[StatSpec, ...]:
             1,
         ),
     ]
-    return tuple(specs)
+
+
+def _specs() -> tuple[StatSpec, ...]:
+    """Every statistic, group by group, in report order."""
+    groups = (_track_specs, _motion_specs, _target_specs, _map_specs, _signal_specs)
+    return tuple(spec for group in groups for spec in group())
 
 
 STATS: tuple[StatSpec, ...] = _specs()

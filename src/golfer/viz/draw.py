@@ -333,49 +333,57 @@ def _draw_signals(ax: Any, scenario: Scenario, step: int) -> list[Any]:
     return handles
 
 
-def _draw_agents(
-    ax: Any, scenario: Scenario, step: int, config: VizConfig, show_future: bool
-) -> list[Any]:
-    from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+def _draw_boxes(ax: Any, scenario: Scenario, step: int) -> None:
+    """The box of every agent valid at ``step``; targets outlined red, the SDC in its colour."""
+    from matplotlib.collections import PolyCollection
 
     tr = scenario.tracks
-    handles: list[Any] = []
-    cur = scenario.current_time_index
     ok = tr.valid[:, step] if step < tr.num_steps else np.zeros(tr.num_tracks, bool)
     a = np.flatnonzero(ok)
+    if not len(a):
+        return
     targets = np.zeros(tr.num_tracks, bool)
     targets[scenario.tracks_to_predict] = True
     colors = np.array(
         [TYPE_COLORS.get(int(t), OTHER_COLOR) for t in tr.object_types.tolist()] or ["k"]
     )
-    if len(a):
-        boxes = _boxes(
-            tr.x[a, step],
-            tr.y[a, step],
-            tr.length[a, step].astype(np.float64),
-            tr.width[a, step].astype(np.float64),
-            tr.heading[a, step].astype(np.float64),
+    boxes = _boxes(
+        tr.x[a, step],
+        tr.y[a, step],
+        tr.length[a, step].astype(np.float64),
+        tr.width[a, step].astype(np.float64),
+        tr.heading[a, step].astype(np.float64),
+    )
+    edge = np.where(targets[a], "#d62728", "black")
+    lw = np.where(targets[a], 1.8, 0.5)
+    sdc = a == scenario.sdc_track_index
+    face = np.where(sdc, SDC_COLOR, colors[a])
+    ax.add_collection(
+        PolyCollection(
+            list(boxes),
+            facecolors=list(face),
+            edgecolors=list(edge),
+            linewidths=lw,
+            alpha=0.85,
+            zorder=8,
         )
-        edge = np.where(targets[a], "#d62728", "black")
-        lw = np.where(targets[a], 1.8, 0.5)
-        sdc = a == scenario.sdc_track_index
-        face = np.where(sdc, SDC_COLOR, colors[a])
-        ax.add_collection(
-            PolyCollection(
-                list(boxes),
-                facecolors=list(face),
-                edgecolors=list(edge),
-                linewidths=lw,
-                alpha=0.85,
-                zorder=8,
-            )
-        )
-    # History of every agent valid at the current step: one polyline per agent over valid steps.
+    )
+
+
+def _draw_tracks(
+    ax: Any, scenario: Scenario, xy: np.ndarray, config: VizConfig, show_future: bool
+) -> list[Any]:
+    """The history of every agent valid at the current step and, with ``show_future``, the
+    logged future of the targets; ``xy`` (A, T, 2) are the track positions."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    tr = scenario.tracks
+    cur = scenario.current_time_index
+    handles: list[Any] = []
+    # One polyline per agent over its valid steps.
     h0 = max(0, cur - config.history_steps + 1)
     hist_tracks = np.flatnonzero(tr.valid[:, cur]) if tr.num_steps > cur else np.zeros(0, int)
-    xy = tr.xy()  # (A, T, 2), built once: Tracks.xy() stacks on every call
     segs = [xy[i, h0 : cur + 1][tr.valid[i, h0 : cur + 1]] for i in hist_tracks.tolist()]
     segs = [s for s in segs if len(s) > 1]
     if segs:
@@ -394,21 +402,42 @@ def _draw_agents(
                 )
             )
             handles.append(Line2D([], [], color="black", lw=1.6, ls="--", label="ground truth"))
-    if len(t_idx) and step < tr.num_steps:
-        valid_t = t_idx[tr.valid[t_idx, step]]
-        ax.scatter(
-            tr.x[valid_t, step],
-            tr.y[valid_t, step],
-            marker="*",
-            s=90,
-            c="#d62728",
-            edgecolors="white",
-            linewidths=0.6,
-            zorder=12,
-        )
-        handles.append(
-            Line2D([], [], marker="*", color="#d62728", lw=0, markersize=10, label="target")
-        )
+    return handles
+
+
+def _draw_target_marks(ax: Any, scenario: Scenario, step: int) -> list[Any]:
+    """A star on each target valid at ``step``."""
+    from matplotlib.lines import Line2D
+
+    tr = scenario.tracks
+    t_idx = scenario.tracks_to_predict
+    if not (len(t_idx) and step < tr.num_steps):
+        return []
+    valid_t = t_idx[tr.valid[t_idx, step]]
+    ax.scatter(
+        tr.x[valid_t, step],
+        tr.y[valid_t, step],
+        marker="*",
+        s=90,
+        c="#d62728",
+        edgecolors="white",
+        linewidths=0.6,
+        zorder=12,
+    )
+    return [Line2D([], [], marker="*", color="#d62728", lw=0, markersize=10, label="target")]
+
+
+def _draw_agents(
+    ax: Any, scenario: Scenario, step: int, config: VizConfig, show_future: bool
+) -> list[Any]:
+    """Boxes, tracks and target marks; returns their legend handles and the agent types'."""
+    from matplotlib.patches import Patch
+
+    tr = scenario.tracks
+    _draw_boxes(ax, scenario, step)
+    xy = tr.xy()  # (A, T, 2), built once: Tracks.xy() stacks on every call
+    handles = _draw_tracks(ax, scenario, xy, config, show_future)
+    handles += _draw_target_marks(ax, scenario, step)
     for t in (ObjectType.VEHICLE, ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
         if (tr.object_types == t).any():
             handles.append(Patch(color=TYPE_COLORS[int(t)], label=t.name.lower()))
