@@ -22,12 +22,6 @@ NOT_YET_SPLIT: set[str] = {
     "golfer/metrics/evaluate.py:evaluate_predictions",
     "golfer/pipeline/demo.py:run_demo",
     "golfer/predict/runner.py:predict_checkpoints",
-    "golfer/sim/engine.py:_record",
-    "golfer/sim/network.py:read_road_map",
-    "golfer/sim/runner.py:_run_job",
-    "golfer/sim/runner.py:simulate",
-    "golfer/sim/traffic.py:write_demand",
-    "golfer/sim/windows.py:cut_window",
 }
 """Still to be split along their phases (issue 13); this set may only shrink."""
 

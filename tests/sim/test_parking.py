@@ -1,10 +1,24 @@
-"""Parked cars along a straight kerb."""
+"""Parked cars along a straight kerb and in lots beside a road; people on a sidewalk."""
 
 from __future__ import annotations
 
 import numpy as np
+from golfer_testing.maps import unconnected_map
 
-from golfer.sim.parking import END_CLEARANCE_M, OCCUPANCY_RANGE, SLOT_LENGTH_M, park_cars
+from golfer.constants import MapFeatureKind
+from golfer.geometry import wrap_angle
+from golfer.scenario import MapFeatures
+from golfer.sim.parking import (
+    END_CLEARANCE_M,
+    LOT_LANE_CLEARANCE_M,
+    LOT_SLOT_WIDTH_M,
+    OCCUPANCY_RANGE,
+    SLOT_LENGTH_M,
+    STANDING_PER_M_RANGE,
+    park_cars,
+    park_lots,
+    standing_pedestrians,
+)
 from golfer.sim.traffic import KIND_INDEX
 
 
@@ -20,7 +34,7 @@ def test_parked_cars_stand_in_their_spaces_along_the_kerb() -> None:
     counts = []
     for seed in range(20):
         cars = park_cars(lanes, np.random.default_rng(seed))
-        counts.append(cars.num_cars)
+        counts.append(cars.num_objects)
         east = np.abs(cars.y) < 1.0
         assert np.all(cars.kind == KIND_INDEX["car"])
         assert np.all(
@@ -33,4 +47,41 @@ def test_parked_cars_stand_in_their_spaces_along_the_kerb() -> None:
         assert len(np.unique(np.round(cars.x[east] / SLOT_LENGTH_M))) == east.sum()
     assert max(counts) <= spaces
     assert OCCUPANCY_RANGE[0] * spaces * 0.5 < np.mean(counts) < OCCUPANCY_RANGE[1] * spaces * 1.2
-    assert park_cars([], np.random.default_rng(0)).num_cars == 0
+    assert park_cars([], np.random.default_rng(0)).num_objects == 0
+
+
+def _straight_road_map() -> MapFeatures:
+    """An eastward lane along y = 0 (x 0-200 m) between road edges at y = -1.6 and y = 1.6."""
+    xs = np.arange(0.0, 200.5, 0.5)
+    lines = [np.stack([xs, np.full_like(xs, y), np.zeros_like(xs)], axis=1) for y in (0, -1.6, 1.6)]
+    kinds = [MapFeatureKind.LANE, MapFeatureKind.ROAD_EDGE, MapFeatureKind.ROAD_EDGE]
+    return unconnected_map([0, 1, 2], kinds, [2, 1, 1], lines)
+
+
+def test_lot_cars_stand_across_rows_clear_of_the_road() -> None:
+    features = _straight_road_map()
+    counts = []
+    for seed in range(10):
+        cars = park_lots(features, np.random.default_rng(seed))
+        counts.append(cars.num_objects)
+        assert np.all(cars.kind == KIND_INDEX["car"])
+        assert np.all(np.abs(cars.y) > LOT_LANE_CLEARANCE_M - 0.5)  # off the road (+ jitter)
+        # Across the row: heading close to +-90 degrees.
+        assert np.all(np.abs(np.abs(wrap_angle(cars.heading.astype(np.float64))) - np.pi / 2) < 0.3)
+        xy = np.stack([cars.x, cars.y], axis=1)
+        gaps = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) + np.eye(len(xy)) * 1e9
+        assert gaps.min() > LOT_SLOT_WIDTH_M * 0.9 - 0.9  # one car per space (+ jitter)
+    assert max(counts) > 0
+
+
+def test_standing_pedestrians_stand_on_the_sidewalks() -> None:
+    sidewalk = np.array([[0.0, 5.0], [300.0, 5.0]])
+    counts = []
+    for seed in range(20):
+        people = standing_pedestrians([sidewalk], np.random.default_rng(seed))
+        counts.append(people.num_objects)
+        assert np.all(people.kind == KIND_INDEX["ped"])
+        assert np.all((people.x > -2.0) & (people.x < 302.0) & (np.abs(people.y - 5.0) < 2.5))
+    lo, hi = STANDING_PER_M_RANGE
+    assert lo * 300 * 0.5 < np.mean(counts) < hi * 300 * 1.5
+    assert standing_pedestrians([], np.random.default_rng(0)).num_objects == 0

@@ -7,10 +7,14 @@ import numpy as np
 from golfer.constants import ObjectType, SignalState
 from golfer.sim.perception import (
     DROPOUT_START_FAR,
+    FULL_NOISE_SPEED_MPS,
     MEAN_DROPOUT_STEPS,
     POSITION_NOISE_M,
+    POSITION_NOISE_RHO,
     SENSOR_RANGE_M,
     SIGNAL_RANGE_M,
+    STILL_NOISE_SHARE,
+    VELOCITY_NOISE_MPS,
     add_noise,
     observed,
     observed_signals,
@@ -48,15 +52,32 @@ def test_dropout_share_at_full_range_matches_the_rates() -> None:
 def test_noise_has_its_sigma_and_spares_exact_rows() -> None:
     a, t = 400, 91
     zeros = np.zeros((a, t))
-    values = {k: zeros for k in ("x", "y", "heading", "velocity_x", "velocity_y")}
+    moving = np.full((a, t), FULL_NOISE_SPEED_MPS)
+    values = {"x": zeros, "y": zeros, "heading": zeros, "velocity_x": moving, "velocity_y": zeros}
     types = np.full(a, ObjectType.PEDESTRIAN, np.int8)
     exact = np.zeros(a, bool)
     exact[0] = True
     noisy = add_noise(values, types, exact, np.random.default_rng(2))
     assert not noisy["x"][0].any() and not noisy["heading"][0].any()
+    assert np.all(noisy["velocity_x"][0] == FULL_NOISE_SPEED_MPS)
     sigma = POSITION_NOISE_M[ObjectType.PEDESTRIAN]
-    assert abs(noisy["x"][1:].std() / sigma - 1.0) < 0.05
+    assert abs(noisy["x"][1:].std() / sigma - 1.0) < 0.1
+    # The position error drifts: from one step to the next it changes by sqrt(2 (1 - rho)) sigma.
+    step = np.diff(noisy["x"][1:], axis=1).std()
+    assert abs(step / (sigma * np.sqrt(2 * (1 - POSITION_NOISE_RHO))) - 1.0) < 0.1
+    vel = VELOCITY_NOISE_MPS[ObjectType.PEDESTRIAN]
+    assert abs(noisy["velocity_y"][1:].std() / vel - 1.0) < 0.05
     assert np.all(np.abs(noisy["heading"]) <= np.pi)
+
+
+def test_objects_at_rest_keep_only_a_small_share_of_the_noise() -> None:
+    a, t = 400, 91
+    zeros = np.zeros((a, t))
+    values = {k: zeros for k in ("x", "y", "heading", "velocity_x", "velocity_y")}
+    types = np.full(a, ObjectType.VEHICLE, np.int8)
+    noisy = add_noise(values, types, np.zeros(a, bool), np.random.default_rng(3))
+    vel = VELOCITY_NOISE_MPS[ObjectType.VEHICLE] * STILL_NOISE_SHARE
+    assert abs(noisy["velocity_x"].std() / vel - 1.0) < 0.05
 
 
 def test_far_signals_read_unknown() -> None:

@@ -10,7 +10,7 @@ from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
-from golfer.sim.parking import ParkedCars
+from golfer.sim.parking import StaticObjects
 from golfer.sim.perception import VELOCITY_NOISE_MPS
 from golfer.sim.traffic import KIND_INDEX
 from golfer.sim.windows import WindowStats, crop_map, cut_window
@@ -116,7 +116,7 @@ def test_cut_window_picks_sdc_and_turning_target() -> None:
 
 
 def test_parked_cars_join_the_window_but_are_never_targets() -> None:
-    parked = ParkedCars(
+    parked = StaticObjects(
         x=np.array([5.0, 30.0]),
         y=np.array([-4.0, 14.0]),
         heading=np.zeros(2, np.float32),

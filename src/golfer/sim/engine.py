@@ -7,9 +7,10 @@ starts once per network rather than once per scenario.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -125,86 +126,117 @@ def simulate_network(
         ls.close()
 
 
+@dataclass(eq=False)
+class _Rows:
+    """The growing per-row lists of a recording and the objects seen so far."""
+
+    road: RoadMap
+    object_index: dict[str, int] = field(default_factory=dict)
+    kinds: list[int] = field(default_factory=list)
+    half_length: list[float] = field(default_factory=list)
+    obj: list[int] = field(default_factory=list)
+    xy: list[tuple[float, float]] = field(default_factory=list)
+    angle: list[float] = field(default_factory=list)
+    speed: list[float] = field(default_factory=list)
+    lane: list[int] = field(default_factory=list)
+    edge: list[int] = field(default_factory=list)
+    step_offsets: list[int] = field(default_factory=lambda: [0])
+
+    def register(self, sumo_id: str, type_id: str) -> None:
+        """Give a newly departed object its index, kind and half length."""
+        kind = kind_of_type(type_id)
+        self.object_index[sumo_id] = len(self.kinds)
+        self.kinds.append(kind)
+        ped = kind == KIND_INDEX["ped"]
+        self.half_length.append(0.0 if ped else ALL_KINDS[kind].length_m / 2.0)
+
+    def add(self, results: dict[str, dict[int, Any]], lib: ModuleType, on_lanes: bool) -> None:
+        """Append one step's subscription results (vehicles ``on_lanes``, people not)."""
+        # TraCI hands results over per object; one comprehension per field keeps the Python
+        # work per row small, and the geometry is done on whole arrays in ``recording``.
+        pos, angle, speed, lane_var = (
+            lib.VAR_POSITION,
+            lib.VAR_ANGLE,
+            lib.VAR_SPEED,
+            lib.VAR_LANE_ID,
+        )
+        values = results.values()
+        self.obj.extend([self.object_index[i] for i in results])
+        self.xy.extend([r[pos] for r in values])
+        self.angle.extend([r[angle] for r in values])
+        self.speed.extend([r[speed] for r in values])
+        if on_lanes:
+            lane_ids, lane_edge = self.road.lane_ids, self.road.lane_edge
+            lanes = [r[lane_var] for r in values]
+            self.lane.extend([lane_ids.get(lane, -1) for lane in lanes])
+            self.edge.extend([lane_edge.get(lane, -1) for lane in lanes])
+        else:
+            self.lane.extend([-1] * len(results))
+            self.edge.extend([-1] * len(results))
+
+    def recording(self, signals: np.ndarray) -> Recording:
+        """The rows as a :class:`Recording` (box centres and WOMD headings)."""
+        obj = np.array(self.obj, dtype=np.int64)
+        # SUMO: position is the front bumper (pedestrians: their centre, half length 0), angle
+        # is degrees clockwise from north.
+        rad = np.radians(90.0 - np.array(self.angle, dtype=np.float64))
+        cos, sin = np.cos(rad), np.sin(rad)
+        back = np.array(self.half_length, dtype=np.float64)[obj]
+        xy = np.array(self.xy, dtype=np.float64).reshape(-1, 2)
+        return Recording(
+            step_offsets=np.array(self.step_offsets, dtype=np.int64),
+            obj=obj,
+            x=xy[:, 0] - back * cos,
+            y=xy[:, 1] - back * sin,
+            heading=np.arctan2(sin, cos).astype(np.float32),
+            speed=np.array(self.speed, dtype=np.float32),
+            lane=np.array(self.lane, dtype=np.int64),
+            edge=np.array(self.edge, dtype=np.int64),
+            kind=np.array(self.kinds, dtype=np.int64),
+            signals=signals,
+        )
+
+
+@dataclass(eq=False)
+class _Signals:
+    """Signal states per recorded step; SUMO's state strings are converted only on change."""
+
+    road: RoadMap
+    states: np.ndarray
+    last_strings: list[str] | None = None
+    last_states: np.ndarray | None = None
+
+    def record(self, lib: ModuleType, row: int) -> None:
+        if not self.road.tls_ids:
+            return
+        strings = [lib.trafficlight.getRedYellowGreenState(t) for t in self.road.tls_ids]
+        if strings != self.last_strings or self.last_states is None:
+            self.last_states = signal_states(strings, self.road)
+            self.last_strings = strings
+        self.states[row] = self.last_states
+
+
 def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
-    veh, per, sim, tl = lib.vehicle, lib.person, lib.simulation, lib.trafficlight
-    var_pos, var_angle = lib.VAR_POSITION, lib.VAR_ANGLE
-    var_speed, var_lane = lib.VAR_SPEED, lib.VAR_LANE_ID
-    veh_vars = [var_pos, var_angle, var_speed, var_lane]
-    per_vars = [var_pos, var_angle, var_speed]
-    lane_ids, lane_edge = road.lane_ids, road.lane_edge
-    object_index: dict[str, int] = {}
-    kinds: list[int] = []
-    half_length: list[float] = []
+    """Step SUMO through ``warmup_s`` then ``record_s``, recording every object and light."""
+    veh, per, sim = lib.vehicle, lib.person, lib.simulation
+    veh_vars = [lib.VAR_POSITION, lib.VAR_ANGLE, lib.VAR_SPEED, lib.VAR_LANE_ID]
+    per_vars = [lib.VAR_POSITION, lib.VAR_ANGLE, lib.VAR_SPEED]
     warm_steps = round(warmup_s / STEP_S)
     rec_steps = round(record_s / STEP_S)
-    rows_obj: list[int] = []
-    rows_xy: list[tuple[float, float]] = []
-    rows_angle: list[float] = []
-    rows_speed: list[float] = []
-    rows_lane: list[int] = []
-    rows_edge: list[int] = []
-    step_offsets = [0]
-    signals = np.zeros((rec_steps, len(road.link_tls)), dtype=np.int8)
-    last_states: list[str] | None = None
-    last_signal = np.zeros(len(road.link_tls), dtype=np.int8)
-
-    def register(sumo_id: str, type_id: str) -> None:
-        kind = kind_of_type(type_id)
-        object_index[sumo_id] = len(kinds)
-        kinds.append(kind)
-        half_length.append(ALL_KINDS[kind].length_m / 2.0 if kind != KIND_INDEX["ped"] else 0.0)
-
+    rows = _Rows(road)
+    signals = _Signals(road, np.zeros((rec_steps, len(road.link_tls)), dtype=np.int8))
     for step in range(warm_steps + rec_steps):
         sim.step()
         for vid in sim.getDepartedIDList():
             veh.subscribe(vid, veh_vars)
-            register(vid, veh.getTypeID(vid))
+            rows.register(vid, veh.getTypeID(vid))
         for pid in sim.getDepartedPersonIDList():
             per.subscribe(pid, per_vars)
-            register(pid, "ped")
+            rows.register(pid, "ped")
         if step < warm_steps:
             continue
-        # TraCI hands results over per object; one comprehension per field keeps the Python
-        # work per row small, and the geometry is done on whole arrays below.
-        for results, on_lanes in (
-            (veh.getAllSubscriptionResults(), True),
-            (per.getAllSubscriptionResults(), False),
-        ):
-            values = results.values()
-            rows_obj.extend([object_index[i] for i in results])
-            rows_xy.extend([r[var_pos] for r in values])
-            rows_angle.extend([r[var_angle] for r in values])
-            rows_speed.extend([r[var_speed] for r in values])
-            if on_lanes:
-                lanes = [r[var_lane] for r in values]
-                rows_lane.extend([lane_ids.get(lane, -1) for lane in lanes])
-                rows_edge.extend([lane_edge.get(lane, -1) for lane in lanes])
-            else:
-                rows_lane.extend([-1] * len(results))
-                rows_edge.extend([-1] * len(results))
-        step_offsets.append(len(rows_obj))
-        if road.tls_ids:
-            states = [tl.getRedYellowGreenState(t) for t in road.tls_ids]
-            if states != last_states:
-                last_signal = signal_states(states, road)
-                last_states = states
-            signals[step - warm_steps] = last_signal
-    obj = np.array(rows_obj, dtype=np.int64)
-    # SUMO: position is the front bumper (pedestrians: their centre, half length 0), angle is
-    # degrees clockwise from north.
-    rad = np.radians(90.0 - np.array(rows_angle, dtype=np.float64))
-    cos, sin = np.cos(rad), np.sin(rad)
-    back = np.array(half_length, dtype=np.float64)[obj]
-    xy = np.array(rows_xy, dtype=np.float64).reshape(-1, 2)
-    return Recording(
-        step_offsets=np.array(step_offsets, dtype=np.int64),
-        obj=obj,
-        x=xy[:, 0] - back * cos,
-        y=xy[:, 1] - back * sin,
-        heading=np.arctan2(sin, cos).astype(np.float32),
-        speed=np.array(rows_speed, dtype=np.float32),
-        lane=np.array(rows_lane, dtype=np.int64),
-        edge=np.array(rows_edge, dtype=np.int64),
-        kind=np.array(kinds, dtype=np.int64),
-        signals=signals,
-    )
+        rows.add(veh.getAllSubscriptionResults(), lib, on_lanes=True)
+        rows.add(per.getAllSubscriptionResults(), lib, on_lanes=False)
+        rows.step_offsets.append(len(rows.obj))
+        signals.record(lib, step - warm_steps)
+    return rows.recording(signals.states)

@@ -14,7 +14,7 @@ import itertools
 import subprocess
 import xml.etree.ElementTree as ET
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -215,6 +215,8 @@ class RoadMap:
             WOMD, parked cars stand between the outer driving lane and the road edge).
         kerb_lanes: (SUMO lane id, length in metres) of the outermost car lane of every normal
             edge (where vehicles pull over for a short stop).
+        sidewalks: centre lines (V, 2) of the sidewalks of normal edges (no map features, as in
+            WOMD; people stand on them).
     """
 
     map: MapFeatures
@@ -231,6 +233,7 @@ class RoadMap:
     walk_edges: tuple[str, ...]
     parking_lanes: tuple[np.ndarray, ...] = ()
     kerb_lanes: tuple[tuple[str, float], ...] = ()
+    sidewalks: tuple[np.ndarray, ...] = ()
 
 
 def _allowed(lane: ET.Element) -> set[str] | None:
@@ -289,42 +292,49 @@ class _FeatureSink:
         return len(self.kinds) - 1
 
 
-def read_road_map(net_path: Path) -> RoadMap:
-    """Convert a SUMO ``.net.xml`` into a :class:`RoadMap` (map points ~0.5 m apart)."""
-    root = ET.parse(net_path).getroot()
-    sink = _FeatureSink()
-    lane_edge: dict[str, int] = {}
-    lane_ids: dict[str, int] = {}
-    vehicle_edges: list[str] = []
-    bike_edges: list[str] = []
-    walk_edges: list[str] = []
-    edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = []
-    parking_lanes: list[np.ndarray] = []
-    parking_width: dict[str, float] = {}
-    kerb_lanes: list[tuple[str, float]] = []
+@dataclass(eq=False)
+class _Edges:
+    """What the normal and crossing edges of a ``.net.xml`` give, as read edge by edge."""
 
-    for edge_number, edge in enumerate(root.iter("edge")):
+    sink: _FeatureSink = field(default_factory=_FeatureSink)
+    lane_edge: dict[str, int] = field(default_factory=dict)
+    lane_ids: dict[str, int] = field(default_factory=dict)
+    vehicle_edges: list[str] = field(default_factory=list)
+    bike_edges: list[str] = field(default_factory=list)
+    walk_edges: list[str] = field(default_factory=list)
+    edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = field(default_factory=list)
+    """Normal (and internal) edges with their road lanes in index order (kerb first)."""
+    parking_lanes: list[np.ndarray] = field(default_factory=list)
+    parking_width: dict[str, float] = field(default_factory=dict)
+    kerb_lanes: list[tuple[str, float]] = field(default_factory=list)
+    sidewalks: list[np.ndarray] = field(default_factory=list)
+
+    def add_crossing(self, lanes: list[ET.Element]) -> None:
+        for lane in lanes:
+            centre = parse_shape(lane.get("shape", ""))
+            half = float(lane.get("width", "4")) / 2.0
+            left = offset_left(centre[[0, -1]], half)
+            right = offset_left(centre[[0, -1]], -half)
+            polygon = np.stack([left[0], left[1], right[1], right[0]])
+            self.sink.add(MapFeatureKind.CROSSWALK, 0, polygon)
+
+    def add_lanes(self, edge: ET.Element, edge_number: int, lanes: list[ET.Element]) -> None:
+        """Lane features of a normal or internal edge; parking lanes and sidewalks aside."""
         function = edge.get("function", "")
-        lanes = edge.findall("lane")
-        if function == "crossing":
-            for lane in lanes:
-                centre = parse_shape(lane.get("shape", ""))
-                half = float(lane.get("width", "4")) / 2.0
-                left = offset_left(centre[[0, -1]], half)
-                right = offset_left(centre[[0, -1]], -half)
-                polygon = np.stack([left[0], left[1], right[1], right[0]])
-                sink.add(MapFeatureKind.CROSSWALK, 0, polygon)
-            continue
-        if function not in ("", "internal"):
-            continue
         road_lanes = []
         for lane in lanes:
             kind = _lane_kind(lane)
+            shape = parse_shape(lane.get("shape", ""))
             if kind == "sidewalk":
+                if function == "":
+                    self.sidewalks.append(shape)
                 continue
             if kind == "parking":
-                parking_lanes.append(parse_shape(lane.get("shape", "")))
-                parking_width[edge.get("id", "")] = float(lane.get("width", PARKING_LANE_WIDTH_M))
+                self.parking_lanes.append(shape)
+                width = float(lane.get("width", PARKING_LANE_WIDTH_M))
+                self.parking_width[edge.get("id", "")] = width
+                continue
+            if len(shape) < 2:
                 continue
             lane_id = lane.get("id", "")
             speed = float(lane.get("speed", "13.89"))
@@ -334,52 +344,82 @@ def read_road_map(net_path: Path) -> RoadMap:
                 lane_type = LaneType.FREEWAY
             else:
                 lane_type = LaneType.SURFACE_STREET
-            shape = parse_shape(lane.get("shape", ""))
-            if len(shape) < 2:
-                continue
-            lane_ids[lane_id] = sink.add(
+            self.lane_ids[lane_id] = self.sink.add(
                 MapFeatureKind.LANE,
                 lane_type,
                 shape,
                 speed_mph=speed / MPH_TO_MPS,
                 interpolating=function == "internal",
             )
-            lane_edge[lane_id] = edge_number
+            self.lane_edge[lane_id] = edge_number
             road_lanes.append(lane)
         if function == "":
-            edge_id = edge.get("id", "")
-            if any(_allows(lane, "passenger") for lane in lanes):
-                vehicle_edges.append(edge_id)
-            if any(_allows(lane, "bicycle") for lane in lanes):
-                bike_edges.append(edge_id)
-            if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
-                walk_edges.append(edge_id)
-            if road_lanes:
-                ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
-                edge_lanes.append((edge, ordered))
-                kerb = next((ln for ln in ordered if _allows(ln, "passenger")), None)
-                if kerb is not None:
-                    kerb_lanes.append((kerb.get("id", ""), float(kerb.get("length", "0"))))
+            self._add_normal(edge, lanes, road_lanes)
 
-    # Road lines and road edges along normal edges, from the lane outlines; each lane records
-    # its boundaries and same-direction neighbours (point ranges are filled in after resampling).
-    normal_pairs = {(e.get("from"), e.get("to")): e.get("id", "") for e, _ in edge_lanes}
-    left_of: dict[int, list[tuple[int, int]]] = defaultdict(list)
-    right_of: dict[int, list[tuple[int, int]]] = defaultdict(list)
+    def _add_normal(
+        self, edge: ET.Element, lanes: list[ET.Element], road_lanes: list[ET.Element]
+    ) -> None:
+        """Trip origins and destinations and the kerb lane of a normal edge."""
+        edge_id = edge.get("id", "")
+        if any(_allows(lane, "passenger") for lane in lanes):
+            self.vehicle_edges.append(edge_id)
+        if any(_allows(lane, "bicycle") for lane in lanes):
+            self.bike_edges.append(edge_id)
+        if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
+            self.walk_edges.append(edge_id)
+        if road_lanes:
+            ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
+            self.edge_lanes.append((edge, ordered))
+            kerb = next((ln for ln in ordered if _allows(ln, "passenger")), None)
+            if kerb is not None:
+                self.kerb_lanes.append((kerb.get("id", ""), float(kerb.get("length", "0"))))
+
+
+def _read_edges(root: ET.Element) -> _Edges:
+    edges = _Edges()
+    for edge_number, edge in enumerate(root.iter("edge")):
+        function = edge.get("function", "")
+        if function == "crossing":
+            edges.add_crossing(edge.findall("lane"))
+        elif function in ("", "internal"):
+            edges.add_lanes(edge, edge_number, edge.findall("lane"))
+    return edges
+
+
+@dataclass(eq=False)
+class _Boundaries:
+    """Per lane feature: its (boundary feature, line type) on each side, and its same-direction
+    neighbours as (neighbour, line between, line type)."""
+
+    left_of: dict[int, list[tuple[int, int]]] = field(default_factory=lambda: defaultdict(list))
+    right_of: dict[int, list[tuple[int, int]]] = field(default_factory=lambda: defaultdict(list))
+    left_nb: dict[int, list[tuple[int, int, int]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
+    right_nb: dict[int, list[tuple[int, int, int]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
+
+
+def _lane_boundaries(edges: _Edges) -> _Boundaries:
+    """Road lines and road edges along normal edges, from the lane outlines; each lane records
+    its boundaries and same-direction neighbours (point ranges are filled in after resampling)."""
+    sink, out = edges.sink, _Boundaries()
+    normal_pairs = {(e.get("from"), e.get("to")): e.get("id", "") for e, _ in edges.edge_lanes}
     yellow_of: dict[frozenset[str], int] = {}
     pending_yellow: list[tuple[int, frozenset[str]]] = []
-    for edge, lanes in edge_lanes:
+    for edge, lanes in edges.edge_lanes:
         edge_id = edge.get("id", "")
         opposite = normal_pairs.get((edge.get("to"), edge.get("from")))
         for i, lane in enumerate(lanes):
-            me = lane_ids[lane.get("id", "")]
+            me = edges.lane_ids[lane.get("id", "")]
             shape = parse_shape(lane.get("shape", ""))
             half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
             if i == 0:
                 # The kerb lies beyond the parking lane, where there is one.
-                kerb_line = offset_left(shape, -half - parking_width.get(edge_id, 0.0))
+                kerb_line = offset_left(shape, -half - edges.parking_width.get(edge_id, 0.0))
                 curb = sink.add(MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, kerb_line)
-                right_of[me].append((curb, RoadLineType.UNKNOWN))
+                out.right_of[me].append((curb, RoadLineType.UNKNOWN))
             if i + 1 < len(lanes):
                 bike_side = _lane_kind(lane) == "bike" or _lane_kind(lanes[i + 1]) == "bike"
                 line = (
@@ -388,13 +428,13 @@ def read_road_map(net_path: Path) -> RoadMap:
                     else RoadLineType.BROKEN_SINGLE_WHITE
                 )
                 between = sink.add(MapFeatureKind.ROAD_LINE, line, offset_left(shape, half))
-                left_of[me].append((between, line))
-                right_of[lane_ids[lanes[i + 1].get("id", "")]].append((between, line))
+                out.left_of[me].append((between, line))
+                out.right_of[edges.lane_ids[lanes[i + 1].get("id", "")]].append((between, line))
             elif opposite is None:
                 curb = sink.add(
                     MapFeatureKind.ROAD_EDGE, RoadEdgeType.BOUNDARY, offset_left(shape, half)
                 )
-                left_of[me].append((curb, RoadLineType.UNKNOWN))
+                out.left_of[me].append((curb, RoadLineType.UNKNOWN))
             else:
                 pair = frozenset((edge_id, opposite))
                 if edge_id < opposite:
@@ -406,22 +446,34 @@ def read_road_map(net_path: Path) -> RoadMap:
                 pending_yellow.append((me, pair))
     for me, pair in pending_yellow:
         if pair in yellow_of:
-            left_of[me].append((yellow_of[pair], RoadLineType.SOLID_SINGLE_YELLOW))
-    # Neighbours: lanes of one edge, the next index to the left, with the line between them.
-    left_nb: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
-    right_nb: dict[int, list[tuple[int, int, int]]] = defaultdict(list)
-    for _, lanes in edge_lanes:
-        ids = [lane_ids[lane.get("id", "")] for lane in lanes]
-        for lo, hi in itertools.pairwise(ids):
-            between, between_type = left_of[lo][0]
-            left_nb[lo].append((hi, between, between_type))
-            right_nb[hi].append((lo, between, between_type))
+            out.left_of[me].append((yellow_of[pair], RoadLineType.SOLID_SINGLE_YELLOW))
+    _add_neighbours(edges, out)
+    return out
 
-    # Lane connectivity, signal links and stop signs from the connections.
-    junction_type = {j.get("id", ""): j.get("type", "") for j in root.iter("junction")}
-    exits: dict[int, set[int]] = defaultdict(set)
-    entries: dict[int, set[int]] = defaultdict(set)
-    links: list[tuple[str, int, int, np.ndarray]] = []
+
+def _add_neighbours(edges: _Edges, out: _Boundaries) -> None:
+    """Neighbours: lanes of one edge, the next index to the left, with the line between them."""
+    for _, lanes in edges.edge_lanes:
+        ids = [edges.lane_ids[lane.get("id", "")] for lane in lanes]
+        for lo, hi in itertools.pairwise(ids):
+            between, between_type = out.left_of[lo][0]
+            out.left_nb[lo].append((hi, between, between_type))
+            out.right_nb[hi].append((lo, between, between_type))
+
+
+@dataclass(eq=False)
+class _Connections:
+    """Lane connectivity and signal links (light id, link index, junction lane, stop point)."""
+
+    exits: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
+    entries: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
+    links: list[tuple[str, int, int, np.ndarray]] = field(default_factory=list)
+
+
+def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
+    """Lane connectivity, signal links and stop signs (added to the sink) from the connections."""
+    out = _Connections()
+    lane_ids, sink = edges.lane_ids, edges.sink
     stop_lanes: dict[str, int] = {}
     for conn in root.iter("connection"):
         src = f"{conn.get('from')}_{conn.get('fromLane')}"
@@ -430,20 +482,25 @@ def read_road_map(net_path: Path) -> RoadMap:
         if src not in lane_ids or dst not in lane_ids:
             continue
         a, b = lane_ids[src], lane_ids[dst]
-        exits[a].add(b)
-        entries[b].add(a)
+        out.exits[a].add(b)
+        out.entries[b].add(a)
         tls = conn.get("tl")
         if tls is not None and via:
             stop = sink.shapes[b][0]
-            links.append((tls, int(conn.get("linkIndex", "0")), b, stop))
+            out.links.append((tls, int(conn.get("linkIndex", "0")), b, stop))
         # SUMO's link states: "s" stop (priority_stop minor road), "w" all-way stop.
         if not src.startswith(":") and conn.get("state", "") in ("s", "w"):
             stop_lanes[src] = a
     for _, feature in sorted(stop_lanes.items()):
         end = sink.shapes[feature][-1:]
         sink.add(MapFeatureKind.STOP_SIGN, 0, end, stop_lanes=(feature,))
+    out.links.sort(key=lambda item: (item[0], item[1]))
+    return out
 
-    # Resample polylines (lanes, lines, edges); polygons and stop signs keep their points.
+
+def _resampled_points(sink: _FeatureSink) -> tuple[np.ndarray, np.ndarray]:
+    """Every feature's points, polylines (lanes, lines, edges) resampled ~0.5 m apart, polygons
+    and stop signs as they are: (offsets (F + 1,), points (N, 3) with z = 0)."""
     kinds = np.array(sink.kinds, dtype=np.int8)
     counts = np.array([len(s) for s in sink.shapes], dtype=np.int64)
     points = np.concatenate(sink.shapes) if sink.shapes else np.zeros((0, 2))
@@ -462,14 +519,17 @@ def read_road_map(net_path: Path) -> RoadMap:
     is_poly_point = polyline[owner]
     out_pts[is_poly_point, :2] = new_pts
     out_pts[~is_poly_point, :2] = points[~sel]
+    return out_offsets, out_pts
 
-    n = len(kinds)
-    entry = RaggedArray.from_rows([sorted(entries.get(f, ())) for f in range(n)], np.int64)
-    exit_ = RaggedArray.from_rows([sorted(exits.get(f, ())) for f in range(n)], np.int64)
-    stop = RaggedArray.from_rows(sink.stop_lanes, np.int64)
-    last = new_counts - 1  # index of each feature's last point after resampling
 
-    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> RaggedArray:
+def _pack_features(edges: _Edges, bounds: _Boundaries, conns: _Connections) -> MapFeatures:
+    """The sink's features with their points, connectivity, boundaries and neighbours."""
+    sink = edges.sink
+    out_offsets, out_pts = _resampled_points(sink)
+    n = len(sink.kinds)
+    last = np.diff(out_offsets) - 1  # index of each feature's last point after resampling
+
+    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
         rows = [[(0, int(last[f]), b, t) for b, t in table.get(f, ())] for f in range(n)]
         return RaggedArray.from_rows(rows, np.int64, (4,))
 
@@ -479,21 +539,23 @@ def read_road_map(net_path: Path) -> RoadMap:
             for f in range(n)
         ]
 
-    left_b = boundary_rows(left_of)
-    right_b = boundary_rows(right_of)
-    left_n = RaggedArray.from_rows(neighbour_rows(left_nb), np.int64, (5,))
-    right_n = RaggedArray.from_rows(neighbour_rows(right_nb), np.int64, (5,))
+    entry = RaggedArray.from_rows([sorted(conns.entries.get(f, ())) for f in range(n)], np.int64)
+    exit_ = RaggedArray.from_rows([sorted(conns.exits.get(f, ())) for f in range(n)], np.int64)
+    stop = RaggedArray.from_rows(sink.stop_lanes, np.int64)
+    left_b, right_b = boundary_rows(bounds.left_of), boundary_rows(bounds.right_of)
+    left_n = RaggedArray.from_rows(neighbour_rows(bounds.left_nb), np.int64, (5,))
+    right_n = RaggedArray.from_rows(neighbour_rows(bounds.right_nb), np.int64, (5,))
     # One boundary segment per neighbour row: left rows first, then right rows.
     nb_bounds = [
         [(0, int(last[f]), line, line_type)]
-        for table in (left_nb, right_nb)
+        for table in (bounds.left_nb, bounds.right_nb)
         for f in range(n)
         for _, line, line_type in table.get(f, ())
     ]
     nb_b = RaggedArray.from_rows(nb_bounds, np.int64, (4,))
-    features = MapFeatures(
+    return MapFeatures(
         ids=np.arange(n, dtype=np.int64),
-        kinds=kinds,
+        kinds=np.array(sink.kinds, dtype=np.int8),
         types=np.array(sink.types, dtype=np.int8),
         points_xyz=RaggedArray(out_offsets, out_pts),
         speed_limit_mph=np.array(sink.speed_mph, dtype=np.float32),
@@ -507,21 +569,35 @@ def read_road_map(net_path: Path) -> RoadMap:
         right_neighbors=right_n,
         neighbor_boundaries=nb_b,
     )
-    links.sort(key=lambda item: (item[0], item[1]))
-    tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))
-    tls_pos = {t: i for i, t in enumerate(tls_ids)}
+
+
+def _junction_types(root: ET.Element, edges: _Edges) -> tuple[str, ...]:
+    """SUMO type of every junction where 3+ roads meet, in junction-id order."""
+    junction_type = {j.get("id", ""): j.get("type", "") for j in root.iter("junction")}
     roads_at: dict[str, set[str]] = defaultdict(set)
-    for edge, _ in edge_lanes:
+    for edge, _ in edges.edge_lanes:
         node_a, node_b = edge.get("from", ""), edge.get("to", "")
         roads_at[node_a].add(node_b)
         roads_at[node_b].add(node_a)
-    junctions = tuple(
+    return tuple(
         junction_type[node] for node in sorted(junction_type) if len(roads_at.get(node, ())) >= 3
     )
+
+
+def read_road_map(net_path: Path) -> RoadMap:
+    """Convert a SUMO ``.net.xml`` into a :class:`RoadMap` (map points ~0.5 m apart)."""
+    root = ET.parse(net_path).getroot()
+    edges = _read_edges(root)
+    bounds = _lane_boundaries(edges)
+    conns = _read_connections(root, edges)
+    features = _pack_features(edges, bounds, conns)
+    links = conns.links
+    tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))
+    tls_pos = {t: i for i, t in enumerate(tls_ids)}
     return RoadMap(
         map=features,
-        lane_ids=lane_ids,
-        lane_edge=lane_edge,
+        lane_ids=edges.lane_ids,
+        lane_edge=edges.lane_edge,
         tls_ids=tls_ids,
         link_tls=np.array([tls_pos[t] for t, _, _, _ in links], dtype=np.int64),
         link_index=np.array([i for _, i, _, _ in links], dtype=np.int64),
@@ -529,10 +605,11 @@ def read_road_map(net_path: Path) -> RoadMap:
         link_stop_xyz=np.array([[p[0], p[1], 0.0] for *_, p in links], dtype=np.float64).reshape(
             -1, 3
         ),
-        junction_types=junctions,
-        vehicle_edges=tuple(vehicle_edges),
-        bike_edges=tuple(bike_edges),
-        walk_edges=tuple(walk_edges),
-        parking_lanes=tuple(parking_lanes),
-        kerb_lanes=tuple(kerb_lanes),
+        junction_types=_junction_types(root, edges),
+        vehicle_edges=tuple(edges.vehicle_edges),
+        bike_edges=tuple(edges.bike_edges),
+        walk_edges=tuple(edges.walk_edges),
+        parking_lanes=tuple(edges.parking_lanes),
+        kerb_lanes=tuple(edges.kerb_lanes),
+        sidewalks=tuple(edges.sidewalks),
     )

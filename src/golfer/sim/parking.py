@@ -1,8 +1,10 @@
-"""Parked cars along the kerb: static tracks on the parking lanes of a network.
+"""Objects that stand still: parked cars along kerbs and in lots beside the road, and pedestrians
+standing on sidewalks.
 
-Legend: P parked cars, V points of one lane's centre line. SUMO never moves them (no simulated
-vehicle may use a parking lane), so they are drawn once per network and added to every window;
-what moves around them is SUMO's traffic.
+Legend: P static objects, V points of one polyline, N map points. SUMO never moves them (no
+simulated vehicle may use a parking lane), so they are drawn once per network and added to every
+window; what moves around them is SUMO's traffic. They cost no simulation time, which is how a
+scenario reaches WOMD's density (most real tracks are parked cars and standing people).
 """
 
 from __future__ import annotations
@@ -11,7 +13,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
+from golfer.constants import MapFeatureKind
+from golfer.scenario import MapFeatures
 from golfer.sim.traffic import KIND_INDEX
 
 SLOT_LENGTH_M = 6.5
@@ -20,15 +25,30 @@ END_CLEARANCE_M = 10.0
 """No parking this close to either end of a lane (junctions and crossings)."""
 OCCUPANCY_RANGE = (0.5, 0.95)
 """Share of spaces taken, drawn per network."""
+LOT_SLOT_WIDTH_M = 2.8
+"""Kerb length per space of a lot row (cars stand across it, nose in or out)."""
+LOT_SETBACK_M = (5.0, 8.0)
+"""Distance of a lot row from the road edge beside it, drawn per network."""
+LOT_SHARE_RANGE = (0.2, 0.6)
+"""Share of road-edge pieces with a lot row beside them, drawn per network."""
+LOT_OCCUPANCY_RANGE = (0.3, 0.9)
+LOT_PIECE_M = 30.0
+"""Road edges are cut into pieces this long; each piece has a lot row or not."""
+LOT_LANE_CLEARANCE_M = 6.0
+"""A lot space keeps this far from every lane centre line (roads, junctions)."""
+LOT_EDGE_CLEARANCE_M = 3.0
+"""... and this far from every road edge and crosswalk point."""
+STANDING_PER_M_RANGE = (1.0 / 150.0, 1.0 / 50.0)
+"""Pedestrians standing on the sidewalks per metre of sidewalk, drawn per network."""
 
 
 @dataclass(frozen=True, eq=False)
-class ParkedCars:
-    """Parked cars of one network.
+class StaticObjects:
+    """Objects of one network that stand still for the whole simulation.
 
     Attributes:
         x, y: (P,) float64 box centre, metres.
-        heading: (P,) float32 radians, counterclockwise from +x (along the kerb).
+        heading: (P,) float32 radians, counterclockwise from +x.
         kind: (P,) int64 index into :data:`golfer.sim.traffic.ALL_KINDS`.
     """
 
@@ -38,34 +58,57 @@ class ParkedCars:
     kind: np.ndarray
 
     @property
-    def num_cars(self) -> int:
+    def num_objects(self) -> int:
         return int(self.x.shape[0])
 
     @classmethod
-    def none(cls) -> ParkedCars:
+    def none(cls) -> StaticObjects:
         return cls(np.zeros(0), np.zeros(0), np.zeros(0, np.float32), np.zeros(0, np.int64))
+
+    @classmethod
+    def concat(cls, parts: Sequence[StaticObjects]) -> StaticObjects:
+        if not parts:
+            return cls.none()
+        return cls(
+            x=np.concatenate([p.x for p in parts]),
+            y=np.concatenate([p.y for p in parts]),
+            heading=np.concatenate([p.heading for p in parts]).astype(np.float32),
+            kind=np.concatenate([p.kind for p in parts]).astype(np.int64),
+        )
+
+
+def _arc(shape: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments (V - 1, 2), their lengths (V - 1,) and the arc length at each point (V,)."""
+    seg = np.diff(shape[:, :2], axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1])
+    return seg, seg_len, np.concatenate([[0.0], np.cumsum(seg_len)])
+
+
+def _along(shape: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(S, 2) points at arc lengths ``s`` of the (V, 2) polyline ``shape`` and their headings."""
+    seg, seg_len, arc = _arc(shape)
+    index = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(seg) - 1)
+    t = (s - arc[index]) / np.where(seg_len[index] > 0, seg_len[index], 1.0)
+    xy = shape[index, :2] + seg[index] * t[:, None]
+    return xy, np.arctan2(seg[index, 1], seg[index, 0])
 
 
 def _slots(shape: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centres (x, y) and headings of the parking spaces along one (V, 2) lane centre line."""
-    seg = np.diff(shape, axis=0)
-    seg_len = np.hypot(seg[:, 0], seg[:, 1])
-    arc = np.concatenate([[0.0], np.cumsum(seg_len)])
-    usable = arc[-1] - 2.0 * END_CLEARANCE_M
+    length = _arc(shape)[2][-1]
+    usable = length - 2.0 * END_CLEARANCE_M
     n = int(usable // SLOT_LENGTH_M)
-    if n <= 0:
+    if n <= 0 or len(shape) < 2:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     s = END_CLEARANCE_M + (usable - n * SLOT_LENGTH_M) / 2.0 + SLOT_LENGTH_M * (np.arange(n) + 0.5)
-    index = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(seg) - 1)
-    t = (s - arc[index]) / np.where(seg_len[index] > 0, seg_len[index], 1.0)
-    xy = shape[index] + seg[index] * t[:, None]
-    return xy[:, 0], xy[:, 1], np.arctan2(seg[index, 1], seg[index, 0])
+    xy, heading = _along(shape, s)
+    return xy[:, 0], xy[:, 1], heading
 
 
-def park_cars(parking_lanes: Sequence[np.ndarray], rng: np.random.Generator) -> ParkedCars:
+def park_cars(parking_lanes: Sequence[np.ndarray], rng: np.random.Generator) -> StaticObjects:
     """Fill a drawn share of the spaces of ``parking_lanes`` with slightly uneven parked cars."""
     if not parking_lanes:
-        return ParkedCars.none()
+        return StaticObjects.none()
     occupancy = rng.uniform(*OCCUPANCY_RANGE)
     parts = [_slots(shape) for shape in parking_lanes]
     x = np.concatenate([p[0] for p in parts])
@@ -77,9 +120,97 @@ def park_cars(parking_lanes: Sequence[np.ndarray], rng: np.random.Generator) -> 
     across = rng.uniform(-0.25, 0.25, n)
     h = heading[taken]
     c, s = np.cos(h), np.sin(h)
-    return ParkedCars(
+    return StaticObjects(
         x=x[taken] + along * c - across * s,
         y=y[taken] + along * s + across * c,
         heading=(h + rng.normal(0.0, 0.03, n)).astype(np.float32),
         kind=np.full(n, KIND_INDEX["car"], dtype=np.int64),
+    )
+
+
+def _polylines(features: MapFeatures, kind: MapFeatureKind) -> list[np.ndarray]:
+    """(V, 3) points of every feature of ``kind``."""
+    return [features.points_xyz[int(f)] for f in np.flatnonzero(features.kinds == kind)]
+
+
+def _clear_of(features: MapFeatures, xy: np.ndarray) -> np.ndarray:
+    """(S,) bool: points ``xy`` (S, 2) clear of lanes, road edges and crosswalks."""
+    ok = np.ones(len(xy), dtype=np.bool_)
+    owner_kind = features.kinds[features.points_xyz.row_index()]
+    for kinds, clearance in (
+        ((MapFeatureKind.LANE,), LOT_LANE_CLEARANCE_M),
+        ((MapFeatureKind.ROAD_EDGE, MapFeatureKind.CROSSWALK), LOT_EDGE_CLEARANCE_M),
+    ):
+        pts = features.points_xyz.values[np.isin(owner_kind, kinds), :2]
+        if len(pts) and len(xy):
+            ok &= cKDTree(pts).query(xy, distance_upper_bound=clearance)[0] > clearance
+    return ok
+
+
+def _lot_slots(features: MapFeatures, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (S, 2) and headings (S,) of the lot spaces beside a drawn share of road edges."""
+    share, setback = rng.uniform(*LOT_SHARE_RANGE), rng.uniform(*LOT_SETBACK_M)
+    xy_parts, heading_parts = [], []
+    for shape in _polylines(features, MapFeatureKind.ROAD_EDGE):
+        length = _arc(shape)[2][-1] if len(shape) >= 2 else 0.0
+        for lo in np.arange(0.0, length - LOT_SLOT_WIDTH_M, LOT_PIECE_M):
+            if rng.random() >= share:
+                continue
+            s = np.arange(
+                lo + LOT_SLOT_WIDTH_M / 2, min(lo + LOT_PIECE_M, length), LOT_SLOT_WIDTH_M
+            )
+            xy, along = _along(shape, s)
+            for side in (1.0, -1.0):  # the side facing away from the road survives the check
+                normal = np.stack([-np.sin(along), np.cos(along)], axis=1) * side
+                xy_parts.append(xy + setback * normal)
+                heading_parts.append(along + side * np.pi / 2)
+    if not xy_parts:
+        return np.zeros((0, 2)), np.zeros(0)
+    xy, heading = np.concatenate(xy_parts), np.concatenate(heading_parts)
+    keep = _clear_of(features, xy)
+    xy, heading = xy[keep], heading[keep]
+    # Rows of neighbouring edges may overlap: a space within one slot of an earlier one goes.
+    taken = np.zeros(len(xy), dtype=np.bool_)
+    for _, j in cKDTree(xy).query_pairs(LOT_SLOT_WIDTH_M * 0.9) if len(xy) else ():
+        taken[j] = True
+    return xy[~taken], heading[~taken]
+
+
+def park_lots(features: MapFeatures, rng: np.random.Generator) -> StaticObjects:
+    """Cars parked across rows of lot spaces just beyond the road edges (never on a road)."""
+    xy, heading = _lot_slots(features, rng)
+    taken = rng.random(len(xy)) < rng.uniform(*LOT_OCCUPANCY_RANGE)
+    n = int(taken.sum())
+    flip = np.where(rng.random(n) < 0.5, np.pi, 0.0)  # nose in or out
+    return StaticObjects(
+        x=xy[taken, 0] + rng.uniform(-0.3, 0.3, n),
+        y=xy[taken, 1] + rng.uniform(-0.3, 0.3, n),
+        heading=(heading[taken] + flip + rng.normal(0.0, 0.05, n)).astype(np.float32),
+        kind=np.full(n, KIND_INDEX["car"], dtype=np.int64),
+    )
+
+
+def standing_pedestrians(
+    sidewalks: Sequence[np.ndarray], rng: np.random.Generator
+) -> StaticObjects:
+    """Pedestrians standing at random places of the ``sidewalks`` (V, 2) centre lines."""
+    density = rng.uniform(*STANDING_PER_M_RANGE)
+    xs, ys = [], []
+    for shape in sidewalks:
+        if len(shape) < 2:
+            continue
+        length = _arc(shape)[2][-1]
+        n = int(rng.poisson(density * length))
+        if n:
+            xy, _ = _along(shape, np.sort(rng.uniform(0.0, length, n)))
+            xs.append(xy[:, 0] + rng.normal(0.0, 0.4, n))
+            ys.append(xy[:, 1] + rng.normal(0.0, 0.4, n))
+    if not xs:
+        return StaticObjects.none()
+    x, y = np.concatenate(xs), np.concatenate(ys)
+    return StaticObjects(
+        x=x,
+        y=y,
+        heading=rng.uniform(-np.pi, np.pi, len(x)).astype(np.float32),
+        kind=np.full(len(x), KIND_INDEX["ped"], dtype=np.int64),
     )

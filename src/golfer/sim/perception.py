@@ -19,18 +19,29 @@ DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.002, 0.02
 """Chance per step that a visible object drops out, right beside the car / at full range."""
 MEAN_DROPOUT_STEPS = 4.0
 POSITION_NOISE_M = {ObjectType.VEHICLE: 0.03, ObjectType.PEDESTRIAN: 0.05, ObjectType.CYCLIST: 0.04}
+"""Position noise of a moving object: a slow random drift (AR(1), :data:`POSITION_NOISE_RHO`
+per step), so positions stay smooth from step to step as in the real files."""
+POSITION_NOISE_RHO = 0.95
 VELOCITY_NOISE_MPS = {
-    ObjectType.VEHICLE: 0.12,
-    ObjectType.PEDESTRIAN: 0.25,
-    ObjectType.CYCLIST: 0.2,
+    ObjectType.VEHICLE: 0.15,
+    ObjectType.PEDESTRIAN: 0.15,
+    ObjectType.CYCLIST: 0.3,
 }
+"""White velocity noise of a moving object (real moving tracks jitter from step to step: their
+acceleration and jerk histograms have wide tails)."""
+HEADING_NOISE_RAD = {
+    ObjectType.VEHICLE: 0.004,
+    ObjectType.PEDESTRIAN: 0.02,
+    ObjectType.CYCLIST: 0.012,
+}
+"""White heading noise of a moving object."""
+FULL_NOISE_SPEED_MPS = 3.0
+"""Noise grows linearly with speed up to its full sigma at this speed: parked and waiting
+objects are reported almost exactly still (most real samples have zero acceleration)."""
+STILL_NOISE_SHARE = 0.03
+"""Share of the full noise an object at rest keeps."""
 SIGNAL_RANGE_M = 60.0
 """Signals whose stop point is farther than this from the self-driving car read UNKNOWN."""
-HEADING_NOISE_RAD = {
-    ObjectType.VEHICLE: 0.01,
-    ObjectType.PEDESTRIAN: 0.08,
-    ObjectType.CYCLIST: 0.03,
-}
 
 
 def _per_type(table: dict[ObjectType, float], object_types: np.ndarray) -> np.ndarray:
@@ -73,6 +84,17 @@ def observed(
     return out
 
 
+def _drift(shape: tuple[int, int], rho: float, rng: np.random.Generator) -> np.ndarray:
+    """(A, T) unit-variance AR(1) noise along the steps, correlation ``rho`` per step."""
+    white = rng.standard_normal(shape)
+    out = np.empty(shape)
+    out[:, 0] = white[:, 0]
+    innovation = np.sqrt(1.0 - rho * rho)
+    for step in range(1, shape[1]):
+        out[:, step] = rho * out[:, step - 1] + innovation * white[:, step]
+    return out
+
+
 def add_noise(
     values: dict[str, np.ndarray],
     object_types: np.ndarray,
@@ -80,21 +102,25 @@ def add_noise(
     rng: np.random.Generator,
 ) -> dict[str, np.ndarray]:
     """``values`` (``x``, ``y``, ``heading``, ``velocity_x``, ``velocity_y``, each (A, T)) with
-    white measurement noise by object type; rows where (A,) ``exact`` is true stay exact."""
-    keep = ~exact[:, None]
+    measurement noise by object type, scaled by speed (:data:`FULL_NOISE_SPEED_MPS`); rows
+    where (A,) ``exact`` is true stay exact."""
     shape = values["x"].shape
+    speed = np.hypot(values["velocity_x"], values["velocity_y"])
+    scale = STILL_NOISE_SHARE + (1.0 - STILL_NOISE_SHARE) * np.clip(
+        speed / FULL_NOISE_SPEED_MPS, 0.0, 1.0
+    )
+    scale *= ~exact[:, None]
 
-    def noise(table: dict[ObjectType, float]) -> np.ndarray:
-        sigma = _per_type(table, object_types)[:, None] * keep
-        return rng.standard_normal(shape) * sigma
+    def sigma(table: dict[ObjectType, float]) -> np.ndarray:
+        return _per_type(table, object_types)[:, None] * scale
 
-    pos, vel, yaw = POSITION_NOISE_M, VELOCITY_NOISE_MPS, HEADING_NOISE_RAD
+    pos, vel, yaw = sigma(POSITION_NOISE_M), sigma(VELOCITY_NOISE_MPS), sigma(HEADING_NOISE_RAD)
     return {
-        "x": values["x"] + noise(pos),
-        "y": values["y"] + noise(pos),
-        "heading": wrap_angle(values["heading"] + noise(yaw)),
-        "velocity_x": values["velocity_x"] + noise(vel),
-        "velocity_y": values["velocity_y"] + noise(vel),
+        "x": values["x"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),
+        "y": values["y"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),
+        "heading": wrap_angle(values["heading"] + yaw * rng.standard_normal(shape)),
+        "velocity_x": values["velocity_x"] + vel * rng.standard_normal(shape),
+        "velocity_y": values["velocity_y"] + vel * rng.standard_normal(shape),
     }
 
 

@@ -19,6 +19,7 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,12 @@ from golfer.config import check_split
 from golfer.constants import NUM_STEPS, STEPS_PER_SECOND
 from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
+
+if TYPE_CHECKING:
+    from golfer.sim.engine import Recording
+    from golfer.sim.network import NetworkSpec, RoadMap
+    from golfer.sim.parking import StaticObjects
+    from golfer.sim.windows import WindowStats
 
 log = logging.getLogger(__name__)
 
@@ -144,6 +151,16 @@ class _JobResult:
     targets_changing_lane: int = 0
     targets_stopping: int = 0
 
+    def add_window(self, stats: WindowStats) -> None:
+        """Count one written scenario."""
+        self.num_scenarios += 1
+        self.tracks_by_type.update(stats.tracks_by_type)
+        self.targets_by_type.update(stats.targets_by_type)
+        self.targets += stats.targets
+        self.targets_turning += stats.targets_turning
+        self.targets_changing_lane += stats.targets_changing_lane
+        self.targets_stopping += stats.targets_stopping
+
 
 def _derive(*parts: object) -> int:
     """A 63-bit seed from a tuple of parts (stable across processes and Python versions)."""
@@ -180,96 +197,131 @@ def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -
     return float(seg[same & lanes[owner[1:]]].sum())
 
 
-def _run_job(job: _Job) -> _JobResult:
-    """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
+@dataclass(frozen=True, eq=False)
+class _Simulated:
+    """One network attempt of a job: the drawn network, its map and its recording."""
+
+    net_seed: int
+    spec: NetworkSpec
+    road: RoadMap
+    rec: Recording
+    attempt: int
+
+
+def _simulate_attempt(job: _Job, attempt: int, record_s: float) -> _Simulated:
+    """Draw, build and simulate network ``attempt`` of ``job`` (raises if SUMO fails)."""
     from golfer.constants import MapFeatureKind
-    from golfer.io import TFRecordWriter, scenario_to_bytes
     from golfer.sim.engine import simulate_network
-    from golfer.sim.network import NetworkBuildError, build_network, draw_spec, read_road_map
-    from golfer.sim.parking import park_cars
+    from golfer.sim.network import build_network, draw_spec, read_road_map
     from golfer.sim.traffic import write_demand
+
+    net_seed = _derive("network", job.seed, job.split, job.index, attempt)
+    spec = draw_spec(net_seed)
+    with tempfile.TemporaryDirectory(prefix="golfer-sim-") as tmp:
+        workdir = Path(tmp)
+        net = build_network(spec, workdir)
+        road = read_road_map(net)
+        m = road.map
+        lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
+        veh_rate, ped_rate = _demand_rates(
+            _lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes)
+        )
+        routes = workdir / "demand.rou.xml"
+        write_demand(
+            routes,
+            seed=net_seed,
+            duration_s=WARMUP_S + record_s,
+            vehicle_edges=road.vehicle_edges,
+            bike_edges=road.bike_edges,
+            walk_edges=road.walk_edges,
+            vehicles_per_s=veh_rate,
+            pedestrians_per_s=ped_rate,
+            kerb_lanes=road.kerb_lanes,
+        )
+        rec = simulate_network(
+            net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
+        )
+    return _Simulated(net_seed=net_seed, spec=spec, road=road, rec=rec, attempt=attempt)
+
+
+def _static_objects(road: RoadMap, net_seed: int) -> StaticObjects:
+    """Parked cars (kerbs and lots) and standing pedestrians of a network, drawn once."""
+    from golfer.sim.parking import StaticObjects, park_cars, park_lots, standing_pedestrians
+
+    return StaticObjects.concat(
+        [
+            park_cars(road.parking_lanes, np.random.default_rng(_derive("parked", net_seed))),
+            park_lots(road.map, np.random.default_rng(_derive("lots", net_seed))),
+            standing_pedestrians(
+                road.sidewalks, np.random.default_rng(_derive("standing", net_seed))
+            ),
+        ]
+    )
+
+
+def _write_shard(job: _Job, sim: _Simulated, starts_needed: int) -> _JobResult | None:
+    """Cut ``job.num_windows`` windows of ``sim`` into the job's shard; None if too few were
+    usable (the shard is then not written)."""
+    from golfer.io import TFRecordWriter, scenario_to_bytes
     from golfer.sim.windows import cut_window
 
-    history_only = job.split == "testing"
+    result = _JobResult(
+        path=job.path,
+        num_scenarios=0,
+        attempts=sim.attempt + 1,
+        layout=sim.spec.layout,
+        junction_types=Counter(sim.road.junction_types),
+        tracks_by_type=Counter(),
+        targets_by_type=Counter(),
+    )
+    rng = np.random.default_rng(_derive("windows", sim.net_seed))
+    parked = _static_objects(sim.road, sim.net_seed)
+    # Windows are written as they are cut (a shard's scenarios never sit in memory together);
+    # a short shard is aborted, so the file only ever appears complete.
+    with TFRecordWriter(job.path) as writer:
+        for k in range(starts_needed):
+            if result.num_scenarios == job.num_windows:
+                break
+            cut = cut_window(
+                sim.rec,
+                sim.road,
+                k * job.stride_steps,
+                rng,
+                scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
+                history_only=job.split == "testing",
+                parked=parked,
+            )
+            if cut is None:
+                continue
+            scenario, stats = cut
+            scenario.metadata["network_seed"] = str(sim.net_seed)
+            scenario.metadata["network_layout"] = sim.spec.layout
+            writer.write(scenario_to_bytes(scenario))
+            result.add_window(stats)
+        if result.num_scenarios < job.num_windows:
+            writer.abort()
+            return None
+    return result
+
+
+def _run_job(job: _Job) -> _JobResult:
+    """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
+    from golfer.sim.network import NetworkBuildError
+
     starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
     record_s = (NUM_STEPS + (starts_needed - 1) * job.stride_steps) / STEPS_PER_SECOND
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
-        net_seed = _derive("network", job.seed, job.split, job.index, attempt)
-        spec = draw_spec(net_seed)
-        with tempfile.TemporaryDirectory(prefix="golfer-sim-") as tmp:
-            workdir = Path(tmp)
-            try:
-                net = build_network(spec, workdir)
-                road = read_road_map(net)
-                m = road.map
-                lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
-                veh_rate, ped_rate = _demand_rates(
-                    _lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes)
-                )
-                routes = workdir / "demand.rou.xml"
-                write_demand(
-                    routes,
-                    seed=net_seed,
-                    duration_s=WARMUP_S + record_s,
-                    vehicle_edges=road.vehicle_edges,
-                    bike_edges=road.bike_edges,
-                    walk_edges=road.walk_edges,
-                    vehicles_per_s=veh_rate,
-                    pedestrians_per_s=ped_rate,
-                    kerb_lanes=road.kerb_lanes,
-                )
-                rec = simulate_network(
-                    net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
-                )
-            except (NetworkBuildError, DataError, RuntimeError) as exc:
-                # libsumo's TraCIException is a RuntimeError; either way draw another network.
-                log.debug("network %d of job %d failed: %s", attempt, job.index, exc)
-                last_error = exc
-                continue
-        result = _JobResult(
-            path=job.path,
-            num_scenarios=0,
-            attempts=attempt + 1,
-            layout=spec.layout,
-            junction_types=Counter(road.junction_types),
-            tracks_by_type=Counter(),
-            targets_by_type=Counter(),
-        )
-        rng = np.random.default_rng(_derive("windows", net_seed))
-        parked = park_cars(road.parking_lanes, np.random.default_rng(_derive("parked", net_seed)))
-        # Windows are written as they are cut (a shard's scenarios never sit in memory together);
-        # a short shard is aborted, so the file only ever appears complete.
-        with TFRecordWriter(job.path) as writer:
-            for k in range(starts_needed):
-                if result.num_scenarios == job.num_windows:
-                    break
-                cut = cut_window(
-                    rec,
-                    road,
-                    k * job.stride_steps,
-                    rng,
-                    scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
-                    history_only=history_only,
-                    parked=parked,
-                )
-                if cut is None:
-                    continue
-                scenario, stats = cut
-                scenario.metadata["network_seed"] = str(net_seed)
-                scenario.metadata["network_layout"] = spec.layout
-                writer.write(scenario_to_bytes(scenario))
-                result.num_scenarios += 1
-                result.tracks_by_type.update(stats.tracks_by_type)
-                result.targets_by_type.update(stats.targets_by_type)
-                result.targets += stats.targets
-                result.targets_turning += stats.targets_turning
-                result.targets_changing_lane += stats.targets_changing_lane
-                result.targets_stopping += stats.targets_stopping
-            if result.num_scenarios < job.num_windows:
-                writer.abort()
-                continue
-        return result
+        try:
+            sim = _simulate_attempt(job, attempt, record_s)
+        except (NetworkBuildError, DataError, RuntimeError) as exc:
+            # libsumo's TraCIException is a RuntimeError; either way draw another network.
+            log.debug("network %d of job %d failed: %s", attempt, job.index, exc)
+            last_error = exc
+            continue
+        result = _write_shard(job, sim, starts_needed)
+        if result is not None:
+            return result
     raise SimulationError(
         f"network job {job.index} of seed {job.seed}: no usable simulation after "
         f"{MAX_ATTEMPTS} networks"
@@ -350,6 +402,54 @@ def run_jobs(jobs: list[_Job], workers: int) -> Iterator[_JobResult]:
         yield from pool.imap_unordered(_run_job, jobs)
 
 
+def _warn_of_other_runs(out: Path, split: str, jobs: list[_Job]) -> None:
+    """Warn of shards in ``out`` that this run does not plan (another run's)."""
+    planned = {job.path for job in jobs}
+    stale = sorted(p for p in out.glob(f"{split}.tfrecord-*-of-*") if p not in planned)
+    if stale:
+        # Not deleted (they may be wanted), but a glob over DIR would mix the two runs.
+        log.warning(
+            "%s holds %d %s shard(s) of another run (e.g. %s); globs over it mix both runs",
+            out,
+            len(stale),
+            split,
+            stale[0].name,
+        )
+
+
+def _run_into(
+    summary: SimulationSummary,
+    jobs: list[_Job],
+    workers: int,
+    out: Path,
+    split: str,
+    *,
+    total: int,
+    progress: bool,
+) -> None:
+    """Run ``jobs`` into ``summary`` with a progress bar over ``total`` scenarios."""
+    from golfer.progress import Progress
+
+    bar: Progress[None] = Progress(
+        total=total,
+        initial=summary.num_scenarios,
+        unit="scenario",
+        desc="simulate",
+        enabled=progress,
+    )
+    try:
+        for result in run_jobs(jobs, workers):
+            summary.add(result)
+            bar.update(result.num_scenarios)
+    except BaseException:
+        # Shards are written atomically; drop what interrupted writers left behind.
+        for tmp in out.glob(f".{split}.tfrecord-*.tmp"):
+            tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        bar.close()
+
+
 def simulate(
     out_dir: str | Path,
     num_scenarios: int,
@@ -395,43 +495,14 @@ def simulate(
     out = Path(out_dir)
     _check_args(out, num_scenarios, split, workers, windows_per_network, window_stride_steps)
     _sumo.require_sumo()
-    from golfer.progress import Progress
-
     start = time.perf_counter()
     jobs = _plan(out, num_scenarios, split, seed, windows_per_network, window_stride_steps)
-    planned = {job.path for job in jobs}
-    stale = sorted(p for p in out.glob(f"{split}.tfrecord-*-of-*") if p not in planned)
-    if stale:
-        # Not deleted (they may be wanted), but a glob over DIR would mix the two runs.
-        log.warning(
-            "%s holds %d %s shard(s) of another run (e.g. %s); globs over it mix both runs",
-            out,
-            len(stale),
-            split,
-            stale[0].name,
-        )
+    _warn_of_other_runs(out, split, jobs)
     summary = SimulationSummary(paths=[job.path for job in jobs])
     if keep_existing:
         kept = [job for job in jobs if job.path.is_file()]
         summary.num_scenarios = sum(job.num_windows for job in kept)
         jobs = [job for job in jobs if not job.path.is_file()]
-    bar: Progress[None] = Progress(
-        total=num_scenarios,
-        initial=summary.num_scenarios,
-        unit="scenario",
-        desc="simulate",
-        enabled=progress,
-    )
-    try:
-        for result in run_jobs(jobs, workers):
-            summary.add(result)
-            bar.update(result.num_scenarios)
-    except BaseException:
-        # Shards are written atomically; drop what interrupted writers left behind.
-        for tmp in out.glob(f".{split}.tfrecord-*.tmp"):
-            tmp.unlink(missing_ok=True)
-        raise
-    finally:
-        bar.close()
+    _run_into(summary, jobs, workers, out, split, total=num_scenarios, progress=progress)
     summary.seconds = time.perf_counter() - start
     return summary

@@ -45,12 +45,12 @@ PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.7
 ALL_KINDS = (*KINDS, PEDESTRIAN)
 KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
 DRIVER_PROFILES = 5
+"""vType variants per vehicle kind, each with its own driving parameters."""
 KERB_STOP_SHARE = 0.12
 """Share of car and truck trips that pull over for a short stop (delivery, drop-off)."""
 KERB_STOP_S = (8.0, 40.0)
 KERB_STOP_MARGIN_M = 15.0
 """Stops keep this far from either end of their lane (junctions)."""
-"""vType variants per vehicle kind, each with its own driving parameters."""
 TYPE_SEPARATOR = "@"
 """A variant's vType id is ``<kind><TYPE_SEPARATOR><n>`` (the kind name is what SUMO reports)."""
 
@@ -94,6 +94,82 @@ def vehicle_types(rng: np.random.Generator) -> list[str]:
     return lines
 
 
+@dataclass(frozen=True)
+class _Demand:
+    """Where and how many trips start: the arguments of :func:`write_demand`."""
+
+    duration_s: float
+    vehicle_edges: tuple[str, ...]
+    bike_edges: tuple[str, ...]
+    walk_edges: tuple[str, ...]
+    vehicles_per_s: float
+    pedestrians_per_s: float
+    kerb_lanes: tuple[tuple[str, float], ...]
+
+
+def _kerb_stop(kind: AgentKind, demand: _Demand, rng: np.random.Generator) -> str:
+    """The ``<stop>`` element of a trip that pulls over on a kerb lane, or ``""``."""
+    if kind.name not in ("car", "truck") or not demand.kerb_lanes:
+        return ""
+    if rng.random() >= KERB_STOP_SHARE:
+        return ""
+    lane, length = demand.kerb_lanes[int(rng.integers(len(demand.kerb_lanes)))]
+    if length <= 2 * KERB_STOP_MARGIN_M:
+        return ""
+    end = rng.uniform(KERB_STOP_MARGIN_M, length - KERB_STOP_MARGIN_M)
+    return (
+        f'<stop lane={quoteattr(lane)} endPos="{end:.1f}" '
+        f'duration="{rng.uniform(*KERB_STOP_S):.0f}"/>'
+    )
+
+
+def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
+    """(departure, ``<trip>`` line) of every vehicle trip, in departure order."""
+    rows: list[tuple[float, str]] = []
+    n_veh = int(rng.poisson(demand.vehicles_per_s * demand.duration_s))
+    shares = np.array([k.share for k in KINDS])
+    kinds = rng.choice(len(KINDS), size=n_veh, p=shares / shares.sum())
+    departs = np.sort(rng.uniform(0.0, demand.duration_s, size=n_veh))
+    for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
+        kind = KINDS[int(kind_i)]
+        edges = demand.bike_edges if kind.vclass == "bicycle" else demand.vehicle_edges
+        if len(edges) < 2:
+            continue
+        a, b = rng.choice(len(edges), size=2, replace=False)
+        stop = _kerb_stop(kind, demand, rng)
+        rows.append(
+            (
+                float(depart),
+                f'    <trip id="v{i}" type="{kind.name}" depart="{depart:.1f}" '
+                f"from={quoteattr(edges[a])} to={quoteattr(edges[b])} "
+                'departLane="best" departSpeed="max" departPos="random"'
+                + (f">{stop}</trip>" if stop else "/>"),
+            )
+        )
+    return rows
+
+
+def _pedestrian_walks(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
+    """(departure, ``<person>`` element) of every pedestrian, in departure order."""
+    edges = demand.walk_edges
+    if len(edges) < 2:
+        return []
+    rows: list[tuple[float, str]] = []
+    n_ped = int(rng.poisson(demand.pedestrians_per_s * demand.duration_s))
+    departs = np.sort(rng.uniform(0.0, demand.duration_s, size=n_ped))
+    for i, depart in enumerate(departs):
+        a, b = rng.choice(len(edges), size=2, replace=False)
+        rows.append(
+            (
+                float(depart),
+                f'    <person id="p{i}" type="ped" depart="{depart:.1f}" departPos="random">'
+                f"<walk from={quoteattr(edges[a])} to={quoteattr(edges[b])}/>"
+                "</person>",
+            )
+        )
+    return rows
+
+
 def write_demand(
     path: Path,
     *,
@@ -111,49 +187,17 @@ def write_demand(
     A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on one of
     ``kerb_lanes`` (SUMO lane id, length) on the way, blocking that lane meanwhile.
     """
+    demand = _Demand(
+        duration_s=duration_s,
+        vehicle_edges=vehicle_edges,
+        bike_edges=bike_edges,
+        walk_edges=walk_edges,
+        vehicles_per_s=vehicles_per_s,
+        pedestrians_per_s=pedestrians_per_s,
+        kerb_lanes=kerb_lanes,
+    )
     rng = np.random.default_rng([seed, 0x7A1])
-    rows: list[tuple[float, str]] = []
-    n_veh = int(rng.poisson(vehicles_per_s * duration_s))
-    shares = np.array([k.share for k in KINDS])
-    kinds = rng.choice(len(KINDS), size=n_veh, p=shares / shares.sum())
-    departs = np.sort(rng.uniform(0.0, duration_s, size=n_veh))
-    for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
-        kind = KINDS[int(kind_i)]
-        edges = bike_edges if kind.vclass == "bicycle" else vehicle_edges
-        if len(edges) < 2:
-            continue
-        a, b = rng.choice(len(edges), size=2, replace=False)
-        stop = ""
-        if kind.name in ("car", "truck") and kerb_lanes and rng.random() < KERB_STOP_SHARE:
-            lane, length = kerb_lanes[int(rng.integers(len(kerb_lanes)))]
-            if length > 2 * KERB_STOP_MARGIN_M:
-                end = rng.uniform(KERB_STOP_MARGIN_M, length - KERB_STOP_MARGIN_M)
-                stop = (
-                    f'<stop lane={quoteattr(lane)} endPos="{end:.1f}" '
-                    f'duration="{rng.uniform(*KERB_STOP_S):.0f}"/>'
-                )
-        rows.append(
-            (
-                float(depart),
-                f'    <trip id="v{i}" type="{kind.name}" depart="{depart:.1f}" '
-                f"from={quoteattr(edges[a])} to={quoteattr(edges[b])} "
-                'departLane="best" departSpeed="max" departPos="random"'
-                + (f">{stop}</trip>" if stop else "/>"),
-            )
-        )
-    if len(walk_edges) >= 2:
-        n_ped = int(rng.poisson(pedestrians_per_s * duration_s))
-        departs = np.sort(rng.uniform(0.0, duration_s, size=n_ped))
-        for i, depart in enumerate(departs):
-            a, b = rng.choice(len(walk_edges), size=2, replace=False)
-            rows.append(
-                (
-                    float(depart),
-                    f'    <person id="p{i}" type="ped" depart="{depart:.1f}" departPos="random">'
-                    f"<walk from={quoteattr(walk_edges[a])} to={quoteattr(walk_edges[b])}/>"
-                    "</person>",
-                )
-            )
+    rows = _vehicle_trips(demand, rng) + _pedestrian_walks(demand, rng)
     rows.sort(key=lambda r: r[0])
     types = vehicle_types(np.random.default_rng([seed, 0xD7]))
     text = "\n".join(["<routes>", *types, *(r[1] for r in rows), "</routes>", ""])

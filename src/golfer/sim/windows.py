@@ -25,7 +25,7 @@ from golfer.geometry import wrap_angle
 from golfer.scenario import MapFeatures, Scenario, Tracks, TrafficSignals
 from golfer.sim.engine import Recording
 from golfer.sim.network import RoadMap
-from golfer.sim.parking import ParkedCars
+from golfer.sim.parking import StaticObjects
 from golfer.sim.perception import add_noise, observed, observed_signals
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
@@ -98,10 +98,10 @@ def _densify(rec: Recording, start: int) -> _Dense:
 
 
 def _with_parked(
-    d: _Dense, kind: np.ndarray, parked: ParkedCars, first_id: int
+    d: _Dense, kind: np.ndarray, parked: StaticObjects, first_id: int
 ) -> tuple[_Dense, np.ndarray]:
-    """``d`` and (A,) ``kind`` with the parked cars appended (ids from ``first_id``)."""
-    p, t = parked.num_cars, d.valid.shape[1]
+    """``d`` and (A,) ``kind`` with the static objects appended (ids from ``first_id``)."""
+    p, t = parked.num_objects, d.valid.shape[1]
     if p == 0:
         return d, kind
 
@@ -139,26 +139,40 @@ def _behaviour(d: _Dense) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     return turn & d.valid[:, c], lane_change, stop, change
 
 
-def cut_window(
+@dataclass(frozen=True, eq=False)
+class _Window:
+    """One window's tracks as perceived from its self-driving car, before selection.
+
+    Attributes:
+        d: (A, T) states, validity as perceived.
+        kind: (A,) index into :data:`golfer.sim.traffic.ALL_KINDS`.
+        sdc: row of the self-driving car.
+        simulated: (A,) bool rows SUMO moved (the others are static objects).
+        closest: (A,) float64 closest perceived distance to the SDC (inf: never perceived).
+        keep: (N,) int64 rows that join the scenario, in row order.
+    """
+
+    d: _Dense
+    kind: np.ndarray
+    sdc: int
+    simulated: np.ndarray
+    closest: np.ndarray
+    keep: np.ndarray
+
+    @property
+    def object_type(self) -> np.ndarray:
+        return _KIND_TYPE[self.kind]
+
+
+def _perceive(
     rec: Recording,
-    road: RoadMap,
     start: int,
     rng: np.random.Generator,
-    *,
-    scenario_id: str,
     history_only: bool,
-    parked: ParkedCars | None = None,
-) -> tuple[Scenario, WindowStats] | None:
-    """The scenario of steps ``start .. start + 90``, or ``None`` if the window is unusable.
-
-    A window is unusable without a car valid at all 91 steps (the SDC) or without any object
-    that is valid at the current step and has a future. ``parked`` cars join every window;
-    every track but the SDC's is then seen through :func:`golfer.sim.perception.observed`.
-    """
-    if start + NUM_STEPS > rec.num_steps:
-        return None
+    parked: StaticObjects | None,
+) -> _Window | None:
+    """Pick the window's SDC and perceive the other tracks from it; None without an SDC."""
     d = _densify(rec, start)
-    c = CURRENT_TIME_INDEX
     kind = rec.kind[d.objs]
     if parked is not None:
         d, kind = _with_parked(d, kind, parked, first_id=len(rec.kind))
@@ -179,15 +193,31 @@ def cut_window(
     keep_idx = np.flatnonzero(keep)
     keep_idx = keep_idx[np.argsort(closest[keep_idx], kind="stable")][:MAX_TRACKS]
     keep_idx.sort()
+    simulated = d.objs < len(rec.kind)
+    return _Window(d=d, kind=kind, sdc=sdc, simulated=simulated, closest=closest, keep=keep_idx)
 
+
+@dataclass(frozen=True, eq=False)
+class _Targets:
+    """The chosen targets (K,) rows and every row's (A,) bool future behaviour."""
+
+    rows: np.ndarray
+    turn: np.ndarray
+    lane_change: np.ndarray
+    stop: np.ndarray
+
+
+def _choose_targets(w: _Window, rng: np.random.Generator) -> _Targets | None:
+    """Up to 8 targets, the most interesting first; None without any candidate."""
+    d, c = w.d, CURRENT_TIME_INDEX
     turn, lane_change, stop, speed_change = _behaviour(d)
     future_steps = d.valid[:, c + 1 :].sum(axis=1)
     moved = np.hypot(d.x[:, -1] - d.x[:, c], d.y[:, -1] - d.y[:, c]) * d.valid[:, -1]
     candidate = np.zeros(len(d.objs), dtype=np.bool_)
-    candidate[keep_idx] = True
+    candidate[w.keep] = True
     candidate &= d.valid[:, c] & (future_steps >= MIN_FUTURE_VALID_STEPS)
-    candidate &= d.objs < len(rec.kind)  # parked cars are never asked about
-    candidate[sdc] = False
+    candidate &= w.simulated  # static objects are never asked about
+    candidate[w.sdc] = False
     if not candidate.any():
         return None
     score = (
@@ -196,27 +226,27 @@ def cut_window(
         + 2.0 * stop
         + 1.0 * speed_change
         + 1.0 * (moved > 5.0)
-        - 0.02 * closest
+        - 0.02 * w.closest
         + rng.random(len(d.objs))
     )
     score = np.where(candidate, score, -np.inf)
-    object_type = _KIND_TYPE[kind]
     chosen: list[int] = []
     # A mix of types: the most interesting pedestrian and cyclist first, when there are any.
     for t in (ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
-        of_type = np.where(object_type == t, score, -np.inf)
+        of_type = np.where(w.object_type == t, score, -np.inf)
         best = int(np.argmax(of_type))
         if np.isfinite(of_type[best]):
             chosen.append(best)
     rest = np.argsort(-score, kind="stable")
     rest = rest[np.isfinite(score[rest]) & ~np.isin(rest, chosen)]
     targets = np.concatenate([np.array(chosen, dtype=np.int64), rest])[:MAX_PREDICTION_AGENTS]
+    return _Targets(rows=targets, turn=turn, lane_change=lane_change, stop=stop)
 
-    steps = NUM_HISTORY_STEPS if history_only else NUM_STEPS
-    sel = keep_idx
-    position = np.full(len(d.objs), -1, dtype=np.int64)
-    position[sel] = np.arange(len(sel))
-    sizes = _KIND_SIZE[kind[sel]]
+
+def _measured_tracks(w: _Window, steps: int, rng: np.random.Generator) -> Tracks:
+    """The kept tracks' first ``steps`` states as the perception reports them (with noise)."""
+    d, sel = w.d, w.keep
+    sizes = _KIND_SIZE[w.kind[sel]]
     valid = d.valid[sel, :steps]
     heading = d.heading[sel, :steps]
     speed = d.speed[sel, :steps]
@@ -234,13 +264,13 @@ def cut_window(
             "velocity_x": speed * np.cos(heading),
             "velocity_y": speed * np.sin(heading),
         },
-        object_type[sel],
-        sel == sdc,
+        w.object_type[sel],
+        sel == w.sdc,
         rng,
     )
-    tracks = Tracks(
+    return Tracks(
         ids=d.objs[sel].astype(np.int64),
-        object_types=object_type[sel],
+        object_types=w.object_type[sel],
         x=np.where(valid, measured["x"], 0.0),
         y=np.where(valid, measured["y"], 0.0),
         z=np.zeros(valid.shape, dtype=np.float64),
@@ -252,9 +282,13 @@ def cut_window(
         velocity_y=np.where(valid, measured["velocity_y"], 0.0).astype(np.float32),
         valid=valid,
     )
-    hard = turn[targets] | lane_change[targets]
-    difficulty = np.where(hard, Difficulty.LEVEL_2, Difficulty.LEVEL_1).astype(np.int8)
-    interest = _objects_of_interest(d, targets)
+
+
+def _map_and_signals(
+    rec: Recording, road: RoadMap, w: _Window, start: int, steps: int
+) -> tuple[MapFeatures, TrafficSignals]:
+    """The map near the SDC's path and the signals of its lanes as seen from the SDC."""
+    d, sdc = w.d, w.sdc
     sdc_path = np.stack([d.x[sdc, ::10], d.y[sdc, ::10]], axis=1)
     features, kept = crop_map(road.map, sdc_path, MAP_RADIUS_M)
     links = np.flatnonzero(kept[road.link_lane_id])
@@ -269,26 +303,62 @@ def cut_window(
         stop_points_xyz=np.broadcast_to(road.link_stop_xyz[links], (steps, n_links, 3)).copy(),
         valid=np.ones((steps, n_links), dtype=np.bool_),
     )
+    return features, signals
+
+
+def cut_window(
+    rec: Recording,
+    road: RoadMap,
+    start: int,
+    rng: np.random.Generator,
+    *,
+    scenario_id: str,
+    history_only: bool,
+    parked: StaticObjects | None = None,
+) -> tuple[Scenario, WindowStats] | None:
+    """The scenario of steps ``start .. start + 90``, or ``None`` if the window is unusable.
+
+    A window is unusable without a car valid at all 91 steps (the SDC) or without any object
+    that is valid at the current step and has a future. ``parked`` (static) objects join every
+    window; every track but the SDC's is then seen through :func:`golfer.sim.perception.observed`.
+    """
+    if start + NUM_STEPS > rec.num_steps:
+        return None
+    w = _perceive(rec, start, rng, history_only, parked)
+    if w is None:
+        return None
+    chosen = _choose_targets(w, rng)
+    if chosen is None:
+        return None
+    targets = chosen.rows
+    steps = NUM_HISTORY_STEPS if history_only else NUM_STEPS
+    position = np.full(len(w.d.objs), -1, dtype=np.int64)
+    position[w.keep] = np.arange(len(w.keep))
+    tracks = _measured_tracks(w, steps, rng)
+    hard = chosen.turn[targets] | chosen.lane_change[targets]
+    features, signals = _map_and_signals(rec, road, w, start, steps)
     scenario = Scenario(
         scenario_id=scenario_id,
         timestamps_seconds=np.arange(steps, dtype=np.float64) * STEP_S,
-        current_time_index=c,
-        sdc_track_index=int(position[sdc]),
+        current_time_index=CURRENT_TIME_INDEX,
+        sdc_track_index=int(position[w.sdc]),
         tracks=tracks,
         tracks_to_predict=position[targets],
-        tracks_to_predict_difficulty=difficulty,
-        objects_of_interest=d.objs[interest].astype(np.int64),
+        tracks_to_predict_difficulty=np.where(hard, Difficulty.LEVEL_2, Difficulty.LEVEL_1).astype(
+            np.int8
+        ),
+        objects_of_interest=w.d.objs[_objects_of_interest(w.d, targets)].astype(np.int64),
         map=features,
         signals=signals,
         metadata={"simulator": "eclipse-sumo", "start_step": str(start)},
     )
     stats = WindowStats(
-        tracks_by_type=_count_by_type(object_type[sel]),
+        tracks_by_type=_count_by_type(w.object_type[w.keep]),
         targets=len(targets),
-        targets_turning=int(turn[targets].sum()),
-        targets_changing_lane=int(lane_change[targets].sum()),
-        targets_stopping=int(stop[targets].sum()),
-        targets_by_type=_count_by_type(object_type[targets]),
+        targets_turning=int(chosen.turn[targets].sum()),
+        targets_changing_lane=int(chosen.lane_change[targets].sum()),
+        targets_stopping=int(chosen.stop[targets].sum()),
+        targets_by_type=_count_by_type(w.object_type[targets]),
     )
     return scenario, stats
 
