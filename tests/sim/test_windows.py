@@ -5,7 +5,13 @@ import dataclasses
 import numpy as np
 from golfer_testing.maps import unconnected_map
 
-from golfer.constants import NUM_STEPS, Difficulty, MapFeatureKind, ObjectType
+from golfer.constants import (
+    MAX_PREDICTION_AGENTS,
+    NUM_STEPS,
+    Difficulty,
+    MapFeatureKind,
+    ObjectType,
+)
 from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
@@ -13,7 +19,7 @@ from golfer.sim.network import RoadMap
 from golfer.sim.parking import StaticObjects
 from golfer.sim.perception import VELOCITY_NOISE_MPS
 from golfer.sim.traffic import KIND_INDEX
-from golfer.sim.windows import WindowStats, crop_map, cut_window
+from golfer.sim.windows import TARGET_DRAW_P, WindowStats, crop_map, cut_window
 
 
 def _lanes_map(centres_x: list[float]) -> MapFeatures:
@@ -147,3 +153,37 @@ def test_cut_window_testing_split_keeps_history_only() -> None:
 def test_cut_window_without_sdc_or_past_the_end_is_unusable() -> None:
     assert _cut(_recording(NUM_STEPS), start=1) is None
     assert _cut(_recording(NUM_STEPS - 1)) is None
+
+
+def _convoy(cars: int) -> Recording:
+    """``cars`` cars driving east at 10 m/s in rows 4 m apart (row 0 is the SDC candidate's)."""
+    steps = NUM_STEPS
+    t = np.arange(steps) * 0.1
+    obj = np.tile(np.arange(cars), steps)
+    return Recording(
+        step_offsets=np.arange(0, cars * steps + 1, cars, dtype=np.int64),
+        obj=obj.astype(np.int64),
+        x=np.repeat(10.0 * t, cars),
+        y=np.tile(4.0 * np.arange(cars), steps),
+        heading=np.zeros(cars * steps, np.float32),
+        speed=np.full(cars * steps, 10.0, np.float32),
+        lane=np.full(cars * steps, -1, np.int64),
+        edge=np.full(cars * steps, -1, np.int64),
+        kind=np.full(cars, KIND_INDEX["car"], dtype=np.int64),
+        signals=np.zeros((steps, 0), np.int8),
+    )
+
+
+def test_targets_per_window_are_drawn_around_the_mean() -> None:
+    rec = _convoy(12)
+    counts = []
+    for seed in range(200):
+        cut = cut_window(
+            rec, _empty_road(), 0, np.random.default_rng(seed), scenario_id="s", history_only=False
+        )
+        assert cut is not None
+        counts.append(len(cut[0].tracks_to_predict))
+    assert min(counts) >= 1 and max(counts) <= MAX_PREDICTION_AGENTS
+    mean = 1 + (MAX_PREDICTION_AGENTS - 1) * TARGET_DRAW_P
+    assert abs(np.mean(counts) - mean) < 0.3
+    assert len(set(counts)) >= 4

@@ -17,11 +17,13 @@ several speed limits; traffic lights, priority rules, stop signs and all-way sto
 crossings, sometimes bike lanes or kerbside parking lanes) and simulated once with cars,
 trucks, buses, cyclists and pedestrians on random trips, every vehicle kind a mix of driver
 profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); parked
-cars line the parking lanes. --windows-per-network 9.1 s windows (91 steps at 10 Hz, current
-step 10) are cut from that run, starting every --window-stride steps, each with its own
-self-driving car and up to 8 targets to predict, and seen as its perception would see them:
-tracks start and end at the edge of sensor range (80 m), drop out for a few steps now and then,
-and carry measurement noise (the self-driving car's own track is exact).
+cars line the parking lanes and stand in lots beside the roads, people stand on the sidewalks.
+--windows-per-network 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run,
+starting every --window-stride steps, each with its own self-driving car and 1-8 targets to
+predict (the most interesting first: lane changes, turns, stops), and seen as its perception
+would see them: tracks start and end at the edge of sensor range (80 m), drop out for a few
+steps now and then, and carry measurement noise that grows with speed (objects at rest read
+almost still; the self-driving car's own track is exact).
 
 The defaults (10 windows per network, stride 91 = one window) keep windows from overlapping, so
 no scenario repeats another's agents shifted in time, and a split of N scenarios spans N/10

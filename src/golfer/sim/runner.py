@@ -45,12 +45,12 @@ WINDOW_STRIDE_STEPS = NUM_STEPS
 time."""
 WARMUP_S = 50.0
 """Simulated time before the first window, so the network is filled with traffic."""
-SPARE_WINDOWS = 0.3
+SPARE_WINDOWS = 0.1
 """Extra window starts simulated per job in case some windows are unusable."""
 MAX_ATTEMPTS = 8
-VEHICLES_PER_S_PER_KM = 0.2
+VEHICLES_PER_S_PER_KM = 0.35
 """Vehicle trips per second per km of lane (cars, trucks, buses, bicycles)."""
-PEDESTRIANS_PER_S_PER_KM = 0.15
+PEDESTRIANS_PER_S_PER_KM = 0.22
 
 
 class SimulationError(GolferError):
@@ -183,8 +183,8 @@ def _demand_rates(total_lane_m: float) -> tuple[float, float]:
     networks in range.
     """
     km = total_lane_m / 1000.0
-    return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.4, 2.0)), float(
-        np.clip(PEDESTRIANS_PER_S_PER_KM * km, 0.2, 1.5)
+    return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.7, 3.5)), float(
+        np.clip(PEDESTRIANS_PER_S_PER_KM * km, 0.3, 2.2)
     )
 
 

@@ -36,10 +36,10 @@ class AgentKind:
 
 
 KINDS = (
-    AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.74),
+    AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.82),
     AgentKind("truck", "truck", ObjectType.VEHICLE, 7.5, 2.45, 3.2, 0.07, 'maxSpeed="25"'),
     AgentKind("bus", "bus", ObjectType.VEHICLE, 12.0, 2.55, 3.2, 0.05, 'maxSpeed="20"'),
-    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.14, 'maxSpeed="6"'),
+    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.06, 'maxSpeed="6"'),
 )
 PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.75, 0.0)
 ALL_KINDS = (*KINDS, PEDESTRIAN)
@@ -68,7 +68,7 @@ def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
         f'sigma="{rng.uniform(0.2, 0.9):.2f}" tau="{rng.uniform(0.6, 1.6):.2f}" '
         f'accel="{rng.uniform(0.7, 1.3) * (2.6 if kind.vclass == "passenger" else 1.3):.2f}" '
         f'decel="{rng.uniform(3.5, 5.0):.2f}" minGap="{rng.uniform(1.5, 3.0):.2f}" '
-        f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(1.0, 5.0):.2f}" '
+        f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(2.0, 8.0):.2f}" '
         f'lcKeepRight="{rng.uniform(0.5, 3.0):.2f}" '
         f'lcCooperative="{rng.uniform(0.3, 1.0):.2f}" impatience="{rng.uniform(0.0, 0.8):.2f}"'
     )

@@ -39,6 +39,10 @@ MAX_STEP_DISPLACEMENT_M = 6.0
 """A larger jump between two steps is a SUMO teleport; such tracks are dropped from the window."""
 TURN_MIN_RAD = np.deg2rad(35.0)
 MIN_FUTURE_VALID_STEPS = 40
+TARGET_DRAW_P = 0.4
+"""Targets per window: 1 + Binomial(7, p) (mean 3.8; the real files ask for 3 and 4), at most
+the candidates there are. The most interesting come first, so few targets make lane changes,
+turns and stops a larger share of them."""
 
 _KIND_TYPE = np.array([k.object_type for k in ALL_KINDS], dtype=np.int8)
 _KIND_SIZE = np.array([[k.length_m, k.width_m, k.height_m] for k in ALL_KINDS], dtype=np.float32)
@@ -230,16 +234,18 @@ def _choose_targets(w: _Window, rng: np.random.Generator) -> _Targets | None:
         + rng.random(len(d.objs))
     )
     score = np.where(candidate, score, -np.inf)
-    chosen: list[int] = []
-    # A mix of types: the most interesting pedestrian and cyclist first, when there are any.
+    # The most interesting track first, then the most interesting pedestrian and cyclist (a mix
+    # of types), then the rest by score; as many as drawn for this window.
+    chosen: list[int] = [int(np.argmax(score))]
     for t in (ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
         of_type = np.where(w.object_type == t, score, -np.inf)
         best = int(np.argmax(of_type))
-        if np.isfinite(of_type[best]):
+        if np.isfinite(of_type[best]) and best not in chosen:
             chosen.append(best)
     rest = np.argsort(-score, kind="stable")
     rest = rest[np.isfinite(score[rest]) & ~np.isin(rest, chosen)]
-    targets = np.concatenate([np.array(chosen, dtype=np.int64), rest])[:MAX_PREDICTION_AGENTS]
+    count = 1 + int(rng.binomial(MAX_PREDICTION_AGENTS - 1, TARGET_DRAW_P))
+    targets = np.concatenate([np.array(chosen, dtype=np.int64), rest])[:count]
     return _Targets(rows=targets, turn=turn, lane_change=lane_change, stop=stop)
 
 
