@@ -529,7 +529,7 @@ def _pack_features(edges: _Edges, bounds: _Boundaries, conns: _Connections) -> M
     n = len(sink.kinds)
     last = np.diff(out_offsets) - 1  # index of each feature's last point after resampling
 
-    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> tuple[np.ndarray, np.ndarray]:
+    def boundary_rows(table: dict[int, list[tuple[int, int]]]) -> RaggedArray:
         rows = [[(0, int(last[f]), b, t) for b, t in table.get(f, ())] for f in range(n)]
         return RaggedArray.from_rows(rows, np.int64, (4,))
 
