@@ -18,10 +18,7 @@ ONE_PHASE: dict[str, str] = {}
 """Functions of 61-80 lines that do one thing in one pass; splitting them would only scatter it."""
 
 NOT_YET_SPLIT: set[str] = {
-    "golfer/data/preprocess.py:preprocess",
-    "golfer/metrics/evaluate.py:evaluate_predictions",
     "golfer/pipeline/demo.py:run_demo",
-    "golfer/predict/runner.py:predict_checkpoints",
 }
 """Still to be split along their phases (issue 13); this set may only shrink."""
 

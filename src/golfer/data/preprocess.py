@@ -319,13 +319,7 @@ def preprocess(
     from golfer.io import expand_paths
 
     config = config if config is not None else FeatureConfig()
-    check_split(split)
-    if all_agents and split != "training":
-        raise ConfigError("all_agents is for the training split only")
-    if workers < 1:
-        raise ConfigError(f"workers must be >= 1, got {workers}")
-    if num_shards < 1 or not 0 <= shard_index < num_shards:
-        raise ConfigError(f"shard_index must be in [0, {num_shards}), got {shard_index}")
+    _check_arguments(split, all_agents, workers, num_shards, shard_index)
     start = time.perf_counter()
     cache = Path(cache_dir)
     paths = expand_paths(data)[shard_index::num_shards]
@@ -336,7 +330,40 @@ def preprocess(
     summary = PreprocessSummary(cache_dir=str(cache), input_files=len(paths))
     remove_stale_shard_temporaries(cache)
     todo = _shards_to_build(cache, paths, names, summary, verify)
+    results = _build_shards(todo, cache, config, all_agents, skip_corrupt, workers, progress)
+    _count_results(summary, results)
+    _count_cache(summary, cache)
+    summary.seconds = time.perf_counter() - start
+    if paths and summary.scenarios == 0 and summary.shards_resumed == 0:
+        skipped = summary.corrupt_records
+        detail = f"; {len(skipped)} corrupt records skipped, first: {skipped[0]}" if skipped else ""
+        raise DataError(f"no scenario could be read from the {len(paths)} input file(s){detail}")
+    return summary
 
+
+def _check_arguments(
+    split: str, all_agents: bool, workers: int, num_shards: int, shard_index: int
+) -> None:
+    """ConfigError for the arguments of :func:`preprocess` that cannot work together."""
+    check_split(split)
+    if all_agents and split != "training":
+        raise ConfigError("all_agents is for the training split only")
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    if num_shards < 1 or not 0 <= shard_index < num_shards:
+        raise ConfigError(f"shard_index must be in [0, {num_shards}), got {shard_index}")
+
+
+def _build_shards(
+    todo: list[tuple[Path, str]],
+    cache: Path,
+    config: FeatureConfig,
+    all_agents: bool,
+    skip_corrupt: bool,
+    workers: int,
+    progress: bool,
+) -> list[tuple[ShardStats, list[str]]]:
+    """Build the shards of ``todo`` (in this process, or a pool of ``workers``), with a bar."""
     from golfer.progress import Progress
 
     bar: Progress[Any] = Progress(
@@ -350,6 +377,11 @@ def preprocess(
             _build_in_pool(todo, cache, config, all_agents, skip_corrupt, workers, bar, results)
     finally:
         bar.close()
+    return results
+
+
+def _count_results(summary: PreprocessSummary, results: list[tuple[ShardStats, list[str]]]) -> None:
+    """Add the shards written by this run (and their corrupt records) to ``summary``."""
     for r, messages in results:
         summary.corrupt_records.extend(messages)
         summary.shards_written += 1
@@ -357,17 +389,15 @@ def preprocess(
         summary.samples += r.samples
         summary.skipped.update(r.skipped)
         summary.source_bytes += r.source_bytes
+
+
+def _count_cache(summary: PreprocessSummary, cache: Path) -> None:
+    """Add the samples and bytes of every finished shard of the cache (any run's)."""
     for d in finished_shards(cache):
         meta = read_shard_meta(d)
         if meta is not None:
             summary.total_samples += int(meta["samples"])
             summary.total_bytes_on_disk += sum(f.stat().st_size for f in d.iterdir())
-    summary.seconds = time.perf_counter() - start
-    if paths and summary.scenarios == 0 and summary.shards_resumed == 0:
-        skipped = summary.corrupt_records
-        detail = f"; {len(skipped)} corrupt records skipped, first: {skipped[0]}" if skipped else ""
-        raise DataError(f"no scenario could be read from the {len(paths)} input file(s){detail}")
-    return summary
 
 
 def _shards_to_build(

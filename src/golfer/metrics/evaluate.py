@@ -10,7 +10,7 @@ chunks and only the accumulator state is kept, so thousands of scenarios stream 
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -131,64 +131,110 @@ def evaluate_predictions(
     """
     if chunk_size < 1:
         raise ValueError(f"chunk_size: expected >= 1, got {chunk_size}")
-    fut = _future_indices(config, predictions)
-    traj_2hz = predictions.trajectories_xy[:, :, fut]  # (N, K, P, 2), subsampled once
-    lookup = {
-        key: row
-        for row, key in enumerate(
-            zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist())
-        )
-    }
-    acc = MotionMetricsAccumulator(config)
-    parts: list[TargetMetrics] | None = [] if per_target else None
-    missing: list[tuple[str, int]] = []
-    num_scenarios = num_targets = num_missing = 0
-    chunk: list[tuple[Scenario, np.ndarray]] = []
-    data_ids: set[str] = set()
+    run = _Evaluation.start(predictions, config, per_target=per_target)
     for scenario in _progress(scenarios, progress):
-        _check_scenario(scenario, config)
-        data_ids.add(scenario.scenario_id)
-        rows, absent = _target_rows(scenario, lookup)
-        num_scenarios += 1
-        if absent:
-            if not allow_missing:
-                missing.extend((scenario.scenario_id, t) for t in absent)
-                continue
-            num_missing += len(absent)
-        if missing:
-            continue  # already failing: only collect the other missing pairs
-        num_targets += int((rows >= 0).sum())
-        chunk.append((scenario, rows))
-        if len(chunk) >= chunk_size:
-            _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
-            chunk = []
-    if num_scenarios == 0:
+        _add_scenario(run, scenario, allow_missing=allow_missing, chunk_size=chunk_size)
+    _check_covered(run, predictions)
+    run.add_chunk()
+    parts = run.parts
+    return EvaluationResult(
+        metrics=run.accumulator.result(),
+        num_scenarios=run.num_scenarios,
+        num_targets=run.num_targets,
+        num_missing=run.num_missing,
+        accumulator=run.accumulator,
+        targets=None if parts is None else TargetMetrics.concatenate(parts, config.time_names()),
+    )
+
+
+@dataclass(eq=False)
+class _Evaluation:
+    """The state of one :func:`evaluate_predictions` run over its scenarios.
+
+    Attributes:
+        traj_2hz: (N, K, P, 2) the predictions at the metrics' 2 Hz steps.
+        scores: (N, K) their scores.
+        lookup: (scenario_id, track_id) -> prediction row.
+        accumulator: the metrics of the chunks added so far.
+        parts: per-target rows of the chunks added so far (None: not asked for).
+        chunk: scenarios waiting to be measured, with the prediction row of each required track.
+        missing: required (scenario_id, track_id) pairs without a prediction.
+        data_ids: scenario ids of the data.
+    """
+
+    traj_2hz: np.ndarray
+    scores: np.ndarray
+    lookup: dict[tuple[str, int], int]
+    accumulator: MotionMetricsAccumulator
+    parts: list[TargetMetrics] | None
+    chunk: list[tuple[Scenario, np.ndarray]] = field(default_factory=list)
+    missing: list[tuple[str, int]] = field(default_factory=list)
+    data_ids: set[str] = field(default_factory=set)
+    num_scenarios: int = 0
+    num_targets: int = 0
+    num_missing: int = 0
+
+    @classmethod
+    def start(
+        cls, predictions: Predictions, config: MetricsConfig, *, per_target: bool
+    ) -> _Evaluation:
+        fut = _future_indices(config, predictions)
+        rows = zip(predictions.scenario_ids.tolist(), predictions.track_ids.tolist())
+        return cls(
+            traj_2hz=predictions.trajectories_xy[:, :, fut],  # subsampled once
+            scores=predictions.scores,
+            lookup={key: row for row, key in enumerate(rows)},
+            accumulator=MotionMetricsAccumulator(config),
+            parts=[] if per_target else None,
+        )
+
+    def add_chunk(self) -> None:
+        """Measure the waiting scenarios."""
+        if self.chunk:
+            _add_chunk(self.accumulator, self.chunk, self.traj_2hz, self.scores, self.parts)
+            self.chunk = []
+
+
+def _add_scenario(
+    run: _Evaluation, scenario: Scenario, *, allow_missing: bool, chunk_size: int
+) -> None:
+    """Check ``scenario``, find its targets' predictions, and measure each full chunk."""
+    _check_scenario(scenario, run.accumulator.config)
+    run.data_ids.add(scenario.scenario_id)
+    rows, absent = _target_rows(scenario, run.lookup)
+    run.num_scenarios += 1
+    if absent:
+        if not allow_missing:
+            run.missing.extend((scenario.scenario_id, t) for t in absent)
+            return
+        run.num_missing += len(absent)
+    if run.missing:
+        return  # already failing: only collect the other missing pairs
+    run.num_targets += int((rows >= 0).sum())
+    run.chunk.append((scenario, rows))
+    if len(run.chunk) >= chunk_size:
+        run.add_chunk()
+
+
+def _check_covered(run: _Evaluation, predictions: Predictions) -> None:
+    """DataError unless the data had scenarios and every required target a prediction."""
+    if run.num_scenarios == 0:
         raise DataError("no scenarios to evaluate")
-    no_match = _no_match(predictions, data_ids, num_scenarios)
-    if missing:
-        listed = ", ".join(f"({s}, {t})" for s, t in missing[:_MAX_LISTED_MISSING])
-        more = len(missing) - _MAX_LISTED_MISSING
+    no_match = _no_match(predictions, run.data_ids, run.num_scenarios)
+    if run.missing:
+        listed = ", ".join(f"({s}, {t})" for s, t in run.missing[:_MAX_LISTED_MISSING])
+        more = len(run.missing) - _MAX_LISTED_MISSING
         raise DataError(
-            f"predictions do not cover {len(missing)} required (scenario_id, track_id) pairs: "
-            f"{listed}{f' and {more} more' if more > 0 else ''}"
+            f"predictions do not cover {len(run.missing)} required (scenario_id, track_id) "
+            f"pairs: {listed}{f' and {more} more' if more > 0 else ''}"
             + (f"; {no_match}" if no_match else "")
         )
-    if num_targets == 0:
+    if run.num_targets == 0:
         # With allow_missing everything may have been skipped: a table of '-' is no answer.
         raise DataError(
             "no required target of the data has a prediction, nothing to evaluate"
             + (f"; {no_match}" if no_match else "")
         )
-    if chunk:
-        _add_chunk(acc, chunk, traj_2hz, predictions.scores, parts)
-    return EvaluationResult(
-        metrics=acc.result(),
-        num_scenarios=num_scenarios,
-        num_targets=num_targets,
-        num_missing=num_missing,
-        accumulator=acc,
-        targets=None if parts is None else TargetMetrics.concatenate(parts, config.time_names()),
-    )
 
 
 def _no_match(predictions: Predictions, data_ids: set[str], num_scenarios: int) -> str:

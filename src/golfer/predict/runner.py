@@ -157,61 +157,101 @@ def predict_checkpoints(
             instead of stopping at the first.
         progress: show progress per checkpoint on stderr (:mod:`golfer.progress`).
     """
-    from golfer.data import iter_scenario_batches
-    from golfer.data.sample import SKIP_NO_TARGETS
-    from golfer.predict.inference import NoSamplesError, predict_batches
-    from golfer.progress import progress as show_progress
-
     if not checkpoints:
         raise DataError("predict: no checkpoint given")
-    skipped: Counter[str] = Counter()
-    parts: list[Predictions] = []
-    filled_total = 0
-    baseline_parts: list[Predictions] = []
-    corrupt: list[str] = []
-    for i, ckpt in enumerate(checkpoints):
-        scenarios = _scenarios(data, skip_corrupt, corrupt if i == 0 else None)
-        if fill_missing and i == 0:
-            scenarios = _recording_baseline(scenarios, baseline_parts)
-        batches = iter_scenario_batches(
-            scenarios, ckpt.config.features, batch_size, skipped=skipped
-        )
-        desc = f"predict {i + 1}/{len(checkpoints)}" if len(checkpoints) > 1 else "predict"
-        bar = show_progress(batches, desc=desc, unit="batch", enabled=progress)
-        try:
-            part = predict_batches(ckpt.model, bar, device)
-        except NoSamplesError:
-            targets_skipped = sum(n for r, n in skipped.items() if r != SKIP_NO_TARGETS)
-            if not targets_skipped:
-                raise DataError(
-                    "predict: the scenarios hold no tracks_to_predict (nothing to predict)"
-                ) from None
-            if not fill_missing:
-                raise DataError(
-                    f"predict: none of the {targets_skipped} targets could be featurised "
-                    f"({', '.join(f'{r} {n}' for r, n in sorted(skipped.items()))})"
-                ) from None
-            log.warning("checkpoint %s: no target could be featurised", ckpt.path)
-            part = _pad_modes(
-                Predictions.concatenate(baseline_parts), int(ckpt.config.model.num_modes)
-            )
-            filled_total = max(filled_total, part.num_targets)
-        except CheckpointError as exc:
-            raise CheckpointError(f"{ckpt.path}: {exc}") from None
-        if fill_missing and baseline_parts:
-            part, filled = fill_missing_targets(part, Predictions.concatenate(baseline_parts))
-            filled_total = max(filled_total, filled)
-        parts.append(part)
-    if skipped:
+    run = _PredictRun(
+        data=data,
+        batch_size=batch_size,
+        device=device,
+        fill_missing=fill_missing,
+        progress=progress,
+        skip_corrupt=skip_corrupt,
+        num_checkpoints=len(checkpoints),
+    )
+    parts = [_predict_one(run, i, ckpt) for i, ckpt in enumerate(checkpoints)]
+    if run.skipped:
         log.warning(
             "feature pipeline skipped targets: %s",
-            ", ".join(f"{reason} {count}" for reason, count in sorted(skipped.items())),
+            ", ".join(f"{reason} {count}" for reason, count in sorted(run.skipped.items())),
         )
     if len(parts) == 1:
         predictions = parts[0].sorted_by_score()
     else:
         predictions = ensemble_predictions(parts, num_clusters)
-    return PredictResult(predictions, len(parts), skipped, filled_total, corrupt)
+    return PredictResult(predictions, len(parts), run.skipped, run.filled_total, run.corrupt)
+
+
+@dataclass(eq=False)
+class _PredictRun:
+    """The arguments of one :func:`predict_checkpoints` call and what its checkpoints share.
+
+    Attributes:
+        skipped: targets the feature pipeline skipped, by reason (all checkpoints).
+        baseline: constant-velocity predictions of every target, recorded on the first pass
+            (``fill_missing``).
+        corrupt: the records skipped on the first pass.
+        filled_total: the most targets any one checkpoint took from the baseline.
+    """
+
+    data: DataSpec
+    batch_size: int
+    device: str
+    fill_missing: bool
+    progress: bool
+    skip_corrupt: bool
+    num_checkpoints: int
+    skipped: Counter[str] = field(default_factory=Counter)
+    baseline: list[Predictions] = field(default_factory=list)
+    corrupt: list[str] = field(default_factory=list)
+    filled_total: int = 0
+
+
+def _predict_one(run: _PredictRun, i: int, ckpt: LoadedCheckpoint) -> Predictions:
+    """The predictions of the ``i``-th checkpoint, with the baseline's for the skipped targets."""
+    from golfer.data import iter_scenario_batches
+    from golfer.predict.inference import NoSamplesError, predict_batches
+    from golfer.progress import progress as show_progress
+
+    first = i == 0
+    scenarios = _scenarios(run.data, run.skip_corrupt, run.corrupt if first else None)
+    if run.fill_missing and first:
+        scenarios = _recording_baseline(scenarios, run.baseline)
+    batches = iter_scenario_batches(
+        scenarios, ckpt.config.features, run.batch_size, skipped=run.skipped
+    )
+    n = run.num_checkpoints
+    desc = f"predict {i + 1}/{n}" if n > 1 else "predict"
+    bar = show_progress(batches, desc=desc, unit="batch", enabled=run.progress)
+    try:
+        part = predict_batches(ckpt.model, bar, run.device)
+    except NoSamplesError:
+        part = _baseline_only(run, ckpt)
+    except CheckpointError as exc:
+        raise CheckpointError(f"{ckpt.path}: {exc}") from None
+    if run.fill_missing and run.baseline:
+        part, filled = fill_missing_targets(part, Predictions.concatenate(run.baseline))
+        run.filled_total = max(run.filled_total, filled)
+    return part
+
+
+def _baseline_only(run: _PredictRun, ckpt: LoadedCheckpoint) -> Predictions:
+    """No target could be featurised: the baseline's predictions, or why there are none."""
+    from golfer.data.sample import SKIP_NO_TARGETS
+
+    targets_skipped = sum(n for r, n in run.skipped.items() if r != SKIP_NO_TARGETS)
+    if not targets_skipped:
+        raise DataError(
+            "predict: the scenarios hold no tracks_to_predict (nothing to predict)"
+        ) from None
+    if not run.fill_missing:
+        raise DataError(
+            f"predict: none of the {targets_skipped} targets could be featurised "
+            f"({', '.join(f'{r} {n}' for r, n in sorted(run.skipped.items()))})"
+        ) from None
+    log.warning("checkpoint %s: no target could be featurised", ckpt.path)
+    part = _pad_modes(Predictions.concatenate(run.baseline), int(ckpt.config.model.num_modes))
+    run.filled_total = max(run.filled_total, part.num_targets)
+    return part
 
 
 def predict_baseline(
