@@ -105,12 +105,13 @@ def _parameter_count(args: argparse.Namespace) -> str:
         raise ConfigError(
             "give --num-model-parameters COUNT (e.g. 279K) or --checkpoint CKPT to count them"
         )
-    from golfer.train import load_checkpoint
+    from golfer.experiment import load_checkpoint
+    from golfer.model import count_parameters
 
     count = 0
     for path in args.checkpoint:
         model = load_checkpoint(path, device="cpu").model
-        count += sum(p.numel() for p in model.parameters())
+        count += count_parameters(model, trainable_only=False)
     params = format_parameter_count(count)
     print(f"num_model_parameters: {params} ({count:,} in {len(args.checkpoint)} checkpoint(s))")
     return params

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from golfer.geometry import rotate_into_frame
+
 
 def boxes_overlap(
     center_a: np.ndarray,
@@ -42,12 +44,13 @@ def boxes_overlap(
     # cos/sin of the relative heading; the projections of a box on the other's axes use them.
     c = np.abs(ca * cb + sa * sb)
     s = np.abs(sa * cb - ca * sb)
-    # a's axes: along and across heading_a.
-    ok = np.abs(dx * ca + dy * sa) < half_la + half_lb * c + half_wb * s
-    ok &= np.abs(-dx * sa + dy * ca) < half_wa + half_lb * s + half_wb * c
-    # b's axes.
-    ok &= np.abs(dx * cb + dy * sb) < half_lb + half_la * c + half_wa * s
-    ok &= np.abs(-dx * sb + dy * cb) < half_wb + half_la * s + half_wa * c
+    # The centres' offset along and across each box's axes.
+    along_a, across_a = rotate_into_frame(dx, dy, ca, sa)
+    along_b, across_b = rotate_into_frame(dx, dy, cb, sb)
+    ok = np.abs(along_a) < half_la + half_lb * c + half_wb * s
+    ok &= np.abs(across_a) < half_wa + half_lb * s + half_wb * c
+    ok &= np.abs(along_b) < half_lb + half_la * c + half_wa * s
+    ok &= np.abs(across_b) < half_wb + half_la * s + half_wa * c
     ok &= (half_la > 0) & (half_wa > 0) & (half_lb > 0) & (half_wb > 0)
     return np.asarray(ok)
 

@@ -33,6 +33,8 @@ _SUMMARY_KEYS = {
 """Leaderboard key -> per-breakdown metric, in the column order of the tables."""
 LEADERBOARD_KEYS = tuple(_SUMMARY_KEYS)
 """The leaderboard's figures (:class:`LeaderboardSummary` fields), ranking metric first."""
+HIGHER_IS_BETTER = frozenset({"soft_map", "map"})
+"""The leaderboard figures where more is better (for the others, less is)."""
 _TABLE_HEADER = ("", "Soft mAP", "mAP", "minADE", "minFDE", "MissRate", "OverlapRate")
 
 

@@ -30,6 +30,7 @@ from golfer.atomic import atomic_write_text
 from golfer.constants import MapFeatureKind, ObjectType
 from golfer.errors import DataError
 from golfer.metrics import METRIC_NAMES, EvaluationResult, TargetMetrics
+from golfer.metrics.result import HIGHER_IS_BETTER, LEADERBOARD_KEYS
 from golfer.predictions import Predictions
 from golfer.scenario import Scenario
 from golfer.viz.charts import PALETTE, bar_chart, calibration_chart, histogram
@@ -45,15 +46,16 @@ _LABELS = {
     "mean_average_precision": "mAP",
     "soft_mean_average_precision": "soft mAP",
 }
-_SUMMARY = (
-    ("soft_map", "Soft mAP", True),
-    ("map", "mAP", True),
-    ("min_ade", "minADE", False),
-    ("min_fde", "minFDE", False),
-    ("miss_rate", "Miss rate", False),
-    ("overlap_rate", "Overlap rate", False),
-)
-"""(summary key, column title, higher is better)."""
+_TITLES = {
+    "soft_map": "Soft mAP",
+    "map": "mAP",
+    "min_ade": "minADE",
+    "min_fde": "minFDE",
+    "miss_rate": "Miss rate",
+    "overlap_rate": "Overlap rate",
+}
+_SUMMARY = tuple((key, _TITLES[key], key in HIGHER_IS_BETTER) for key in LEADERBOARD_KEYS)
+"""(summary key, column title, higher is better), in the leaderboard's order."""
 _THUMB_M = 70.0  # side of a thumbnail's view
 
 
