@@ -8,6 +8,7 @@ the two modules together (and breaks the day someone hoists it).
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -183,3 +184,14 @@ def test_tests_mirror_src() -> None:
     folders = {p.name for p in tests.iterdir() if p.is_dir() and p.name not in helpers}
     packages = {p.parent.name for p in (SRC / "golfer").glob("*/__init__.py")}
     assert folders <= packages, f"test folders without a src package: {folders - packages}"
+
+
+def test_the_readme_layout_names_every_package_and_root_module() -> None:
+    readme = (SRC.parent / "README.md").read_text()
+    tree = readme.split("## Layout", 1)[1].split("```", 2)[1]
+    packages = {f"{p.parent.name}/" for p in (SRC / "golfer").glob("*/__init__.py")}
+    modules = {f"{name}.py" for name in ROOT_MODULES}
+    named = set(re.findall(r"[a-z_]+/|[a-z_]+\.py", tree))
+    assert packages | modules <= named, (
+        f"missing from README's layout: {(packages | modules) - named}"
+    )

@@ -74,7 +74,7 @@ def test_round_trip_equals_fresh_build(tmp_path: Path, scenario_files: list[Path
         np.testing.assert_array_equal(s.origin_xy, want.origin_xy)
         for name in (
             "agent_token_mask",
-            "agent_types",
+            "agent_object_types",
             "agent_is_sdc",
             "road_token_mask",
             "road_kinds",

@@ -41,8 +41,8 @@ def test_collate_pads_to_batch_max_with_masks(scenario: Scenario) -> None:
     assert (batch.agent_tokens[1, 2:] == 0).all() and not batch.agent_token_mask[1, 2:].any()
     assert (batch.agent_context[1, 2:] == 0).all() and (batch.road_context[1, 3:] == 0).all()
     assert batch.origin_xy.dtype == torch.float64 and batch.heading.dtype == torch.float64
-    assert batch.scenario_id == ("handmade", "handmade")
-    assert batch.track_id.tolist() == [100, 101]
+    assert batch.scenario_ids == ("handmade", "handmade")
+    assert batch.track_ids.tolist() == [100, 101]
     fixed = collate(samples, num_agents=64, num_polylines=256)
     assert fixed.agent_tokens.shape[1] == 64 and fixed.road_tokens.shape[1] == 256
     with pytest.raises(DataError, match="fixed sizes"):
@@ -81,7 +81,7 @@ def test_iter_scenario_batches_covers_every_target(scenario: Scenario) -> None:
     skipped: Counter[str] = Counter()
     batches = list(iter_scenario_batches([scenario, empty, scenario], CONFIG, 3, skipped=skipped))
     assert [b.batch_size for b in batches] == [3, 1]
-    ids = [t for b in batches for t in b.track_id.tolist()]
+    ids = [t for b in batches for t in b.track_ids.tolist()]
     assert ids == [100, 101, 100, 101]
     assert skipped == {SKIP_NO_TARGETS: 1}
 

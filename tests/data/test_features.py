@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from golfer.constants import MapFeatureKind, SignalState
-from golfer.data import FeatureConfig, build_samples, collate, road_segments
+from golfer.data import FeatureConfig, build_samples, collate, road_polylines
 from golfer.data.sample import SKIP_NO_TARGETS, SKIP_NONFINITE, SKIP_TARGET_INVALID
 from golfer.data.tokens import (
     AGENT_COS_HEADING,
@@ -74,27 +74,27 @@ def test_target_first_sdc_always_in_and_nearest_selection(scenario: Scenario) ->
     assert sample.num_agents == 3
     assert sample.agent_is_sdc.tolist() == [False, True, False]
     # Nearest non-SDC agent to (10, 5) at the current step is the pedestrian at (4, -4).
-    assert sample.agent_types.tolist() == [1, 1, 2]
+    assert sample.agent_object_types.tolist() == [1, 1, 2]
     # With a small radius only the target and the SDC remain.
     near = build_samples(scenario, dataclasses.replace(CONFIG, agent_radius_m=5.0)).samples[0]
     assert near.num_agents == 2 and near.agent_is_sdc[1]
 
 
-def test_nearest_polylines_and_segment_cutting(scenario: Scenario) -> None:
-    seg = road_segments(scenario, CONFIG)
-    # 60 m lane at 0.5 m spacing: 121 points, stride 2 -> 61 points -> 4 segments (20+20+20+1).
-    lane7 = seg.mask[: int(np.ceil(61 / 20))].sum(axis=1)
+def test_nearest_polylines_and_polyline_cutting(scenario: Scenario) -> None:
+    polylines = road_polylines(scenario, CONFIG)
+    # 60 m lane at 0.5 m spacing: 121 points, stride 2 -> 61 points -> 4 polylines (20+20+20+1).
+    lane7 = polylines.mask[: int(np.ceil(61 / 20))].sum(axis=1)
     assert lane7.tolist() == [20, 20, 20, 1]
     # The crosswalk keeps all its corners and is closed.
-    cw = seg.kinds == MapFeatureKind.CROSSWALK
-    assert seg.mask[cw].sum() == 5
-    np.testing.assert_allclose(seg.xy[cw][0, 0], seg.xy[cw][0, 4])
+    cw = polylines.kinds == MapFeatureKind.CROSSWALK
+    assert polylines.mask[cw].sum() == 5
+    np.testing.assert_allclose(polylines.xy[cw][0, 0], polylines.xy[cw][0, 4])
     sample = build_samples(scenario, dataclasses.replace(CONFIG, max_polylines=2)).samples[0]
     assert sample.num_polylines == 2
-    # The two nearest: the crosswalk (3 m to its edge) and the lane segment through the target.
+    # The two nearest: the crosswalk (3 m to its edge) and the lane polyline through the target.
     assert set(sample.road_kinds.tolist()) == {MapFeatureKind.LANE, MapFeatureKind.CROSSWALK}
     far = build_samples(scenario, dataclasses.replace(CONFIG, road_radius_m=1.0)).samples[0]
-    assert far.num_polylines == 1  # only the lane 7 segment through the target (y -10..9)
+    assert far.num_polylines == 1  # only the lane 7 polyline through the target (y -10..9)
 
 
 def _moved(scenario: Scenario, angle: float, shift: tuple[float, float]) -> Scenario:
@@ -136,7 +136,7 @@ def test_invariant_to_rigid_motion_of_the_scene(scenario: Scenario) -> None:
             "agent_token_mask",
             "road_token_mask",
             "road_kinds",
-            "agent_types",
+            "agent_object_types",
             "future_mask",
         ):
             np.testing.assert_array_equal(getattr(sa, name), getattr(sb, name), err_msg=name)
@@ -169,7 +169,7 @@ def test_bad_targets_are_skipped_and_counted(scenario: Scenario) -> None:
     x[3, 5] = np.inf
     ok = build_samples(_with_tracks(scenario, x=x), CONFIG).samples[0]
     assert np.isfinite(ok.agent_tokens).all()
-    ped = ok.agent_types.tolist().index(2)
+    ped = ok.agent_object_types.tolist().index(2)
     assert not ok.agent_token_mask[ped, 5]
     none = build_samples(
         dataclasses.replace(

@@ -152,8 +152,8 @@ def random_batch(
         target_future_mask=future_mask,
         origin_xy=randn(b, 2).double() * 100.0,
         heading=rand(b).double() * 6.2832,
-        track_id=torch.arange(b, dtype=torch.int64),
-        object_type=types[:, 0].clone(),
-        scenario_id=tuple(f"random{i:04d}" for i in range(b)),
+        track_ids=torch.arange(b, dtype=torch.int64),
+        object_types=types[:, 0].clone(),
+        scenario_ids=tuple(f"random{i:04d}" for i in range(b)),
     )
     return batch.to(device) if str(device) != "cpu" else batch

@@ -36,7 +36,7 @@ def test_agent_frame_to_world_and_softmax_scores() -> None:
     np.testing.assert_allclose(pred.trajectories_xy[0, 0, :, 1], 5.0 + np.arange(80), atol=1e-4)
     np.testing.assert_allclose(pred.trajectories_xy[0, 1], np.tile([9.0, 5.0], (80, 1)), atol=1e-5)
     np.testing.assert_allclose(pred.scores, [[0.25, 0.75]], atol=1e-6)
-    assert pred.scenario_ids.tolist() == list(batch.scenario_id)
+    assert pred.scenario_ids.tolist() == list(batch.scenario_ids)
 
 
 def test_predict_batches_covers_every_target() -> None:
@@ -45,7 +45,7 @@ def test_predict_batches_covers_every_target() -> None:
     g = torch.Generator().manual_seed(1)
     batches = [random_batch(batch_size=3, generator=g), random_batch(batch_size=2, generator=g)]
     batches[1] = batches[1].__class__(
-        **{**batches[1].__dict__, "track_id": batches[1].track_id + 1000}
+        **{**batches[1].__dict__, "track_ids": batches[1].track_ids + 1000}
     )
     pred = predict_batches(model, batches, "cpu")
     assert not model.training

@@ -16,7 +16,7 @@ CPU = torch.device("cpu")
 
 
 def _ids(loader: torch.utils.data.DataLoader) -> list[tuple[str, int]]:  # type: ignore[type-arg]
-    return [(sid, int(t)) for b in loader for sid, t in zip(b.scenario_id, b.track_id)]
+    return [(sid, int(t)) for b in loader for sid, t in zip(b.scenario_ids, b.track_ids)]
 
 
 def _loader(

@@ -5,7 +5,7 @@ from golfer.data.cache import CacheMeta
 from golfer.data.collate import collate
 from golfer.data.config import FeatureConfig
 from golfer.data.dataset import CacheDataset
-from golfer.data.features import RoadSegments, build_samples, road_segments, select_targets
+from golfer.data.features import RoadPolylines, build_samples, road_polylines, select_targets
 from golfer.data.online import iter_scenario_batches, iter_scenario_samples
 from golfer.data.preprocess import PreprocessSummary, preprocess
 from golfer.data.sample import Sample, SampleSet
@@ -18,7 +18,7 @@ __all__ = [
     "CacheMeta",
     "FeatureConfig",
     "PreprocessSummary",
-    "RoadSegments",
+    "RoadPolylines",
     "Sample",
     "SampleSet",
     "agent_context",
@@ -28,6 +28,6 @@ __all__ = [
     "iter_scenario_samples",
     "preprocess",
     "road_context",
-    "road_segments",
+    "road_polylines",
     "select_targets",
 ]

@@ -36,9 +36,9 @@ class Batch:
         target_future_mask: (B, 80) bool valid future states (all false on the testing split).
         origin_xy: (B, 2) float64 world position of the agent frame's origin.
         heading: (B,) float64 world heading of the agent frame's +x axis.
-        track_id: (B,) int64.
-        object_type: (B,) int64 :class:`~golfer.constants.ObjectType` of the target.
-        scenario_id: B scenario ids.
+        track_ids: (B,) int64.
+        object_types: (B,) int64 :class:`~golfer.constants.ObjectType` of the target.
+        scenario_ids: B scenario ids.
     """
 
     agent_tokens: torch.Tensor
@@ -53,9 +53,9 @@ class Batch:
     target_future_mask: torch.Tensor
     origin_xy: torch.Tensor
     heading: torch.Tensor
-    track_id: torch.Tensor
-    object_type: torch.Tensor
-    scenario_id: tuple[str, ...]
+    track_ids: torch.Tensor
+    object_types: torch.Tensor
+    scenario_ids: tuple[str, ...]
 
     def __post_init__(self) -> None:
         b, a, t, _d = self.agent_tokens.shape
@@ -73,8 +73,8 @@ class Batch:
             "target_future_xy": (b, self.target_future_mask.shape[1], 2),
             "origin_xy": (b, 2),
             "heading": (b,),
-            "track_id": (b,),
-            "object_type": (b,),
+            "track_ids": (b,),
+            "object_types": (b,),
         }
         for name, shape in expect.items():
             actual = tuple(getattr(self, name).shape)
@@ -89,8 +89,8 @@ class Batch:
         ):
             if getattr(self, name).dtype != torch.bool:
                 raise ShapeError(f"batch.{name}: expected a bool tensor")
-        if len(self.scenario_id) != b:
-            raise ShapeError(f"batch.scenario_id: expected {b} ids, got {len(self.scenario_id)}")
+        if len(self.scenario_ids) != b:
+            raise ShapeError(f"batch.scenario_ids: expected {b} ids, got {len(self.scenario_ids)}")
 
     @property
     def batch_size(self) -> int:

@@ -8,7 +8,7 @@ Layout of a cache directory::
 
 A shard holds the samples of one input file, concatenated: per-sample arrays have N rows;
 agent arrays have one row per agent of all samples (``agent_offsets`` (N + 1,) says whose), road
-arrays one row per polyline segment (``road_offsets``). A shard is written into a temporary
+arrays one row per polyline (``road_offsets``). A shard is written into a temporary
 directory (named after its host and process) and renamed into place, so a shard directory with
 its ``shard.json`` is complete; a rerun verifies it (:func:`verify_shard`) and skips it.
 
@@ -68,10 +68,12 @@ SHARD_META = "shard.json"
 SHARDS_DIR = "shards"
 
 # Arrays of a shard: name -> (dtype, row kind). Rows are per "sample", per "agent", per valid
-# agent "state", per "road" segment, per valid road "point", or "offsets" (N + 1 per sample).
+# agent "state", per "road" polyline, per valid road "point", or "offsets" (N + 1 per sample).
 # Only valid states and points are stored (padding is rebuilt from the masks and counts), the
 # time and valid channels of agent tokens are implied by the mask, and unit directions are
 # stored as int8 (x 127, renormalised on reading): about half the bytes of padded fp16.
+# The names are the on-disk format and stay as written ("agent_types" holds
+# Sample.agent_object_types).
 _ARRAYS: dict[str, tuple[str, str]] = {
     "agent_token_mask": ("bool", "agent"),
     "agent_types": ("int8", "agent"),
@@ -232,7 +234,7 @@ class ShardWriter:
             states = pack_agent_tokens(s.agent_tokens, s.agent_token_mask)
             points = s.road_tokens[s.road_token_mask]
             parts["agent_token_mask"].append(s.agent_token_mask)
-            parts["agent_types"].append(s.agent_types)
+            parts["agent_types"].append(s.agent_object_types)
             parts["agent_is_sdc"].append(s.agent_is_sdc)
             parts["agent_states"].append(states)
             parts["road_point_count"].append(s.road_token_mask.sum(axis=1))
@@ -490,10 +492,10 @@ class ShardReader:
     def sample(self, i: int) -> Sample:
         arr = self._arrays
         agents, states = self._span("agent", i), self._span("state", i)
-        roads, points = self._span("road", i), self._span("point", i)
+        polylines, points = self._span("road", i), self._span("point", i)
         mask = np.array(arr["agent_token_mask"][agents])
         tokens = unpack_agent_tokens(np.asarray(arr["agent_states"][states]), mask)
-        counts = np.asarray(arr["road_point_count"][roads])
+        counts = np.asarray(arr["road_point_count"][polylines])
         road_mask = np.arange(self._v)[None] < counts[:, None]
         xy = np.asarray(arr["road_xy"][points], np.float32)
         direction = np.asarray(arr["road_dir"][points], np.float32)
@@ -511,14 +513,14 @@ class ShardReader:
         return Sample(
             agent_tokens=tokens,
             agent_token_mask=mask,
-            agent_types=np.array(arr["agent_types"][agents]),
+            agent_object_types=np.array(arr["agent_types"][agents]),
             agent_is_sdc=np.array(arr["agent_is_sdc"][agents]),
             road_tokens=road,
             road_token_mask=road_mask,
-            road_kinds=np.array(arr["road_kinds"][roads]),
-            road_types=np.array(arr["road_types"][roads]),
-            road_signal_states=np.array(arr["road_signal_states"][roads]),
-            road_speed_limit_mps=np.asarray(arr["road_speed_limit_mps"][roads], np.float32),
+            road_kinds=np.array(arr["road_kinds"][polylines]),
+            road_types=np.array(arr["road_types"][polylines]),
+            road_signal_states=np.array(arr["road_signal_states"][polylines]),
+            road_speed_limit_mps=np.asarray(arr["road_speed_limit_mps"][polylines], np.float32),
             future_xy=np.array(arr["future_xy"][i]),
             future_mask=np.array(arr["future_mask"][i]),
             origin_xy=np.array(arr["origin_xy"][i]),

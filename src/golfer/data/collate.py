@@ -49,15 +49,15 @@ def collate(
     future_mask = np.zeros((b, NUM_FUTURE_STEPS), bool)
     origin = np.zeros((b, 2), np.float64)
     heading = np.zeros(b, np.float64)
-    track_id = np.zeros(b, np.int64)
-    object_type = np.zeros(b, np.int64)
+    track_ids = np.zeros(b, np.int64)
+    object_types = np.zeros(b, np.int64)
     for i, s in enumerate(samples):  # per sample: slice copies only
         future_xy[i] = s.future_xy
         future_mask[i] = s.future_mask
         origin[i] = s.origin_xy
         heading[i] = s.heading
-        track_id[i] = s.track_id
-        object_type[i] = s.object_type
+        track_ids[i] = s.track_id
+        object_types[i] = s.object_type
     tensors = {name: torch.from_numpy(a) for name, a in {**agents, **roads}.items()}
     return Batch(
         **tensors,
@@ -65,9 +65,9 @@ def collate(
         target_future_mask=torch.from_numpy(future_mask),
         origin_xy=torch.from_numpy(origin),
         heading=torch.from_numpy(heading),
-        track_id=torch.from_numpy(track_id),
-        object_type=torch.from_numpy(object_type),
-        scenario_id=tuple(s.scenario_id for s in samples),
+        track_ids=torch.from_numpy(track_ids),
+        object_types=torch.from_numpy(object_types),
+        scenario_ids=tuple(s.scenario_id for s in samples),
     )
 
 
@@ -81,7 +81,7 @@ def _padded(rows: Sequence[np.ndarray], n: int, dtype: Any, fill: Any = 0) -> np
 
 def _pad_agents(samples: Sequence[Sample], a_n: int) -> dict[str, np.ndarray]:
     """The agent fields of a :class:`Batch`, padded to ``a_n`` agents (numpy)."""
-    types = _padded([s.agent_types for s in samples], a_n, np.int8)
+    types = _padded([s.agent_object_types for s in samples], a_n, np.int8)
     is_sdc = _padded([s.agent_is_sdc for s in samples], a_n, bool)
     mask = _padded([np.ones(s.num_agents, bool) for s in samples], a_n, bool)
     return {

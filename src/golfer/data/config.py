@@ -23,11 +23,11 @@ class FeatureConfig:
         agent_radius_m: agents farther than this from the target (at their last valid history
             state) are left out; the target and the SDC are always kept.
         num_history_steps: history steps per agent, the current one included (11 in WOMD).
-        max_polylines: road polyline segments per sample, the nearest ones.
-        points_per_polyline: points per segment; longer map polylines are cut into segments.
+        max_polylines: polylines per sample, the nearest ones.
+        points_per_polyline: points per polyline; longer map features are cut into several.
         road_point_stride: keep every n-th point of lanes, road lines and edges (WOMD points are ~0.5 m apart, so 2 gives
             ~1 m spacing); the last point of each feature is always kept.
-        road_radius_m: segments whose nearest point is farther than this from the target are left
+        road_radius_m: polylines whose nearest point is farther than this from the target are left
             out. Together with ``agent_radius_m`` this bounds the coordinates stored in fp16.
         close_polygons: repeat the first point of crosswalks, speed bumps and driveways at
             their end, so their closing edge is a token too.

@@ -2,13 +2,16 @@
 
 Each target's frame is its pose at the current step. A sample holds the target and its nearest
 agents (the SDC always in) with their history as point tokens, the nearest road polyline
-segments with points and directions, and the target's future in the agent frame.
+polylines with points and directions, and the target's future in the agent frame.
 
-Everything is vectorised over targets, agents, segments and points: the only Python loop is
+Everything is vectorised over targets, agents, polylines and points: the only Python loop is
 over the targets when the padded arrays are split into :class:`Sample` objects.
 
 Legend: R targets of a scenario, A tracks (or agent slots), H history steps, F map features,
-N map points, S segments, V points per segment.
+N map points, S polylines of the map, V points per polyline.
+
+A map feature (lane, road line, crosswalk, ...) is cut into polylines of at most V consecutive
+points; "road" names the set of a sample's polylines, as the model sees it.
 """
 
 from __future__ import annotations
@@ -46,15 +49,15 @@ from golfer.scenario import MapFeatures, Scenario
 
 
 @dataclass(frozen=True, eq=False)
-class RoadSegments:
-    """A scenario's map cut into segments of at most V points, world frame.
+class RoadPolylines:
+    """A scenario's map cut into polylines of at most V points, world frame.
 
     Attributes:
         xy: (S, V, 2) float64 points (zeros where invalid).
         direction: (S, V, 2) float64 unit direction to the next point of the feature
             (the last point: from the previous one; zeros for a single point).
         mask: (S, V) bool valid points (a prefix of each row).
-        kinds, types, signal_states: (S,) int8 codes of the segment's feature.
+        kinds, types, signal_states: (S,) int8 codes of the polyline's feature.
         speed_limit_mps: (S,) float32.
     """
 
@@ -67,7 +70,7 @@ class RoadSegments:
     speed_limit_mps: np.ndarray
 
     @property
-    def num_segments(self) -> int:
+    def num_polylines(self) -> int:
         return int(self.xy.shape[0])
 
 
@@ -98,8 +101,8 @@ def _runs(feat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.arange(n) - start_pos
 
 
-def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
-    """Cut the scenario's map into segments (shared by all targets of the scenario)."""
+def road_polylines(scenario: Scenario, config: FeatureConfig) -> RoadPolylines:
+    """Cut the scenario's map into polylines (shared by all targets of the scenario)."""
     m: MapFeatures = scenario.map
     feature = m.points_xyz.row_index()
     idx = _point_order(m, feature, close_polygons=config.close_polygons)
@@ -112,18 +115,18 @@ def road_segments(scenario: Scenario, config: FeatureConfig) -> RoadSegments:
     kept = (rank % config.road_point_stride == 0) | last | polygon
     idx, feat = idx[kept], feat[kept]
     pts = m.points_xyz.values[:, :2][idx]
-    xy, direction, mask, segment_feature = _cut_segments(
+    xy, direction, mask, polyline_feature = _cut_polylines(
         pts, _directions(pts, feat), feat, config.points_per_polyline
     )
     signal = _signal_states_at(scenario, scenario.current_time_index)
-    return RoadSegments(
+    return RoadPolylines(
         xy=xy,
         direction=direction,
         mask=mask,
-        kinds=m.kinds[segment_feature],
-        types=m.types[segment_feature],
-        signal_states=signal[segment_feature],
-        speed_limit_mps=(m.speed_limit_mph[segment_feature] * MPH_TO_MPS).astype(np.float32),
+        kinds=m.kinds[polyline_feature],
+        types=m.types[polyline_feature],
+        signal_states=signal[polyline_feature],
+        speed_limit_mps=(m.speed_limit_mph[polyline_feature] * MPH_TO_MPS).astype(np.float32),
     )
 
 
@@ -167,23 +170,23 @@ def _directions(pts: np.ndarray, feat: np.ndarray) -> np.ndarray:
     return np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 1e-9)
 
 
-def _cut_segments(
+def _cut_polylines(
     pts: np.ndarray, direction: np.ndarray, feat: np.ndarray, v: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Consecutive runs of at most ``v`` points of one feature: (S, V, 2) points, (S, V, 2)
-    directions, (S, V) mask and (S,) feature of each segment."""
+    directions, (S, V) mask and (S,) feature of each polyline."""
     starts, rank = _runs(feat)
-    new_segment = starts | (rank % v == 0)
-    segment = np.cumsum(new_segment) - 1
+    new_polyline = starts | (rank % v == 0)
+    polyline = np.cumsum(new_polyline) - 1
     slot = rank % v
-    s = int(segment[-1]) + 1 if pts.shape[0] else 0
-    seg_xy = np.zeros((s, v, 2))
-    seg_dir = np.zeros((s, v, 2))
-    seg_mask = np.zeros((s, v), bool)
-    seg_xy[segment, slot] = pts
-    seg_dir[segment, slot] = direction
-    seg_mask[segment, slot] = True
-    return seg_xy, seg_dir, seg_mask, feat[new_segment]
+    s = int(polyline[-1]) + 1 if pts.shape[0] else 0
+    out_xy = np.zeros((s, v, 2))
+    out_dir = np.zeros((s, v, 2))
+    out_mask = np.zeros((s, v), bool)
+    out_xy[polyline, slot] = pts
+    out_dir[polyline, slot] = direction
+    out_mask[polyline, slot] = True
+    return out_xy, out_dir, out_mask, feat[new_polyline]
 
 
 def _finite_states(scenario: Scenario) -> np.ndarray:
@@ -250,15 +253,17 @@ def build_samples(
     result = SampleSet(skipped=skipped, num_scenarios=1)
     if targets.size == 0:
         return result
-    seg = road_segments(scenario, config)
+    polylines = road_polylines(scenario, config)
     state_ok = scenario.tracks.valid & _finite_states(scenario)
     # The selection arrays are (R, A) and (R, S, V) per pass: with every agent a target on a
     # large map that is gigabytes, so targets go in chunks of a bounded number of elements.
-    per_target = max(scenario.tracks.num_tracks, seg.num_segments * config.points_per_polyline, 1)
+    per_target = max(
+        scenario.tracks.num_tracks, polylines.num_polylines * config.points_per_polyline, 1
+    )
     chunk = max(1, max_chunk_elements // per_target)
     for start in range(0, targets.size, chunk):
         result.samples.extend(
-            _target_samples(scenario, config, targets[start : start + chunk], seg, state_ok)
+            _target_samples(scenario, config, targets[start : start + chunk], polylines, state_ok)
         )
     return result
 
@@ -291,7 +296,7 @@ class _Selection:
     """The slots chosen for R targets, nearest first, padded to the largest count.
 
     Attributes:
-        index: (R, K) int64 chosen track or segment of each slot.
+        index: (R, K) int64 chosen track or polyline of each slot.
         used: (R, K) bool slot holds a choice (a prefix of each row).
         count: (R,) int64 slots used.
     """
@@ -320,10 +325,10 @@ def _target_samples(
     scenario: Scenario,
     config: FeatureConfig,
     targets: np.ndarray,
-    seg: RoadSegments,
+    polylines: RoadPolylines,
     state_ok: np.ndarray,
 ) -> list[Sample]:
-    """The samples of (R,) ``targets``; ``seg`` and (A, T) ``state_ok`` are the scenario's."""
+    """The samples of (R,) ``targets``; ``polylines`` and (A, T) ``state_ok`` are the scenario's."""
     tracks = scenario.tracks
     cur = scenario.current_time_index
     frames = _Frames(
@@ -333,27 +338,27 @@ def _target_samples(
     history = _history(scenario, config, state_ok)
     agents = _select_agents(scenario, config, targets, frames, history)
     agent_tokens, agent_token_mask = _agent_tokens(scenario, config, frames, history, agents)
-    roads = _select_roads(config, seg, frames)
-    road_tokens, road_token_mask = _road_tokens(seg, frames, roads)
+    road_set = _select_polylines(config, polylines, frames)
+    road_tokens, road_token_mask = _road_tokens(polylines, frames, road_set)
     future_xy, future_mask = _future(scenario, targets, frames, state_ok)
-    agent_types = tracks.object_types[agents.index]
+    agent_object_types = tracks.object_types[agents.index]
     agent_is_sdc = (agents.index == scenario.sdc_track_index) & agents.used
     samples: list[Sample] = []
     for r in range(targets.size):  # split padded arrays into samples: slicing only
-        a, p = int(agents.count[r]), int(roads.count[r])
-        segments = roads.index[r, :p]
+        a, p = int(agents.count[r]), int(road_set.count[r])
+        chosen = road_set.index[r, :p]
         samples.append(
             Sample(
                 agent_tokens=agent_tokens[r, :a],
                 agent_token_mask=agent_token_mask[r, :a],
-                agent_types=agent_types[r, :a],
+                agent_object_types=agent_object_types[r, :a],
                 agent_is_sdc=agent_is_sdc[r, :a],
                 road_tokens=road_tokens[r, :p],
                 road_token_mask=road_token_mask[r, :p],
-                road_kinds=seg.kinds[segments],
-                road_types=seg.types[segments],
-                road_signal_states=seg.signal_states[segments],
-                road_speed_limit_mps=seg.speed_limit_mps[segments],
+                road_kinds=polylines.kinds[chosen],
+                road_types=polylines.types[chosen],
+                road_signal_states=polylines.signal_states[chosen],
+                road_speed_limit_mps=polylines.speed_limit_mps[chosen],
                 future_xy=future_xy[r],
                 future_mask=future_mask[r],
                 origin_xy=frames.origin[r],
@@ -450,38 +455,40 @@ def _agent_tokens(
     return tokens, mask
 
 
-def _select_roads(config: FeatureConfig, seg: RoadSegments, frames: _Frames) -> _Selection:
-    """The nearest ``config.max_polylines`` segments within the radius (by their nearest point)."""
-    r, s = frames.heading.size, seg.num_segments
-    num_roads = min(config.max_polylines, s)
+def _select_polylines(
+    config: FeatureConfig, polylines: RoadPolylines, frames: _Frames
+) -> _Selection:
+    """The nearest ``config.max_polylines`` polylines within the radius (by their nearest point)."""
+    r, s = frames.heading.size, polylines.num_polylines
+    num_kept = min(config.max_polylines, s)
     if not s:
         empty = np.zeros((r, 0), np.int64)
         return _Selection(index=empty, used=empty.astype(bool), count=np.zeros(r, np.int64))
     # Squared distances to every point; padding points sit far away instead of being masked.
-    far = np.where(seg.mask[..., None], seg.xy, 1e9)
+    far = np.where(polylines.mask[..., None], polylines.xy, 1e9)
     ddx = far[None, ..., 0] - frames.origin[:, 0, None, None]
     ddy = far[None, ..., 1] - frames.origin[:, 1, None, None]
     d = np.sqrt((ddx * ddx + ddy * ddy).min(axis=2))  # (R, S)
     d = np.round(d * 100.0) / 100.0
     d[d > config.road_radius_m] = np.inf
-    if num_roads < s:
-        part = np.argpartition(d, num_roads - 1, axis=1)[:, :num_roads]
+    if num_kept < s:
+        part = np.argpartition(d, num_kept - 1, axis=1)[:, :num_kept]
         inner = np.argsort(np.take_along_axis(d, part, 1), axis=1, kind="stable")
         sel = np.take_along_axis(part, inner, 1)
     else:
         sel = np.argsort(d, axis=1, kind="stable")
-    count = np.minimum(np.isfinite(d).sum(axis=1), num_roads)
+    count = np.minimum(np.isfinite(d).sum(axis=1), num_kept)
     sel = sel[:, : int(count.max())]
     return _Selection(index=sel, used=np.arange(sel.shape[1])[None] < count[:, None], count=count)
 
 
 def _road_tokens(
-    seg: RoadSegments, frames: _Frames, roads: _Selection
+    polylines: RoadPolylines, frames: _Frames, road_set: _Selection
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(R, P, V, ROAD_POINT_DIM) float32 point tokens of the chosen segments, and their mask."""
-    mask = seg.mask[roads.index] & roads.used[..., None]  # (R, P, V)
-    pts = seg.xy[roads.index]  # (R, P, V, 2)
-    dirs = seg.direction[roads.index]
+    """(R, P, V, ROAD_POINT_DIM) float32 point tokens of the chosen polylines, and their mask."""
+    mask = polylines.mask[road_set.index] & road_set.used[..., None]  # (R, P, V)
+    pts = polylines.xy[road_set.index]  # (R, P, V, 2)
+    dirs = polylines.direction[road_set.index]
     # Offsets in float32 before the rotation (as the cache was always built).
     rdx = (pts[..., 0] - frames.origin[:, 0, None, None]).astype(np.float32)
     rdy = (pts[..., 1] - frames.origin[:, 1, None, None]).astype(np.float32)

@@ -42,7 +42,7 @@ def iter_scenario_batches(
 ) -> Iterator[Batch]:
     """:class:`Batch` es of at most ``batch_size`` samples (the last may be smaller).
 
-    Batches may mix targets of several scenarios; ``batch.scenario_id`` and ``batch.track_id``
+    Batches may mix targets of several scenarios; ``batch.scenario_ids`` and ``batch.track_ids``
     say whose each row is. Skips are counted into ``skipped`` when given.
     """
     if batch_size < 1:

@@ -1,7 +1,7 @@
 """One agent-centric training/inference sample (numpy), and the result of building a scenario's.
 
-Legend: A agents (target at index 0), T history steps, P polyline segments, V points per
-segment, D features. Positions and directions are in the target's agent frame. Context vectors
+Legend: A agents (target at index 0), T history steps, P polylines, V points per polyline,
+D features. Positions and directions are in the target's agent frame. Context vectors
 are kept as small integer codes here and in the cache; :func:`golfer.data.collate.collate`
 expands them into the one-hot layouts of :mod:`golfer.data.tokens`.
 """
@@ -32,7 +32,7 @@ class Sample:
     Attributes:
         agent_tokens: (A, T, AGENT_POINT_DIM) float32 history tokens (zeros where invalid).
         agent_token_mask: (A, T) bool valid history states.
-        agent_types: (A,) int8 :class:`~golfer.constants.ObjectType`.
+        agent_object_types: (A,) int8 :class:`~golfer.constants.ObjectType`.
         agent_is_sdc: (A,) bool.
         road_tokens: (P, V, ROAD_POINT_DIM) float32 (zeros where invalid).
         road_token_mask: (P, V) bool; a prefix of each row.
@@ -50,7 +50,7 @@ class Sample:
 
     agent_tokens: np.ndarray
     agent_token_mask: np.ndarray
-    agent_types: np.ndarray
+    agent_object_types: np.ndarray
     agent_is_sdc: np.ndarray
     road_tokens: np.ndarray
     road_token_mask: np.ndarray
@@ -71,7 +71,7 @@ class Sample:
         p, v = self.road_token_mask.shape
         expect = {
             "agent_tokens": (a, t, AGENT_POINT_DIM),
-            "agent_types": (a,),
+            "agent_object_types": (a,),
             "agent_is_sdc": (a,),
             "road_tokens": (p, v, ROAD_POINT_DIM),
             "road_kinds": (p,),

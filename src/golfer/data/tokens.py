@@ -90,7 +90,7 @@ ROAD_CONTEXT_DIM = _o
 del _o
 
 NO_SIGNAL = -1
-"""``road_signal_states`` code of a segment no traffic signal controls at the current step."""
+"""``road_signal_states`` code of a polyline no traffic signal controls at the current step."""
 
 
 def history_time_s(num_steps: int) -> np.ndarray:
@@ -216,7 +216,7 @@ def road_context(
     """(..., P, ROAD_CONTEXT_DIM) float32 context from (..., P) codes; zeros where ``mask`` is false.
 
     ``types`` is a lane, road-line or road-edge type, by ``kinds``; ``signal_states`` is
-    :data:`NO_SIGNAL` where a segment has no signal.
+    :data:`NO_SIGNAL` where a polyline has no signal.
     """
     out = np.zeros((*kinds.shape, ROAD_CONTEXT_DIM), np.float32)
     kinds = kinds.astype(np.int64)

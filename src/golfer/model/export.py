@@ -103,7 +103,7 @@ def example_batch(
         target_future_mask=torch.zeros(b, num_future_steps, dtype=torch.bool),
         origin_xy=torch.zeros(b, 2, dtype=torch.float64),
         heading=torch.zeros(b, dtype=torch.float64),
-        track_id=torch.arange(b, dtype=torch.int64),
-        object_type=torch.ones(b, dtype=torch.int64),
-        scenario_id=("example0", "example1"),
+        track_ids=torch.arange(b, dtype=torch.int64),
+        object_types=torch.ones(b, dtype=torch.int64),
+        scenario_ids=("example0", "example1"),
     )

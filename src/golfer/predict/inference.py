@@ -26,9 +26,9 @@ def output_to_predictions(output: ModelOutput, batch: Batch) -> Predictions:
     xy_world = agent_to_world(means, origin, heading)
     scores = torch.softmax(output.logits.detach().float(), dim=-1).cpu().numpy()
     return Predictions(
-        scenario_ids=np.asarray(batch.scenario_id, dtype=str),
-        track_ids=batch.track_id.detach().cpu().numpy().astype(np.int64),
-        object_types=batch.object_type.detach().cpu().numpy().astype(np.int8),
+        scenario_ids=np.asarray(batch.scenario_ids, dtype=str),
+        track_ids=batch.track_ids.detach().cpu().numpy().astype(np.int64),
+        object_types=batch.object_types.detach().cpu().numpy().astype(np.int8),
         trajectories_xy=xy_world.astype(np.float32),
         scores=scores.astype(np.float32),
     )
@@ -48,8 +48,8 @@ def _check_finite(output: ModelOutput, batch: Batch) -> None:
         i = int(torch.nonzero(~finite)[0])
         raise CheckpointError(
             f"the model gives non-finite outputs for {int((~finite).sum())} of {finite.numel()} "
-            f"targets of a batch (first: scenario {batch.scenario_id[i]} track "
-            f"{int(batch.track_id[i])}); its weights or inputs are broken"
+            f"targets of a batch (first: scenario {batch.scenario_ids[i]} track "
+            f"{int(batch.track_ids[i])}); its weights or inputs are broken"
         )
 
 

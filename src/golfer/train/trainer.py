@@ -718,7 +718,7 @@ def _optimizer_step(run: _Run, batch: Batch, epoch: int, stop: _StopRequest) -> 
 
 
 def _diverged(run: _Run, batch: Batch, epoch: int, loss: float) -> TrainingDivergedError:
-    ids = sorted(set(batch.scenario_id))
+    ids = sorted(set(batch.scenario_ids))
     shown = ", ".join(ids[:8]) + (" ..." if len(ids) > 8 else "")
     kept = f"{run.last_path} (step {run.last_saved})" if run.last_saved >= 0 else "none yet"
     return TrainingDivergedError(
