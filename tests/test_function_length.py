@@ -17,9 +17,7 @@ SOFT_LIMIT = 60
 ONE_PHASE: dict[str, str] = {}
 """Functions of 61-80 lines that do one thing in one pass; splitting them would only scatter it."""
 
-NOT_YET_SPLIT: set[str] = {
-    "golfer/pipeline/demo.py:run_demo",
-}
+NOT_YET_SPLIT: set[str] = set()
 """Still to be split along their phases (issue 13); this set may only shrink."""
 
 

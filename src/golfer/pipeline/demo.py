@@ -27,15 +27,23 @@ import json
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from golfer.atomic import atomic_write_text
 from golfer.config import check, resolve_device
 from golfer.errors import ConfigError
 from golfer.metrics.result import LEADERBOARD_KEYS
+
+if TYPE_CHECKING:
+    from golfer.challenge.submission import SubmissionSummary
+    from golfer.experiment import ExperimentConfig, LoadedCheckpoint, TrainConfig
+    from golfer.metrics.evaluate import EvaluationResult
+    from golfer.predictions import Predictions
+    from golfer.train import TrainSummary
 
 
 @dataclass(frozen=True)
@@ -171,216 +179,261 @@ def _breakdown_table(metrics: dict[str, dict[str, Any]]) -> str:
     return "\n".join(rows)
 
 
-def run_demo(
-    out_dir: str | Path,
-    config: DemoConfig = FULL,
-    *,
-    workers: int = 2,
-    device: str = "auto",
-    progress: bool = True,
-    log: Callable[[str], None] = print,
-) -> DemoResult:
-    """Run the whole pipeline into ``out_dir`` (see the module docstring)."""
+@dataclass
+class _DemoRun:
+    """One demo run: where it writes, how it runs, and the timings and paths so far."""
+
+    out: Path
+    config: DemoConfig
+    workers: int
+    device: str
+    progress: bool
+    log: Callable[[str], None]
+    started: float = field(default_factory=time.perf_counter)
+    load_start: float = field(default_factory=lambda: os.getloadavg()[0])
+    timings: dict[str, float] = field(default_factory=dict)
+    paths: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def val_glob(self) -> str:
+        return str(self.out / "data" / "validation" / "*")
+
+    @property
+    def test_glob(self) -> str:
+        return str(self.out / "data" / "testing" / "*")
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        """Log the stage's start and, if it succeeds, its time (kept in ``timings``)."""
+        t0 = time.perf_counter()
+        self.log(f"[demo] {name} ...")
+        yield
+        self.timings[name] = time.perf_counter() - t0
+        self.log(f"[demo] {name}: {self.timings[name]:.1f} s")
+
+
+def _simulate_splits(run: _DemoRun) -> None:
+    from golfer.sim import simulate
+
+    with run.stage("simulate"):
+        counts = {
+            "training": run.config.train_scenarios,
+            "validation": run.config.val_scenarios,
+            "testing": run.config.test_scenarios,
+        }
+        for i, (split, n) in enumerate(counts.items()):
+            training = split == "training"
+            simulate(
+                run.out / "data" / split,
+                n,
+                split=split,
+                seed=run.config.seed * 10 + i,
+                workers=run.workers,
+                progress=run.progress,
+                windows_per_network=(
+                    run.config.train_windows_per_network
+                    if training
+                    else run.config.eval_windows_per_network
+                ),
+                window_stride_steps=(
+                    run.config.train_window_stride_steps
+                    if training
+                    else run.config.eval_window_stride_steps
+                ),
+            )
+
+
+def _preprocess_training(run: _DemoRun, base: ExperimentConfig) -> Path:
+    """Preprocess the training split with the demo experiment's features; the cache."""
+    from golfer.data import preprocess
+
+    cache = run.out / "cache"
+    with run.stage("preprocess"):
+        # Every agent with enough future is a training sample, not only the tracks_to_predict.
+        preprocess(
+            str(run.out / "data" / "training"),
+            cache,
+            base.features,
+            split="training",
+            all_agents=True,
+            workers=run.workers,
+            progress=run.progress,
+        )
+    return cache
+
+
+def _train_model(
+    run: _DemoRun, base: ExperimentConfig, cache: Path
+) -> tuple[TrainSummary, LoadedCheckpoint, TrainConfig]:
+    """Train the demo experiment on ``cache``; its summary, last checkpoint and recipe."""
+    from golfer.experiment import load_checkpoint
+    from golfer.train import train
+
+    with run.stage("train"):
+        steps = run.config.train_steps
+        tc = replace(
+            base.train,
+            train_cache=str(cache),
+            # Validation curves, prediction pictures and best.pt in TensorBoard; it does not change
+            # the training itself (the data order and goal masking are seeded per step).
+            val_data=run.val_glob,
+            max_steps=steps,
+            epochs=None,
+            warmup_steps=min(base.train.warmup_steps, max(1, steps // 10), steps - 1),
+            checkpoint_every=steps,
+            validate_every=max(1, steps // run.config.validations),
+            seed=run.config.seed,
+            num_workers=min(base.train.num_workers, run.workers),
+        )
+        experiment = replace(base, train=tc)
+        summary = train(experiment, run.out / "run", device=run.device, progress=run.progress)
+        checkpoint = load_checkpoint(summary.last_checkpoint, device=run.device)
+        run.paths["checkpoint"] = summary.last_checkpoint
+        run.paths["tensorboard"] = run.out / "run" / "tb"
+    return summary, checkpoint, tc
+
+
+def _predict_validation(run: _DemoRun, checkpoint: LoadedCheckpoint) -> dict[str, Predictions]:
+    """golfer's and the constant-velocity baseline's predictions of the validation split."""
+    from golfer.predict import predict_baseline, predict_checkpoints
+
+    with run.stage("predict"):
+        pred_dir = run.out / "predictions"
+        golfer_pred = predict_checkpoints(
+            [checkpoint], run.val_glob, device=run.device, progress=run.progress
+        ).predictions
+        golfer_pred.save(pred_dir / "golfer.npz")
+        cv_pred = predict_baseline(run.val_glob).predictions
+        cv_pred.save(pred_dir / "constant_velocity.npz")
+        run.paths["predictions"] = pred_dir / "golfer.npz"
+    return {"golfer": golfer_pred, "constant_velocity": cv_pred}
+
+
+def _evaluate(
+    run: _DemoRun, predictions: dict[str, Predictions]
+) -> tuple[dict[str, EvaluationResult], dict[str, dict[str, Any]]]:
+    """Both models on the validation split: the results and their summaries (metrics.json)."""
+    from golfer.io import read_scenarios
+    from golfer.metrics import evaluate_predictions
+
+    with run.stage("evaluate"):
+        results = {
+            "golfer": evaluate_predictions(
+                predictions["golfer"].challenge_modes(),
+                read_scenarios(run.val_glob),
+                per_target=True,
+            ),
+            "constant_velocity": evaluate_predictions(
+                predictions["constant_velocity"], read_scenarios(run.val_glob), per_target=True
+            ),
+        }
+        metrics = {name: r.summary.to_dict() for name, r in results.items()}
+        atomic_write_text(run.out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        run.paths["metrics"] = run.out / "metrics.json"
+    return results, metrics
+
+
+def _pictures(
+    run: _DemoRun,
+    results: dict[str, EvaluationResult],
+    predictions: dict[str, Predictions],
+    summary: TrainSummary,
+    checkpoint: LoadedCheckpoint,
+) -> None:
+    """PNGs of validation scenarios, the HTML report and the viewer."""
+    from golfer.io import read_scenarios
+
+    with run.stage("viz"):
+        from golfer.viz.pictures import render_scenarios
+
+        viz_dir = run.out / "viz"
+        if run.config.viz_scenarios:
+            render_scenarios(
+                read_scenarios(run.val_glob),
+                viz_dir,
+                predictions["golfer"],
+                max_scenarios=run.config.viz_scenarios,
+                progress=run.progress,
+            )
+        run.paths["viz"] = viz_dir
+        run.paths.update(
+            _html_report(run.out, results, predictions, run.val_glob, summary, checkpoint)
+        )
+
+
+def _submit(run: _DemoRun, checkpoint: LoadedCheckpoint) -> tuple[SubmissionSummary, int]:
+    """A challenge submission for the testing split; it and the model's parameter count."""
     from golfer.challenge.submission import (
         RequiredTargets,
         SubmissionMetadata,
         format_parameter_count,
         write_submission,
     )
-    from golfer.data import preprocess
-    from golfer.experiment import experiment_preset, load_checkpoint
-    from golfer.io import expand_paths, read_scenarios
-    from golfer.metrics import evaluate_predictions
+    from golfer.io import read_scenarios
     from golfer.model import count_parameters
-    from golfer.predict import predict_baseline, predict_checkpoints
-    from golfer.sim import simulate
-    from golfer.train import train
+    from golfer.predict import predict_checkpoints
 
-    if workers < 1:
-        raise ConfigError("workers must be >= 1")
-    out = Path(out_dir)
-    if (out / "run").exists():
-        raise ConfigError(f"{out}: holds an earlier demo run; give a new or empty --out")
-    out.mkdir(parents=True, exist_ok=True)
-    dev = resolve_device(device)
-    timings: dict[str, float] = {}
-    paths: dict[str, Path] = {}
-    started = time.perf_counter()
-    load_start = os.getloadavg()[0]
-
-    def stage(name: str) -> Callable[[], None]:
-        t0 = time.perf_counter()
-        log(f"[demo] {name} ...")
-
-        def done() -> None:
-            timings[name] = time.perf_counter() - t0
-            log(f"[demo] {name}: {timings[name]:.1f} s")
-
-        return done
-
-    # 1. simulate the three splits
-    done = stage("simulate")
-    data = out / "data"
-    counts = {
-        "training": config.train_scenarios,
-        "validation": config.val_scenarios,
-        "testing": config.test_scenarios,
-    }
-    for i, (split, n) in enumerate(counts.items()):
-        training = split == "training"
-        simulate(
-            data / split,
-            n,
-            split=split,
-            seed=config.seed * 10 + i,
-            workers=workers,
-            progress=progress,
-            windows_per_network=(
-                config.train_windows_per_network if training else config.eval_windows_per_network
+    with run.stage("submit"):
+        test_pred = predict_checkpoints(
+            [checkpoint], run.test_glob, device=run.device, progress=run.progress
+        ).predictions
+        test_pred.save(run.out / "predictions" / "testing.npz")
+        n_params = count_parameters(checkpoint.model, trainable_only=False)
+        sub = write_submission(
+            run.out / "submission.tar.gz",
+            test_pred,
+            SubmissionMetadata(
+                account_name="demo@example.com",
+                unique_method_name="golfer-demo",
+                authors=("golfer demo",),
+                affiliation="golfer",
+                description="golfer demo on SUMO-simulated WOMD-format data (not WOMD)",
+                num_model_parameters=format_parameter_count(n_params),
             ),
-            window_stride_steps=(
-                config.train_window_stride_steps if training else config.eval_window_stride_steps
-            ),
+            required=RequiredTargets.from_scenarios(read_scenarios(run.test_glob)),
         )
-    done()
-    val_glob = str(data / "validation" / "*")
-    test_glob = str(data / "testing" / "*")
+        run.paths["submission"] = sub.path
+    return sub, n_params
 
-    # 2. preprocess the training split with the demo experiment's features
-    base = experiment_preset("demo")
-    done = stage("preprocess")
-    cache = out / "cache"
-    # Every agent with enough future is a training sample, not only the tracks_to_predict.
-    preprocess(
-        str(data / "training"),
-        cache,
-        base.features,
-        split="training",
-        all_agents=True,
-        workers=workers,
-        progress=progress,
-    )
-    done()
 
-    # 3. train
-    done = stage("train")
-    steps = config.train_steps
-    tc = replace(
-        base.train,
-        train_cache=str(cache),
-        # Validation curves, prediction pictures and best.pt in TensorBoard; it does not change
-        # the training itself (the data order and goal masking are seeded per step).
-        val_data=val_glob,
-        max_steps=steps,
-        epochs=None,
-        warmup_steps=min(base.train.warmup_steps, max(1, steps // 10), steps - 1),
-        checkpoint_every=steps,
-        validate_every=max(1, steps // config.validations),
-        seed=config.seed,
-        num_workers=min(base.train.num_workers, workers),
-    )
-    experiment = replace(base, train=tc)
-    summary = train(experiment, out / "run", device=dev, progress=progress)
-    checkpoint = load_checkpoint(summary.last_checkpoint, device=dev)
-    paths["checkpoint"] = summary.last_checkpoint
-    paths["tensorboard"] = out / "run" / "tb"
-    done()
+def _report_header(
+    run: _DemoRun, summary: TrainSummary, tc: TrainConfig, n_params: int
+) -> list[str]:
+    """The first lines of report.md: title, machine, data and model."""
+    from golfer.io import expand_paths
 
-    # 4. predict the validation split, and the baseline
-    done = stage("predict")
-    pred_dir = out / "predictions"
-    golfer_pred = predict_checkpoints(
-        [checkpoint], val_glob, device=dev, progress=progress
-    ).predictions
-    golfer_pred.save(pred_dir / "golfer.npz")
-    cv_pred = predict_baseline(val_glob).predictions
-    cv_pred.save(pred_dir / "constant_velocity.npz")
-    paths["predictions"] = pred_dir / "golfer.npz"
-    done()
+    n_files = len(expand_paths(run.val_glob))
+    return [
+        "# golfer demo report",
+        "",
+        f"Machine: {_machine()}; load average (1 min) {run.load_start:.1f} at the start, "
+        f"{os.getloadavg()[0]:.1f} at the end (other work on the machine slows every stage).",
+        "",
+        f"Data: SUMO-simulated WOMD-format scenarios, {run.config.train_scenarios} training, "
+        f"{run.config.val_scenarios} validation ({n_files} file(s)), {run.config.test_scenarios} testing "
+        f"(seed {run.config.seed}). Model: the `demo` experiment (configs/demo.yaml), "
+        f"{n_params:,} parameters, {summary.step} steps on {run.device}, final training loss "
+        f"{summary.final_loss:.3f}. The tables are of the last checkpoint; training "
+        f"validated every {tc.validate_every} steps (curves and pictures: "
+        "`tensorboard --logdir run/tb`; the best one is run/checkpoints/best.pt).",
+        "",
+    ]
 
-    # 5. evaluate both on the validation split
-    done = stage("evaluate")
-    results = {
-        "golfer": evaluate_predictions(
-            golfer_pred.challenge_modes(), read_scenarios(val_glob), per_target=True
-        ),
-        "constant_velocity": evaluate_predictions(
-            cv_pred, read_scenarios(val_glob), per_target=True
-        ),
-    }
-    metrics = {name: r.summary.to_dict() for name, r in results.items()}
-    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-    paths["metrics"] = out / "metrics.json"
-    done()
 
-    # 6. pictures
-    done = stage("viz")
-    from golfer.viz.pictures import render_scenarios
-
-    viz_dir = out / "viz"
-    if config.viz_scenarios:
-        render_scenarios(
-            read_scenarios(val_glob),
-            viz_dir,
-            golfer_pred,
-            max_scenarios=config.viz_scenarios,
-            progress=progress,
-        )
-    paths["viz"] = viz_dir
-    paths.update(
-        _html_report(
-            out,
-            results,
-            {"golfer": golfer_pred, "constant_velocity": cv_pred},
-            val_glob,
-            summary,
-            checkpoint,
-        )
-    )
-    done()
-
-    # 7. submission for the testing split
-    done = stage("submit")
-    test_pred = predict_checkpoints(
-        [checkpoint], test_glob, device=dev, progress=progress
-    ).predictions
-    test_pred.save(pred_dir / "testing.npz")
-    n_params = count_parameters(checkpoint.model, trainable_only=False)
-    sub = write_submission(
-        out / "submission.tar.gz",
-        test_pred,
-        SubmissionMetadata(
-            account_name="demo@example.com",
-            unique_method_name="golfer-demo",
-            authors=("golfer demo",),
-            affiliation="golfer",
-            description="golfer demo on SUMO-simulated WOMD-format data (not WOMD)",
-            num_model_parameters=format_parameter_count(n_params),
-        ),
-        required=RequiredTargets.from_scenarios(read_scenarios(test_glob)),
-    )
-    paths["submission"] = sub.path
-    done()
-    timings["total"] = time.perf_counter() - started
-
+def _markdown_report(
+    run: _DemoRun,
+    results: dict[str, EvaluationResult],
+    metrics: dict[str, dict[str, Any]],
+    header: list[str],
+    sub: SubmissionSummary,
+) -> str:
+    """report.md: ``header``, the comparison and the tables of both models, the timings and
+    the submission."""
     g, c = metrics["golfer"], metrics["constant_velocity"]
     ratio = g["min_ade"] / c["min_ade"] if c["min_ade"] > 0 else float("nan")
-    n_files = len(expand_paths(val_glob))
-    report = "\n".join(
+    return "\n".join(
         [
-            "# golfer demo report",
-            "",
-            f"Machine: {_machine()}; load average (1 min) {load_start:.1f} at the start, "
-            f"{os.getloadavg()[0]:.1f} at the end (other work on the machine slows every stage).",
-            "",
-            f"Data: SUMO-simulated WOMD-format scenarios, {config.train_scenarios} training, "
-            f"{config.val_scenarios} validation ({n_files} file(s)), {config.test_scenarios} testing "
-            f"(seed {config.seed}). Model: the `demo` experiment (configs/demo.yaml), "
-            f"{n_params:,} parameters, {summary.step} steps on {dev}, final training loss "
-            f"{summary.final_loss:.3f}. The tables are of the last checkpoint; training "
-            f"validated every {tc.validate_every} steps (curves and pictures: "
-            "`tensorboard --logdir run/tb`; the best one is run/checkpoints/best.pt).",
-            "",
+            *header,
             "## Validation split: golfer against the constant-velocity baseline",
             "",
             "Interactive: `report/index.html` (leaderboard, metrics by type and horizon, "
@@ -410,13 +463,46 @@ def run_demo(
             "",
             "| stage | seconds |",
             "|---|---|",
-            *(f"| {k} | {v:.1f} |" for k, v in timings.items()),
+            *(f"| {k} | {v:.1f} |" for k, v in run.timings.items()),
             "",
             f"Submission: {sub.path.name}, {sub.num_scenarios} scenarios, {sub.num_objects} objects, "
             f"{sub.num_shards} shard(s).",
             "",
         ]
     )
-    atomic_write_text(out / "report.md", report)
-    paths["report"] = out / "report.md"
-    return DemoResult(out, metrics, timings, paths)
+
+
+def run_demo(
+    out_dir: str | Path,
+    config: DemoConfig = FULL,
+    *,
+    workers: int = 2,
+    device: str = "auto",
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> DemoResult:
+    """Run the whole pipeline into ``out_dir`` (see the module docstring)."""
+    from golfer.experiment import experiment_preset
+
+    if workers < 1:
+        raise ConfigError("workers must be >= 1")
+    out = Path(out_dir)
+    if (out / "run").exists():
+        raise ConfigError(f"{out}: holds an earlier demo run; give a new or empty --out")
+    out.mkdir(parents=True, exist_ok=True)
+    run = _DemoRun(out, config, workers, resolve_device(device), progress, log)
+
+    _simulate_splits(run)
+    base = experiment_preset("demo")
+    cache = _preprocess_training(run, base)
+    summary, checkpoint, tc = _train_model(run, base, cache)
+    predictions = _predict_validation(run, checkpoint)
+    results, metrics = _evaluate(run, predictions)
+    _pictures(run, results, predictions, summary, checkpoint)
+    sub, n_params = _submit(run, checkpoint)
+    run.timings["total"] = time.perf_counter() - run.started
+
+    header = _report_header(run, summary, tc, n_params)
+    atomic_write_text(out / "report.md", _markdown_report(run, results, metrics, header, sub))
+    run.paths["report"] = out / "report.md"
+    return DemoResult(out, metrics, run.timings, run.paths)
