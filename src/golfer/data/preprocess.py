@@ -189,14 +189,17 @@ def _die_with_parent() -> None:
         pass
 
 
-def _process_file(
-    path: Path,
-    cache_dir: Path,
-    name: str,
-    config: FeatureConfig,
-    all_agents: bool,
-    skip_corrupt: bool = False,
-) -> tuple[ShardStats, list[str]]:
+@dataclass(frozen=True)
+class _ShardSettings:
+    """What every shard of one run is built with (picklable: it travels to the workers)."""
+
+    cache: Path
+    config: FeatureConfig
+    all_agents: bool
+    skip_corrupt: bool
+
+
+def _process_file(path: Path, name: str, settings: _ShardSettings) -> tuple[ShardStats, list[str]]:
     """Build and write one shard (runs in a worker process or inline).
 
     Returns the shard's counts and one line per corrupt record skipped (``skip_corrupt``).
@@ -205,15 +208,15 @@ def _process_file(
 
     start = time.perf_counter()
     stats = ShardStats(name=name, source=str(path), source_bytes=path.stat().st_size)
-    writer = ShardWriter(cache_dir, name)
+    writer = ShardWriter(settings.cache, name)
     read_stats = ReadStats()
     try:
         # Without skip_corrupt the reader raises on the first corrupt record or invalid scenario,
         # naming file and record; with it, both are skipped and count as SKIP_CORRUPT_RECORD.
-        records = iter_scenario_records(path, skip_corrupt=skip_corrupt, stats=read_stats)
+        records = iter_scenario_records(path, skip_corrupt=settings.skip_corrupt, stats=read_stats)
         for _, index, scenario in records:
             try:
-                result = build_samples(scenario, config, all_agents=all_agents)
+                result = build_samples(scenario, settings.config, all_agents=settings.all_agents)
                 writer.add(result.samples)
             except DataError as exc:
                 # A plain DataError, not a RecordError: it must survive pickling out of a worker.
@@ -235,17 +238,14 @@ def _process_file(
 
 def _build_inline(
     todo: list[tuple[Path, str]],
-    cache: Path,
-    config: FeatureConfig,
-    all_agents: bool,
-    skip_corrupt: bool,
+    settings: _ShardSettings,
     bar: Any,
     results: list[tuple[ShardStats, list[str]]],
 ) -> None:
     _init_worker(_InlineProgress(bar))
     try:
         for p, name in todo:
-            results.append(_process_file(p, cache, name, config, all_agents, skip_corrupt))
+            results.append(_process_file(p, name, settings))
             bar.update(1)
     finally:
         _init_worker(None)
@@ -253,10 +253,7 @@ def _build_inline(
 
 def _build_in_pool(
     todo: list[tuple[Path, str]],
-    cache: Path,
-    config: FeatureConfig,
-    all_agents: bool,
-    skip_corrupt: bool,
+    settings: _ShardSettings,
     workers: int,
     bar: Any,
     results: list[tuple[ShardStats, list[str]]],
@@ -266,10 +263,7 @@ def _build_in_pool(
     # outlive a killed run; the workers themselves die with this process (_die_with_parent).
     progress_q = ctx.Queue()
     with ctx.Pool(min(workers, len(todo)), _init_worker, (progress_q,)) as pool:
-        pending = [
-            pool.apply_async(_process_file, (p, cache, name, config, all_agents, skip_corrupt))
-            for p, name in todo
-        ]
+        pending = [pool.apply_async(_process_file, (p, name, settings)) for p, name in todo]
         scenarios = 0
         while pending:
             try:
@@ -330,7 +324,8 @@ def preprocess(
     summary = PreprocessSummary(cache_dir=str(cache), input_files=len(paths))
     remove_stale_shard_temporaries(cache)
     todo = _shards_to_build(cache, paths, names, summary, verify)
-    results = _build_shards(todo, cache, config, all_agents, skip_corrupt, workers, progress)
+    settings = _ShardSettings(cache, config, all_agents=all_agents, skip_corrupt=skip_corrupt)
+    results = _build_shards(todo, settings, workers, progress)
     _count_results(summary, results)
     _count_cache(summary, cache)
     summary.seconds = time.perf_counter() - start
@@ -355,13 +350,7 @@ def _check_arguments(
 
 
 def _build_shards(
-    todo: list[tuple[Path, str]],
-    cache: Path,
-    config: FeatureConfig,
-    all_agents: bool,
-    skip_corrupt: bool,
-    workers: int,
-    progress: bool,
+    todo: list[tuple[Path, str]], settings: _ShardSettings, workers: int, progress: bool
 ) -> list[tuple[ShardStats, list[str]]]:
     """Build the shards of ``todo`` (in this process, or a pool of ``workers``), with a bar."""
     from golfer.progress import Progress
@@ -372,9 +361,9 @@ def _build_shards(
     results: list[tuple[ShardStats, list[str]]] = []
     try:
         if workers == 1 or len(todo) <= 1:
-            _build_inline(todo, cache, config, all_agents, skip_corrupt, bar, results)
+            _build_inline(todo, settings, bar, results)
         else:
-            _build_in_pool(todo, cache, config, all_agents, skip_corrupt, workers, bar, results)
+            _build_in_pool(todo, settings, workers, bar, results)
     finally:
         bar.close()
     return results

@@ -214,7 +214,7 @@ def _metrics_of(predictions: Predictions, scenarios: Sequence[Scenario]) -> Targ
     if not evaluable:
         return None
     result = evaluate_predictions(
-        predictions.sorted_by_score(6), evaluable, allow_missing=True, per_target=True
+        predictions.challenge_modes(), evaluable, allow_missing=True, per_target=True
     )
     return result.targets
 
