@@ -10,7 +10,8 @@ many road networks no training scenario has seen.
 Every cell (variant x seed) trains the variant's experiment from scratch for its fixed budget in
 optimizer steps (not in seconds, so a cell means the same on a loaded machine), predicts the
 validation split, evaluates it with :mod:`golfer.metrics` and is written to the results file as
-soon as it ends. A rerun keeps the cells already there (of the same data) and runs the missing
+soon as it ends. A rerun keeps the cells already there of the same data (cells of other data are
+dropped from the file: figures of two simulators never mix) and runs the missing
 ones; ``--variants`` / ``--seeds`` rerun exactly the cells named.
 
     python bench/quality.py [--quick] [--variants golfer,constant_velocity] [--seeds 0,1,2]
@@ -49,6 +50,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 DATA_DIR = REPO / "bench" / "data" / "quality"
 RESULTS = REPO / "bench" / "results" / "quality.json"
+EXPLORE_RESULTS = REPO / "bench" / "results" / "quality_explore.jsonl"
 DOC = REPO / "docs" / "quality.md"
 DEFAULT_SEEDS = (0, 1, 2)
 QUICK_STEPS = 10
@@ -197,8 +199,9 @@ def register(variant: Variant) -> Variant:
     return variant
 
 
-def recipe(**model_overrides: Any) -> Callable[[], Any]:
-    """The ``demo`` experiment (the CPU recipe, at its budget), model fields overridden."""
+def recipe(train: dict[str, Any] | None = None, **model_overrides: Any) -> Callable[[], Any]:
+    """The ``demo`` experiment (the CPU recipe, at its budget), model fields (keywords) and
+    ``train`` fields overridden."""
 
     def build() -> Any:
         from golfer.train import experiment_preset
@@ -208,6 +211,8 @@ def recipe(**model_overrides: Any) -> Callable[[], Any]:
             config = dataclasses.replace(
                 config, model=dataclasses.replace(config.model, **model_overrides)
             )
+        if train:
+            config = dataclasses.replace(config, train=dataclasses.replace(config.train, **train))
         return config
 
     return build
@@ -232,15 +237,55 @@ register(
     )
 )
 register(Variant("goal_off", "no goal conditioning", recipe(goal_enabled=False)))
+register(
+    Variant(
+        "gaussian",
+        "bivariate Gaussian likelihood instead of Laplace (the earlier recipe's)",
+        recipe(likelihood="gaussian"),
+    )
+)
+register(
+    Variant(
+        "anchor_current_velocity",
+        "constant-velocity anchor at the current velocity instead of the last 5 steps' mean",
+        recipe(anchor_velocity_steps=1),
+    )
+)
+register(
+    Variant(
+        "all_samples",
+        "every training sample, the stationary ones included",
+        recipe(train={"stationary_keep_fraction": 1.0}),
+    )
+)
 
 
 # --- one cell ---------------------------------------------------------------------------------
 
 
-def count_loss_spikes(losses: list[float], warmup_steps: int) -> int:
-    """Steps after warm-up whose loss exceeds ``SPIKE_FACTOR`` x the median of the previous
-    ``SPIKE_WINDOW`` steps (measured as ``loss - median > (SPIKE_FACTOR - 1) |median|`` so that a
-    negative NLL median does not turn every step into a spike)."""
+def count_loss_spikes(losses: list[float], warmup_steps: int, floor: float) -> int:
+    """Steps after warm-up whose loss exceeds ``SPIKE_FACTOR`` x the running median (of the
+    previous ``SPIKE_WINDOW`` steps), both measured from ``floor``, the loss's lower bound
+    (:func:`golfer.model.nll_floor`; the CE is >= 0).
+
+    The issue's "no step's loss exceeds 5x the running median" needs a loss that is positive:
+    an NLL is one only up to its additive constants (units, log 2 pi) and can be negative, where
+    5x its median is no threshold at all. Measured from its lower bound, the loss is >= 0 and
+    the ratio means the same whatever the constants.
+    """
+    excess = [x - floor for x in losses]
+    spikes = 0
+    for i in range(max(warmup_steps, 1), len(excess)):
+        if excess[i] > SPIKE_FACTOR * median(excess[max(0, i - SPIKE_WINDOW) : i]):
+            spikes += 1
+    return spikes
+
+
+def count_loss_spikes_abs_median(losses: list[float], warmup_steps: int) -> int:
+    """The earlier count (kept for comparison): steps after warm-up with ``loss - median >
+    (SPIKE_FACTOR - 1) |median|`` over the previous ``SPIKE_WINDOW`` steps. It equals "5x the
+    median" for a positive median, but for a median near 0 it flags ordinary noise, and it
+    depends on the NLL's additive constants."""
     spikes = 0
     for i in range(max(warmup_steps, 1), len(losses)):
         m = median(losses[max(0, i - SPIKE_WINDOW) : i])
@@ -255,6 +300,7 @@ def _cpu_seconds() -> float:
 
 
 def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, dict[str, Any]]:
+    from golfer.model import nll_floor
     from golfer.train import load_checkpoint, train
 
     steps = config.train.max_steps
@@ -276,6 +322,8 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
     wall, cpu = time.perf_counter() - t0, _cpu_seconds() - cpu0
     records = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
     losses = [r["loss"] for r in records if r["split"] == "train"]
+    mc = config.model
+    floor = nll_floor(mc.likelihood, mc.min_scale_m, mc.max_correlation)
     extra = {
         "train_wall_s": wall,
         # CPU seconds of the training process (its threads; DataLoader workers not counted):
@@ -284,7 +332,9 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
         "train_samples_per_s": summary.step * tc.batch_size / max(wall, 1e-9),
         "train_steps": summary.step,
         "train_samples": summary.step * tc.batch_size,
-        "loss_spikes": count_loss_spikes(losses, tc.warmup_steps),
+        "loss_spikes": count_loss_spikes(losses, tc.warmup_steps, floor),
+        "loss_spikes_abs_median": count_loss_spikes_abs_median(losses, tc.warmup_steps),
+        "loss_floor": floor,
         "final_loss": summary.final_loss,
         "max_loss_after_warmup": max(losses[tc.warmup_steps :], default=math.nan),
         "max_grad_norm_after_warmup": max(
@@ -425,6 +475,18 @@ def machine() -> str:
     )
 
 
+def drop_other_data(results: dict[str, Any], data_key: str, log: Callable[[str], None]) -> None:
+    """Remove the cells of other data (another simulator or spec) from ``results``: figures
+    of different data never mix, not even in the file."""
+    for name, by_seed in list(results["cells"].items()):
+        stale = [seed for seed, c in by_seed.items() if c["data"] != data_key]
+        for seed in stale:
+            log(f"[quality] dropping {name} seed {seed}: made on data {by_seed[seed]['data']}")
+            del by_seed[seed]
+        if not by_seed:
+            del results["cells"][name]
+
+
 def write_results(path: Path, results: dict[str, Any], data_key: str) -> None:
     """Recompute the per-variant summaries of the current data's cells and write atomically."""
     current = {
@@ -462,12 +524,67 @@ def targets(variants: dict[str, Any]) -> dict[str, Any]:
                 worse.append(f"{key} soft_map")
     out["worse_than_baseline"] = worse
     out["loss_spikes"] = sum(int(x["loss_spikes"]) for x in variants["golfer"]["per_seed"])
+    out["loss_spikes_abs_median"] = sum(
+        int(x.get("loss_spikes_abs_median", 0)) for x in variants["golfer"]["per_seed"]
+    )
     out["max_train_wall_s"] = max(x["train_wall_s"] for x in variants["golfer"]["per_seed"])
+    out["max_train_cpu_s"] = max(
+        x.get("train_cpu_s", math.nan) for x in variants["golfer"]["per_seed"]
+    )
     return out
 
 
 def _pm(mean: float, std: float, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def exploration_lines(path: Path) -> list[str]:
+    """The doc's section on the exploration cells of ``bench/quality_explore.py`` (one table per
+    data set; ratios against that data's constant-velocity row)."""
+    if not path.is_file():
+        return []
+    rows = [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
+    lines = [
+        "",
+        "## Exploration cells",
+        "",
+        "Single-seed, short cells of `bench/quality_explore.py` (the `demo` experiment of their "
+        "commit with the overrides shown; at the commits before the recipe landed the `demo` "
+        "preset was the earlier recipe: Gaussian, current-velocity anchor, every sample). "
+        "They chose the recipe; they are no measurement of it (one seed, a small data set, "
+        "a third of the budget).",
+    ]
+    for key in dict.fromkeys(r["data"] for r in rows):
+        group = [r for r in rows if r["data"] == key]
+        cv = next((r for r in group if r["name"] == "cv"), None)
+        spec = group[0]["data_spec"]
+        lines += [
+            "",
+            f"Data {key} (simulator fingerprint {group[0]['simulator']}; "
+            f"{spec['train_scenarios']} training / {spec['val_scenarios']} validation scenarios, "
+            f"seed {spec['seed']}):",
+            "",
+            "| cell | commit | steps | overrides | soft mAP | minADE (m) | minADE V / P / C | "
+            "soft mAP V / P / C | loss spikes (earlier count) |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in group:
+            rel = cv is not None and r is not cv
+            sm = f" ({r['soft_map'] / cv['soft_map']:.2f}x)" if rel and cv else ""
+            ade = f" ({r['min_ade'] / cv['min_ade']:.2f}x)" if rel and cv else ""
+            bt = r["by_type"]
+            types = ("VEHICLE", "PEDESTRIAN", "CYCLIST")
+            lines.append(
+                f"| {r['name']} | `{r['commit'][:7]}{'+dirty' if 'dirty' in r['commit'] else ''}`"
+                f" | {r['steps'] if r['name'] != 'cv' else '-'} | "
+                f"{' '.join(r['overrides']) or ('baseline' if r['name'] == 'cv' else '-')} | "
+                f"{r['soft_map']:.4f}{sm} | {r['min_ade']:.3f}{ade} | "
+                + " / ".join(f"{bt[t]['min_ade']:.2f}" for t in types)
+                + " | "
+                + " / ".join(f"{bt[t]['soft_map']:.3f}" for t in types)
+                + f" | {r['loss_spikes']} ({r.get('loss_spikes_abs_median', '-')}) |"
+            )
+    return lines
 
 
 def render_doc(results: dict[str, Any]) -> str:
@@ -533,20 +650,38 @@ def render_doc(results: dict[str, Any]) -> str:
         "(0.85^72 is about 1e-5), a case inference never sees (the `goal_per_state` row, where "
         "measured, is that reading at the same budget);",
         "- the means are offsets from the target's constant-velocity extrapolation "
-        "(`model.trajectory_anchor: constant_velocity`): a fresh network predicts the baseline;",
+        "(`model.trajectory_anchor: constant_velocity`): a fresh network predicts the baseline; "
+        "the anchor moves at the mean of the target's velocities over its last 5 history steps "
+        "(`model.anchor_velocity_steps: 5`), so the perception noise on the current velocity "
+        "does not steer every mode;",
+        "- a Laplace likelihood (`model.likelihood: laplace`): the NLL grows linearly with the "
+        "error instead of quadratically, so one sample far from every mode cannot dominate a "
+        "batch when the scales have shrunk late in training, and the means fit an L1 loss, "
+        "closer to minADE;",
+        "- 80% of the stationary training samples left out (`train.stationary_keep_fraction: "
+        "0.2`; targets whose future ends within 0.5 m of where they are): in an `--all-agents` "
+        "cache of SUMO data about two thirds of the vehicle samples are parked or waiting "
+        "cars, while the evaluated targets are chosen among moving agents;",
         "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
         "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
         "hundreds;",
         "- 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2): "
         "about 1.5x the training samples/s;",
-        "- the `small` model (32 wide), AdamW at 2e-3 with 50 warm-up steps and a cosine decay, "
+        "- the `small` model (32 wide), AdamW at 3e-3 with 50 warm-up steps and a cosine decay, "
         "batch 32, gradients clipped at norm 1.",
         "",
-        "These were chosen with short single-seed cells on a subset "
-        "(`bench/quality_explore.py`); the table above is what the choice gives. Loss spikes "
-        "are steps after warm-up whose loss exceeds 5x the median of the previous 100 steps; "
-        "the remaining ones come late in training, when the scales have shrunk and a rare "
-        "sample far from every mode gives a large Gaussian NLL.",
+        "These were chosen with short single-seed cells on a small data set "
+        "(`bench/quality_explore.py`, listed at the end); the tables above are what the "
+        "choice gives.",
+        "",
+        "Loss spikes: steps after warm-up whose loss, measured from its lower bound (the NLL "
+        "of an exact mean at the smallest scale, `golfer.model.nll_floor`; the cross-entropy "
+        "is >= 0), exceeds 5x the median of the same over the previous 100 steps. The issue "
+        "asks that no step exceed 5x the running median; an NLL is defined only up to "
+        "additive constants and can be negative, where 5x its median is no threshold, so the "
+        "ratio is taken on the loss above its floor. The earlier count (`loss - median > "
+        "4 |median|`, which flags ordinary noise once the median nears 0) is in the results "
+        "as `loss_spikes_abs_median` and in the targets below.",
     ]
     lines += ["", "Descriptions:", ""]
     lines += [f"- `{n}`: {VARIANTS[n].description}" for n in variants if n in VARIANTS]
@@ -583,13 +718,88 @@ def render_doc(results: dict[str, Any]) -> str:
                     if not t["worse_than_baseline"]
                     else "no: " + ", ".join(t["worse_than_baseline"])
                 ),
-                f"- loss spikes after warm-up (over all golfer seeds): {t['loss_spikes']}",
-                f"- longest golfer training: {t['max_train_wall_s']:.0f} s",
+                "- loss spikes after warm-up (over all golfer seeds; loss above its lower "
+                f"bound over 5x the running median of the same): {t['loss_spikes']} (the earlier "
+                "count, `loss - median > 4 |median|`: "
+                f"{t.get('loss_spikes_abs_median', 'not measured')})",
+                f"- longest golfer training: {t['max_train_wall_s']:.0f} s of wall time at the "
+                f"load above, {t.get('max_train_cpu_s', math.nan):.0f} CPU seconds of its "
+                "process (the 10-minute budget on an unloaded 2-core machine)",
             ]
+    lines += exploration_lines(EXPLORE_RESULTS)
     return "\n".join(lines) + "\n"
 
 
 # --- main -------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _CellRun:
+    """What every cell of one invocation shares."""
+
+    root: Path
+    workers: int
+    temp: Path
+    max_steps: int | None
+    results_path: Path
+    data_key: str
+
+
+def _cell_by_name(name: str, seed: int, run: _CellRun) -> dict[str, Any]:
+    """:func:`run_cell` of the variant ``name`` (a process-pool task: variants do not pickle)."""
+    return run_cell(
+        VARIANTS[name],
+        seed,
+        run.root,
+        run.workers,
+        run.temp / f"{name}-{seed}",
+        max_steps=run.max_steps,
+    )
+
+
+def _store_cell(
+    name: str, seed: int, metrics: dict[str, Any], run: _CellRun, results: dict[str, Any]
+) -> None:
+    results["cells"].setdefault(name, {})[str(seed)] = {
+        "data": run.data_key,
+        "commit": results["stamp"]["commit"],
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "metrics": metrics,
+    }
+    write_results(run.results_path, results, run.data_key)
+
+
+def run_cells(
+    todo: list[tuple[str, int]],
+    run: _CellRun,
+    results: dict[str, Any],
+    jobs: int,
+    log: Callable[[str], None],
+) -> None:
+    """Run the (variant, seed) cells of ``todo``, ``jobs`` at a time (each a process training on
+    one intra-op thread), writing the results file as each cell ends."""
+    import concurrent.futures
+    import multiprocessing
+
+    # Caches first, once per feature config: parallel cells must not build the same one.
+    for name in dict.fromkeys(n for n, _ in todo):
+        experiment = VARIANTS[name].experiment
+        if experiment is not None:
+            prepare_cache(run.root, experiment().features, run.workers)
+    for name, seed in todo:
+        log(f"[quality] {name} seed {seed} ...")
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max(jobs, 1), mp_context=context) as pool:
+        futures = {pool.submit(_cell_by_name, n, s, run): (n, s) for n, s in todo}
+        for future in concurrent.futures.as_completed(futures):
+            name, seed = futures[future]
+            metrics = future.result()
+            _store_cell(name, seed, metrics, run, results)
+            log(
+                f"[quality] {name} seed {seed}: soft mAP {metrics['soft_map']:.4f}, minADE "
+                f"{metrics['min_ade']:.3f} m, {metrics['train_wall_s']:.0f} s, "
+                f"{metrics['loss_spikes']} spikes"
+            )
 
 
 def _parse_list(text: str | None) -> list[str] | None:
@@ -603,6 +813,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", help="comma-separated training seeds (default: 0,1,2)")
     parser.add_argument("--workers", type=int, default=2, help="simulation/preprocess processes")
     parser.add_argument("--results", type=Path, default=None, help="results file")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="cells trained at once, each a process on one intra-op thread (default 1)",
+    )
     parser.add_argument(
         "--render", action="store_true", help="only rewrite docs/quality.md from the results file"
     )
@@ -633,6 +849,7 @@ def main(argv: list[str] | None = None) -> int:
             results_path = args.results or RESULTS
         data_key = prepare_data(root, spec, args.workers, log)
         results = load_results(results_path)
+        drop_other_data(results, data_key, log)
         results["stamp"] = {
             "commit": _git_commit(),
             "machine": machine(),
@@ -647,34 +864,16 @@ def main(argv: list[str] | None = None) -> int:
                 f"{simulator_fingerprint()}, seeds {spec.seed}/{spec.seed + 1}."
             ),
         }
-        for name in names:
-            variant = VARIANTS[name]
-            for seed in [0] if variant.experiment is None else seeds:
-                have = results["cells"].get(name, {}).get(str(seed))
-                if have is not None and have["data"] == data_key and not explicit:
-                    continue
-                log(f"[quality] {name} seed {seed} ...")
-                metrics = run_cell(
-                    variant,
-                    seed,
-                    root,
-                    args.workers,
-                    temp / f"{name}-{seed}",
-                    max_steps=QUICK_STEPS if args.quick else None,
-                )
-                cell = {
-                    "data": data_key,
-                    "commit": results["stamp"]["commit"],
-                    "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-                    "metrics": metrics,
-                }
-                results["cells"].setdefault(name, {})[str(seed)] = cell
-                write_results(results_path, results, data_key)
-                log(
-                    f"[quality] {name} seed {seed}: soft mAP {metrics['soft_map']:.4f}, minADE "
-                    f"{metrics['min_ade']:.3f} m, {metrics['train_wall_s']:.0f} s, "
-                    f"{metrics['loss_spikes']} spikes"
-                )
+        todo = [
+            (name, seed)
+            for name in names
+            for seed in ([0] if VARIANTS[name].experiment is None else seeds)
+            if explicit or results["cells"].get(name, {}).get(str(seed), {}).get("data") != data_key
+        ]
+        run = _CellRun(
+            root, args.workers, temp, QUICK_STEPS if args.quick else None, results_path, data_key
+        )
+        run_cells(todo, run, results, args.jobs, log)
         write_results(results_path, results, data_key)
         results["targets"] = targets(results["variants"])
         write_results(results_path, results, data_key)

@@ -33,7 +33,9 @@ model:
   velocity_scale_mps: 10.0
   step_unit_m: 0.5
   trajectory_anchor: constant_velocity
+  anchor_velocity_steps: 5
   initial_scale_m: 2.0
+  likelihood: laplace
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
@@ -48,7 +50,7 @@ train:
   val_max_scenarios: 200
   batch_size: 32
   val_batch_size: 64
-  lr: 0.002
+  lr: 0.003
   weight_decay: 0.01
   betas:
   - 0.9
@@ -67,3 +69,5 @@ train:
   validate_every: 0
   val_pictures: 2
   log_every: 20
+  stationary_keep_fraction: 0.2
+  stationary_radius_m: 0.5

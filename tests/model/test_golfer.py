@@ -246,3 +246,22 @@ def test_initial_scale_sets_the_fresh_standard_deviations(tiny_config: ModelConf
         model.decoder.branches.weights[-1].zero_()
         scales = model(random_batch(2, 3, 4, 5)).scales
     torch.testing.assert_close(scales, torch.full_like(scales, 4.0))
+
+
+def test_constant_velocity_anchor_averages_the_recent_valid_velocities() -> None:
+    from golfer.data.tokens import AGENT_POINT_DIM, AGENT_VX, AGENT_VY
+    from golfer.model.golfer import constant_velocity_anchor
+
+    tokens = torch.zeros(2, 1, 5, AGENT_POINT_DIM)
+    mask = torch.ones(2, 1, 5, dtype=torch.bool)
+    # Sample 0: vx 9 (too old to count), 1, 2 (invalid: not counted), 3 -> mean 2 m/s over
+    # the last 3 steps' valid ones (1 and 3); vy 0. Sample 1: current state invalid -> 0.
+    tokens[0, 0, 1:, AGENT_VX] = torch.tensor([9.0, 1.0, 2.0, 3.0])
+    mask[0, 0, 3] = False
+    tokens[1, 0, :, AGENT_VY] = 5.0
+    mask[1, 0, -1] = False
+    anchor = constant_velocity_anchor(tokens, mask, 10, velocity_steps=3)
+    torch.testing.assert_close(anchor[0, -1], torch.tensor([2.0, 0.0]))  # 1 s at 2 m/s
+    torch.testing.assert_close(anchor[1], torch.zeros(10, 2))
+    current = constant_velocity_anchor(tokens, mask, 10)
+    torch.testing.assert_close(current[0, 0], torch.tensor([0.3, 0.0]))

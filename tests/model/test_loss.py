@@ -6,7 +6,14 @@ import math
 import torch
 from golfer_testing.synthetic import random_batch
 
-from golfer.model import GolferModel, ModelOutput, closest_mode, gaussian_nll, golfer_loss
+from golfer.model import (
+    GolferModel,
+    ModelOutput,
+    closest_mode,
+    gaussian_nll,
+    golfer_loss,
+    laplace_nll,
+)
 from golfer.model.config import ModelConfig
 from golfer.model.decoder import GMMDecoder
 from golfer.model.goal import GoalConditioning
@@ -122,3 +129,63 @@ def test_loss_is_finite_for_extreme_decoder_inputs(tiny_config: ModelConfig) -> 
     terms.total.backward()
     for p in decoder.parameters():
         assert p.grad is not None and torch.isfinite(p.grad).all()
+
+
+def test_laplace_nll_by_hand() -> None:
+    # |d| = (1, 3), b = (0.5, 2): log 4 + log 1 + 1 / 0.5 + 3 / 2.
+    value = laplace_nll(
+        torch.tensor([0.0, 0.0]), torch.tensor([0.5, 2.0]), torch.tensor([-1.0, 3.0])
+    )
+    assert abs(value.item() - (math.log(4.0) + 2.0 + 1.5)) < 1e-6
+    ref = -torch.distributions.Laplace(torch.zeros(2), torch.tensor([0.5, 2.0])).log_prob(
+        torch.tensor([-1.0, 3.0])
+    )
+    assert abs(value.item() - ref.sum().item()) < 1e-5
+
+
+def test_golfer_loss_laplace_by_hand() -> None:
+    output, target, mask = _tiny_case()
+    terms = golfer_loss(output, _batch_with_future(target, mask), likelihood="laplace")  # type: ignore[arg-type]
+    # Mode 0 is closest; errors (0, 1) and (0, 1) at scales (1, 2): log 4 + log 2 + 1 / 2 each.
+    nll = math.log(4.0) + math.log(2.0) + 0.5
+    assert abs(terms.nll.item() - nll) < 1e-5
+    assert abs(terms.ce.item() - math.log(1.0 + math.e)) < 1e-5
+
+
+def test_laplace_nll_grows_linearly_with_the_error() -> None:
+    # What keeps a far-off sample from dominating a batch: 10x the error, 10x the NLL's error
+    # term under Laplace, 100x under a Gaussian.
+    scales = torch.tensor([0.2, 0.2])
+    near, far = torch.tensor([1.0, 0.0]), torch.tensor([10.0, 0.0])
+    zero = torch.zeros(2)
+    lap = [
+        laplace_nll(zero, scales, x).item() - laplace_nll(zero, scales, zero).item()
+        for x in (near, far)
+    ]
+    gau = [
+        gaussian_nll(zero, scales, torch.tensor(0.0), x).item()
+        - gaussian_nll(zero, scales, torch.tensor(0.0), zero).item()
+        for x in (near, far)
+    ]
+    assert abs(lap[1] / lap[0] - 10.0) < 1e-4
+    assert abs(gau[1] / gau[0] - 100.0) < 1e-3
+
+
+def test_laplace_decoder_has_no_correlation(tiny_config: ModelConfig) -> None:
+    config = dataclasses.replace(tiny_config, likelihood="laplace")
+    out = GMMDecoder(config)(torch.randn(3, config.hidden_dim))
+    assert torch.equal(out.correlation, torch.zeros_like(out.correlation))
+    assert bool((out.scales >= config.min_scale_m).all())
+
+
+def test_nll_floor_is_the_nll_of_an_exact_mean_at_the_bounds() -> None:
+    from golfer.model import nll_floor
+
+    zero = torch.zeros(2)
+    tight = torch.full((2,), 0.05)
+    gauss = gaussian_nll(zero, tight, torch.tensor(0.99), zero).item()
+    assert abs(nll_floor("gaussian", 0.05, 0.99) - gauss) < 1e-5
+    assert abs(nll_floor("laplace", 0.05, 0.99) - laplace_nll(zero, tight, zero).item()) < 1e-5
+    # Any error or larger scale costs more.
+    assert gaussian_nll(zero, tight, torch.tensor(0.5), torch.tensor([0.01, 0.0])).item() > gauss
+    assert laplace_nll(zero, tight * 2, zero).item() > nll_floor("laplace", 0.05, 0.99)

@@ -49,3 +49,35 @@ def test_the_training_loader_with_workers(train_cache: Path) -> None:
     assert len(ranks[0]) == len(ranks[1]) == (n // 4) * 2 and not set(ranks[0]) & set(ranks[1])
     batch = next(iter(_loader(ds, EpochBatchSampler(n, 4, seed=7), workers=0)))
     assert batch.batch_size == 4 and batch.agent_tokens.dtype == torch.float32
+
+
+def test_stationary_subset_keeps_the_movers_and_a_share_of_the_rest() -> None:
+    import numpy as np
+
+    from golfer.train.data import stationary_subset
+
+    # 10 samples: indices 0-5 stationary (< 0.5 m), 6-9 moving.
+    disp = np.array([0.0, 0.1, 0.2, 0.3, 0.49, 0.0, 0.5, 3.0, 10.0, 40.0])
+    half = stationary_subset(disp, TrainConfig(stationary_keep_fraction=0.5, seed=3))
+    assert set(half.tolist()) >= {6, 7, 8, 9}
+    assert len(half) == 4 + 3 and list(half) == sorted(half)
+    assert list(stationary_subset(disp, TrainConfig(stationary_keep_fraction=0.5, seed=3))) == list(
+        half
+    )
+    assert list(stationary_subset(disp, TrainConfig(stationary_keep_fraction=0.0))) == [6, 7, 8, 9]
+    assert len(stationary_subset(disp, TrainConfig(stationary_keep_fraction=1.0))) == 10
+    wide = TrainConfig(stationary_keep_fraction=0.0, stationary_radius_m=5.0)
+    assert list(stationary_subset(disp, wide)) == [8, 9]
+
+
+def test_the_cache_future_displacement(train_cache: Path) -> None:
+    import numpy as np
+
+    ds = CacheDataset(train_cache)
+    disp = ds.future_displacement_m()
+    assert disp.shape == (len(ds),)
+    for i in (0, len(ds) // 2, len(ds) - 1):
+        s = ds[i]
+        valid = np.flatnonzero(s.future_mask)
+        expect = float(np.linalg.norm(s.future_xy[valid[-1]])) if len(valid) else 0.0
+        assert abs(float(disp[i]) - expect) < 1e-3

@@ -485,6 +485,10 @@ class ShardReader:
                     f"has {self._arrays[name].shape[0]} rows (damaged shard; preprocess again)"
                 )
 
+    def array(self, name: str) -> np.ndarray:
+        """The shard's array ``name`` (memory-mapped), e.g. ``future_xy`` (n, 80, 2)."""
+        return self._arrays[name]
+
     def _span(self, kind: str, i: int) -> slice:
         off = self._off[kind]
         return slice(int(off[i]), int(off[i + 1]))

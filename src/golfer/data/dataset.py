@@ -77,6 +77,20 @@ class CacheDataset(Dataset[Sample]):
         start = int(self._ends[shard - 1]) if shard else 0
         return reader.sample(index - start)
 
+    def future_displacement_m(self) -> np.ndarray:
+        """(N,) float32 distance of every sample's last valid future state from its current
+        position (the agent frame's origin), m; 0 without a valid future state. Reads only the
+        future arrays, so it is cheap on a large cache."""
+        out = []
+        for d in self.shard_dirs:
+            reader = ShardReader(d, self.config.points_per_polyline)
+            xy = np.asarray(reader.array("future_xy"), np.float32)  # (n, 80, 2)
+            mask = np.asarray(reader.array("future_mask"))  # (n, 80)
+            last = mask.shape[1] - 1 - np.argmax(mask[:, ::-1], axis=1)
+            end = xy[np.arange(len(xy)), last] * mask.any(axis=1, keepdims=True)
+            out.append(np.linalg.norm(end, axis=1))
+        return np.concatenate(out).astype(np.float32)
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_readers"] = {}

@@ -55,6 +55,13 @@ class TrainConfig:
         val_pictures: at each validation, pictures of the predictions of this many validation
             scenarios go to TensorBoard (``val/prediction_*``; needs the viz extra).
         log_every: log loss, learning rate and throughput every this many steps.
+        stationary_keep_fraction: the fraction of the cache's stationary samples (targets that
+            end their future within ``stationary_radius_m`` of where they are now: parked and
+            waiting agents) that training keeps (a fixed subset, drawn with a generator seeded
+            by ``seed``); 1 keeps all. With ``--all-agents`` caches of SUMO data two thirds of
+            the vehicle samples are stationary, while the benchmark's targets never are parked:
+            leaving most of them out spends the budget on the motion that is evaluated.
+        stationary_radius_m: the future displacement below which a sample counts as stationary.
     """
 
     train_cache: str = ""
@@ -79,6 +86,8 @@ class TrainConfig:
     validate_every: int = 0
     val_pictures: int = 2
     log_every: int = 10
+    stationary_keep_fraction: float = 1.0
+    stationary_radius_m: float = 0.5
 
     def __post_init__(self) -> None:
         check(self.val_max_scenarios >= 0, "val_max_scenarios must be >= 0")
@@ -107,6 +116,11 @@ class TrainConfig:
         check(self.validate_every >= 0, "validate_every must be >= 0")
         check(self.val_pictures >= 0, "val_pictures must be >= 0")
         check(self.log_every >= 1, "log_every must be >= 1")
+        check(
+            0.0 <= self.stationary_keep_fraction <= 1.0,
+            "stationary_keep_fraction must be in [0, 1]",
+        )
+        check(self.stationary_radius_m >= 0, "stationary_radius_m must be >= 0")
 
 
 def check_warmup(warmup_steps: int, total_steps: int) -> None:
@@ -142,7 +156,14 @@ def _demo() -> ExperimentConfig:
     #   inputs scaled to order 1: a fresh network starts at the baseline with an NLL of a few
     #   nats instead of hundreds, and the loss no longer spikes after warm-up;
     # - 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2):
-    #   1.5x the training samples/s at the same quality per step.
+    #   1.5x the training samples/s at the same quality per step;
+    # - the anchor moves at the mean velocity of the last 5 history steps: perception noise
+    #   on the current velocity no longer steers every mode;
+    # - Laplace likelihood: the NLL grows linearly with the error, so a sample far from every
+    #   mode no longer spikes the loss late in training, and minADE improves (an L1 fit);
+    # - 80% of the stationary samples (parked and waiting agents, two thirds of the vehicles
+    #   of an --all-agents cache of SUMO data) left out: the evaluated targets move;
+    # - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells).
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
     # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
@@ -162,9 +183,11 @@ def _demo() -> ExperimentConfig:
             initial_scale_m=2.0,
             position_scale_m=20.0,
             velocity_scale_mps=10.0,
+            anchor_velocity_steps=5,
+            likelihood="laplace",
         ),
         train=TrainConfig(
-            lr=2e-3,
+            lr=3e-3,
             warmup_steps=50,
             max_steps=QUALITY_STEPS,
             num_workers=1,
@@ -172,6 +195,7 @@ def _demo() -> ExperimentConfig:
             checkpoint_every=200,
             log_every=20,
             amp="off",
+            stationary_keep_fraction=0.2,
         ),
     )
 

@@ -18,7 +18,14 @@ from golfer.model.golfer import (
     count_parameters,
     parameter_breakdown,
 )
-from golfer.model.loss import LossTerms, closest_mode, gaussian_nll, golfer_loss
+from golfer.model.loss import (
+    LossTerms,
+    closest_mode,
+    gaussian_nll,
+    golfer_loss,
+    laplace_nll,
+    nll_floor,
+)
 from golfer.model.mnm import MnMBlock, MnMContextBlock
 from golfer.model.step import StepResult, step
 
@@ -42,7 +49,9 @@ __all__ = [
     "export_model",
     "gaussian_nll",
     "golfer_loss",
+    "laplace_nll",
     "model_preset",
+    "nll_floor",
     "no_goal",
     "parameter_breakdown",
     "run_exported",

@@ -20,6 +20,7 @@ NormKind = Literal["layer", "batch"]
 ActivationKind = Literal["relu", "gelu", "silu"]
 GoalMaskUnit = Literal["state", "sample"]
 AnchorKind = Literal["none", "constant_velocity"]
+LikelihoodKind = Literal["gaussian", "laplace"]
 
 
 @dataclass(frozen=True)
@@ -53,9 +54,18 @@ class ModelConfig:
         trajectory_anchor: ``"constant_velocity"``: the means are offsets from the target's
             constant-velocity extrapolation (a fresh network predicts the baseline); ``"none"``:
             the decoder's displacements alone.
+        anchor_velocity_steps: the constant-velocity anchor moves at the mean of the target's
+            velocities over its last this many valid history steps (1: the current velocity;
+            more average out measurement noise, at a lag on accelerating agents).
         initial_scale_m: the decoder's scale biases start where the standard deviations are
             about this (None: the default initialisation, about 0.74 m).
-        min_scale_m, max_scale_m: bounds of the Gaussian standard deviations.
+        likelihood: the per-step distribution of each mode, and so the NLL of the loss.
+            ``"gaussian"``: bivariate Gaussians (scales are standard deviations, with a
+            correlation). ``"laplace"``: independent Laplace distributions along x and y (scales
+            are the Laplace scales b, the correlation is 0): the NLL grows linearly, not
+            quadratically, with the error, so one sample far from every mode cannot dominate a
+            batch's loss late in training, when the scales are small.
+        min_scale_m, max_scale_m: bounds of the scales.
         max_correlation: |rho| bound of the Gaussian correlation.
         goal_enabled: masked goal conditioning in training (off: always fully masked).
         goal_mask_unit: how the paper's "85% mask ... at most one unmasked state" is read.
@@ -91,7 +101,9 @@ class ModelConfig:
     velocity_scale_mps: float = 1.0
     step_unit_m: float = 0.5
     trajectory_anchor: AnchorKind = "none"
+    anchor_velocity_steps: int = 1
     initial_scale_m: float | None = None
+    likelihood: LikelihoodKind = "gaussian"
     min_scale_m: float = 0.05
     max_scale_m: float = 200.0
     max_correlation: float = 0.99
@@ -151,6 +163,14 @@ class ModelConfig:
         check(
             self.trajectory_anchor in ("none", "constant_velocity"),
             f"model.trajectory_anchor: unknown {self.trajectory_anchor!r}",
+        )
+        check(
+            self.likelihood in ("gaussian", "laplace"),
+            f"model.likelihood: unknown {self.likelihood!r} (known: gaussian, laplace)",
+        )
+        check(
+            self.anchor_velocity_steps >= 1,
+            f"model.anchor_velocity_steps must be at least 1, got {self.anchor_velocity_steps}",
         )
         check(self.step_unit_m > 0, f"model.step_unit_m must be positive, got {self.step_unit_m}")
         check(

@@ -24,8 +24,9 @@ class ModelOutput:
 
     Attributes:
         means: (B, K, T, 2) float mean positions, m.
-        scales: (B, K, T, 2) float standard deviations along x and y, m (bounded, positive).
-        correlation: (B, K, T) float correlation of x and y, in (-1, 1).
+        scales: (B, K, T, 2) float scales along x and y, m (bounded, positive): standard
+            deviations of Gaussians, or Laplace scales b (``ModelConfig.likelihood``).
+        correlation: (B, K, T) float correlation of x and y, in (-1, 1) (0 for Laplace).
         logits: (B, K) float mode logits (softmax gives the mode probabilities).
     """
 
@@ -91,7 +92,8 @@ class GMMDecoder(nn.Module):
 
     Means are the running sum of ``step_unit_m * raw`` displacements, scales (m)
     ``min_scale_m + softplus(raw)`` clamped at ``max_scale_m``, the correlation
-    ``max_correlation * tanh(raw)``: the NLL stays finite for any input.
+    ``max_correlation * tanh(raw)`` (0 for the Laplace likelihood): the NLL stays finite for
+    any input.
     """
 
     def __init__(self, config: ModelConfig) -> None:
@@ -101,6 +103,7 @@ class GMMDecoder(nn.Module):
         self.min_scale = config.min_scale_m
         self.max_scale = config.max_scale_m
         self.max_correlation = config.max_correlation
+        self.laplace = config.likelihood == "laplace"
         self.branches = ModeBranches(
             config.num_modes,
             config.hidden_dim,
@@ -126,9 +129,12 @@ class GMMDecoder(nn.Module):
         t = self.num_steps
         steps = y[..., : 5 * t].reshape(b, k, t, 5)
         scales = self.min_scale + F.softplus(steps[..., 2:4])
+        correlation = self.max_correlation * torch.tanh(steps[..., 4])
+        if self.laplace:
+            correlation = torch.zeros_like(correlation)
         return ModelOutput(
             means=self.step_unit * steps[..., 0:2].cumsum(dim=2),
             scales=scales.clamp(max=self.max_scale),
-            correlation=self.max_correlation * torch.tanh(steps[..., 4]),
+            correlation=correlation,
             logits=y[..., 5 * t],
         )

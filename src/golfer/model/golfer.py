@@ -105,23 +105,36 @@ class GolferModel(nn.Module):
         f_enc = enc(agent_latent, agent_valid, road_latent, road_valid)
         output = self.decoder(f_enc)
         if self.config.trajectory_anchor == "constant_velocity":
-            anchor = constant_velocity_anchor(agent_tokens, agent_token_mask, output.means.shape[2])
+            anchor = constant_velocity_anchor(
+                agent_tokens,
+                agent_token_mask,
+                output.means.shape[2],
+                velocity_steps=self.config.anchor_velocity_steps,
+            )
             output = dataclasses.replace(output, means=output.means + anchor.unsqueeze(1))
         return output
 
 
 def constant_velocity_anchor(
-    agent_tokens: torch.Tensor, agent_token_mask: torch.Tensor, num_steps: int
+    agent_tokens: torch.Tensor,
+    agent_token_mask: torch.Tensor,
+    num_steps: int,
+    *,
+    velocity_steps: int = 1,
 ) -> torch.Tensor:
     """(B, T, 2) the target's constant-velocity extrapolation, agent frame.
 
     The target (agent 0) at its current state (the last history token) moves on at its current
-    velocity; zero where that state is invalid (padding). With
+    velocity, or at the mean of its velocities over the last ``velocity_steps`` history steps
+    (the valid ones: measurement noise averages out); zero where the current state is invalid
+    (padding). With
     ``trajectory_anchor="constant_velocity"`` the decoder's means are offsets from it, so a
     fresh network already predicts the baseline and training learns the departures from it.
     """
-    current = agent_tokens[:, 0, -1]  # (B, AGENT_POINT_DIM)
-    velocity = current[:, AGENT_VELOCITY] * agent_token_mask[:, 0, -1, None]
+    recent = agent_tokens[:, 0, -velocity_steps:, AGENT_VELOCITY]  # (B, N, 2)
+    valid = agent_token_mask[:, 0, -velocity_steps:, None].to(recent.dtype)
+    velocity = (recent * valid).sum(dim=1) / valid.sum(dim=1).clamp(min=1.0)
+    velocity = velocity * agent_token_mask[:, 0, -1, None]
     time_s = torch.arange(1, num_steps + 1, dtype=velocity.dtype, device=velocity.device) * STEP_S
     return velocity.unsqueeze(1) * time_s.view(1, -1, 1)
 

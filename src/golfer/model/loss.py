@@ -13,10 +13,12 @@ import torch.nn.functional as F
 
 from golfer.data.batch import Batch
 from golfer.errors import ShapeError
+from golfer.model.config import LikelihoodKind
 from golfer.model.decoder import ModelOutput
 from golfer.model.goal import GoalConditioning
 
 _LOG_2PI = math.log(2.0 * math.pi)
+_LOG_4 = math.log(4.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +60,40 @@ def gaussian_nll(
     return _LOG_2PI + log_det + quad
 
 
+def laplace_nll(means: torch.Tensor, scales: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Negative log-likelihood of ``target`` under independent Laplace distributions along x, y.
+
+    Args:
+        means: (..., 2).
+        scales: (..., 2) Laplace scales b, positive.
+        target: broadcastable to means.
+
+    Returns:
+        (...) ``log 4 + log bx + log by + |dx| / bx + |dy| / by``.
+    """
+    z = (target - means).abs() / scales
+    return _LOG_4 + scales.log().sum(dim=-1) + z.sum(dim=-1)
+
+
+def nll_floor(likelihood: LikelihoodKind, min_scale_m: float, max_correlation: float) -> float:
+    """The smallest per-step NLL the decoder's bounds allow: an exact mean at the smallest scales
+    (and, for the Gaussian, the largest correlation). The loss (NLL + CE, CE >= 0) never goes
+    below it, so ``loss - nll_floor(...)`` is a non-negative size of the loss whatever the NLL's
+    constants are (``bench/quality.py`` counts loss spikes on it)."""
+    if likelihood == "laplace":
+        return _LOG_4 + 2.0 * math.log(min_scale_m)
+    return _LOG_2PI + 2.0 * math.log(min_scale_m) + 0.5 * math.log(1.0 - max_correlation**2)
+
+
+def step_nll(output: ModelOutput, target: torch.Tensor, likelihood: LikelihoodKind) -> torch.Tensor:
+    """(B, K, T) per-step NLL of ``target`` (B, T, 2) under every mode of ``output`` (float32)."""
+    means, scales = output.means.float(), output.scales.float()
+    target = target.float().unsqueeze(1)
+    if likelihood == "laplace":
+        return laplace_nll(means, scales, target)
+    return gaussian_nll(means, scales, output.correlation.float(), target)
+
+
 def closest_mode(means: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Index of the mode with the smallest mean Euclidean distance to ``target`` over valid steps.
 
@@ -75,15 +111,19 @@ def closest_mode(means: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) 
 
 
 def golfer_loss(
-    output: ModelOutput, batch: Batch, goal: GoalConditioning | None = None
+    output: ModelOutput,
+    batch: Batch,
+    goal: GoalConditioning | None = None,
+    likelihood: LikelihoodKind = "gaussian",
 ) -> LossTerms:
     """Loss of ``output`` against the batch's target futures.
 
     Supervised steps are the valid future steps minus the visible goal states. Per sample, the NLL
-    is the mean over supervised steps of the closest mode's Gaussian NLL; the cross-entropy pushes
-    the logits toward that mode. Both are averaged over the samples with at least one supervised
-    step; a batch with none gives zeros (still connected to the graph, with zero gradients). The NLL
-    can be negative (small scales on a good fit).
+    is the mean over supervised steps of the closest mode's NLL (Gaussian or Laplace, as the
+    model's ``likelihood``); the cross-entropy pushes the logits toward that mode. Both are
+    averaged over the samples with at least one supervised step; a batch with none gives zeros
+    (still connected to the graph, with zero gradients). The NLL can be negative (small scales
+    on a good fit).
     """
     # float32 whatever autocast did upstream: squared normalised errors overflow half precision.
     means, scales, correlation = (
@@ -103,16 +143,19 @@ def golfer_loss(
     target = torch.where(mask.unsqueeze(-1), target, torch.zeros_like(target))
     best = closest_mode(means, target, mask)  # (B,)
     index = best.view(-1, 1, 1, 1).expand(-1, 1, t, 2)
-    best_means = means.gather(1, index).squeeze(1)
-    best_scales = scales.gather(1, index).squeeze(1)
-    best_corr = correlation.gather(1, best.view(-1, 1, 1).expand(-1, 1, t)).squeeze(1)
-    step_nll = gaussian_nll(best_means, best_scales, best_corr, target)  # (B, T)
-    step_nll = torch.where(mask, step_nll, torch.zeros_like(step_nll))
+    best_output = ModelOutput(
+        means=means.gather(1, index),
+        scales=scales.gather(1, index),
+        correlation=correlation.gather(1, best.view(-1, 1, 1).expand(-1, 1, t)),
+        logits=output.logits[:, :1],
+    )
+    nll_bt = step_nll(best_output, target, likelihood).squeeze(1)  # (B, T)
+    nll_bt = torch.where(mask, nll_bt, torch.zeros_like(nll_bt))
     count = mask.sum(dim=1)
     has = count > 0
-    sample_nll = step_nll.sum(dim=1) / count.clamp(min=1).to(step_nll.dtype)
+    sample_nll = nll_bt.sum(dim=1) / count.clamp(min=1).to(nll_bt.dtype)
     sample_ce = F.cross_entropy(output.logits.float(), best, reduction="none")
-    n = has.sum().to(step_nll.dtype)
+    n = has.sum().to(nll_bt.dtype)
     denom = n.clamp(min=1.0)
     # A sample without supervised steps already has a zero NLL; only its CE needs dropping.
     nll = sample_nll.sum() / denom

@@ -50,9 +50,10 @@ def step(
     model config enables it); otherwise the goal is fully masked, as at inference. The caller
     chooses train/eval mode, autocast and no_grad; this function only computes.
     """
+    config = unwrap(model).config
     goal = None
     if training:
-        goal = sample_goal_conditioning(batch, unwrap(model).config, generator)
+        goal = sample_goal_conditioning(batch, config, generator)
     output = model(batch, goal)
-    loss = golfer_loss(output, batch, goal) if with_loss else None
+    loss = golfer_loss(output, batch, goal, config.likelihood) if with_loss else None
     return StepResult(loss=loss, output=output)

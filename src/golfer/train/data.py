@@ -7,8 +7,9 @@ import signal
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import DataLoader, Dataset, Subset
 
 from golfer.data.collate import collate
 from golfer.errors import DataError
@@ -49,7 +50,25 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
         raise DataError(f"train.train_cache: {exc}") from None
     if len(dataset) == 0:
         raise DataError(f"train.train_cache {path}: the cache holds no samples")
+    if config.train.stationary_keep_fraction < 1.0:
+        keep = stationary_subset(dataset.future_displacement_m(), config.train)
+        return Subset(dataset, keep.tolist())
     return dataset
+
+
+def stationary_subset(displacement_m: np.ndarray, config: TrainConfig) -> np.ndarray:
+    """Indices (ascending) of the samples training keeps: every moving one, and a fixed share
+    ``config.stationary_keep_fraction`` of the stationary ones (future displacement below
+    ``config.stationary_radius_m``), drawn with a generator seeded by ``config.seed``.
+
+    Args:
+        displacement_m: (N,) future displacement of each sample, m.
+    """
+    stationary = np.flatnonzero(displacement_m < config.stationary_radius_m)
+    rng = np.random.default_rng([config.seed, 0x57A7])
+    kept = rng.permutation(stationary)[: round(config.stationary_keep_fraction * len(stationary))]
+    drop = np.setdiff1d(stationary, kept)
+    return np.setdiff1d(np.arange(len(displacement_m)), drop)
 
 
 def _ignore_sigint_in_worker(worker_id: int) -> None:
