@@ -66,10 +66,10 @@ SPIKE_WINDOW = 100
 class DataSpec:
     """The benchmark's simulated data: counts, window options and seeds of both splits."""
 
-    train_scenarios: int = 1000
+    train_scenarios: int = 1500
     train_windows_per_network: int = 25
     train_window_stride_steps: int = 30
-    val_scenarios: int = 150
+    val_scenarios: int = 250
     val_windows_per_network: int | None = None  # the simulator's default
     val_window_stride_steps: int | None = None
     seed: int = 1000
