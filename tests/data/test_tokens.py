@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -44,19 +45,23 @@ from golfer.data.tokens import (
 
 # A state at (3, -4) m moving at (1, 2) m/s, heading 90 degrees left of the frame's +x axis,
 # 4.5 x 2 x 1.5 m, half a second before the current step.
-STATE = {
-    "x": 3.0,
-    "y": -4.0,
-    "velocity_x": 1.0,
-    "velocity_y": 2.0,
-    "heading": math.pi / 2,
-    "length": 4.5,
-    "width": 2.0,
-    "height": 1.5,
-    "time_s": -0.5,
-}
 TOKEN = [3.0, -4.0, 1.0, 2.0, 1.0, 0.0, 4.5, 2.0, 1.5, -0.5, 1.0]
 """x, y, vx, vy, sin, cos, length, width, height, time, valid."""
+
+
+def state(shape: tuple[int, ...], xp: Any = np) -> dict[str, Any]:
+    """The state above as arrays of ``shape``, of ``xp`` (numpy or torch)."""
+
+    def f(v: float) -> Any:
+        return xp.full(shape, v)
+
+    return {
+        "xy": (f(3.0), f(-4.0)),
+        "velocity_xy": (f(1.0), f(2.0)),
+        "heading": f(math.pi / 2),
+        "size": xp.stack([f(4.5), f(2.0), f(1.5)], -1),
+        "time_s": f(-0.5),
+    }
 
 
 def test_layout_covers_every_channel_once() -> None:
@@ -74,17 +79,15 @@ def test_history_time_ends_at_the_current_step() -> None:
 
 
 def test_agent_token_numpy() -> None:
-    arrays = {k: np.full((2,), v) for k, v in STATE.items()}
     out = encode_agent_tokens(
-        np.empty((2, AGENT_POINT_DIM), np.float32), np.array([True, False]), **arrays
+        np.empty((2, AGENT_POINT_DIM), np.float32), np.array([True, False]), **state((2,))
     )
     np.testing.assert_allclose(out[0], TOKEN, atol=1e-7)
     assert (out[1] == 0).all()  # masked: zeros, valid flag included
 
 
 def test_agent_token_torch_with_scalars_broadcast() -> None:
-    fields = {k: torch.full((2, 3), v) for k, v in STATE.items()}
-    fields["velocity_x"] = fields["velocity_y"] = fields["heading"] = 0.0  # type: ignore[assignment]
+    fields = {**state((2, 3), torch), "velocity_xy": (0.0, 0.0), "heading": 0.0}
     mask = torch.tensor([[True, True, False], [False, True, True]])
     out = encode_agent_tokens(torch.empty(2, 3, AGENT_POINT_DIM), mask, **fields)
     expect = torch.tensor([3.0, -4.0, 0.0, 0.0, 0.0, 1.0, 4.5, 2.0, 1.5, -0.5, 1.0])
@@ -95,7 +98,7 @@ def test_agent_token_torch_with_scalars_broadcast() -> None:
 def test_agent_heading_decodes_the_encoded_angle() -> None:
     angles = np.array([-3.0, -1.0, 0.0, 1.0, 3.0])
     out = np.empty((5, AGENT_POINT_DIM))
-    encode_agent_tokens(out, np.ones(5, bool), **{**STATE, "heading": angles})
+    encode_agent_tokens(out, np.ones(5, bool), **{**state((5,)), "heading": angles})
     np.testing.assert_allclose(agent_heading(out), angles, atol=1e-12)
     assert torch.allclose(agent_heading(torch.from_numpy(out)), torch.from_numpy(angles))
 
@@ -104,10 +107,8 @@ def test_road_token() -> None:
     out = encode_road_tokens(
         np.empty((2, ROAD_POINT_DIM), np.float32),
         np.array([True, False]),
-        x=np.array([5.0, 7.0]),
-        y=np.array([-1.0, 2.0]),
-        direction_x=np.array([0.6, 1.0]),
-        direction_y=np.array([0.8, 0.0]),
+        xy=(np.array([5.0, 7.0]), np.array([-1.0, 2.0])),
+        direction_xy=(np.array([0.6, 1.0]), np.array([0.8, 0.0])),
     )
     np.testing.assert_allclose(out, [[5.0, -1.0, 0.6, 0.8], [0, 0, 0, 0]], atol=1e-7)
 
@@ -116,8 +117,15 @@ def test_packed_tokens_keep_what_the_mask_does_not_imply() -> None:
     mask = np.array([[False, True, True], [True, False, True]])
     tokens = np.empty((2, 3, AGENT_POINT_DIM), np.float32)
     rng = np.random.default_rng(0)
-    fields = {k: rng.normal(size=(2, 3)) for k in STATE if k != "time_s"}
-    encode_agent_tokens(tokens, mask, **fields, time_s=history_time_s(3))
+    encode_agent_tokens(
+        tokens,
+        mask,
+        xy=(rng.normal(size=(2, 3)), rng.normal(size=(2, 3))),
+        velocity_xy=(rng.normal(size=(2, 3)), rng.normal(size=(2, 3))),
+        heading=rng.normal(size=(2, 3)),
+        size=rng.normal(size=(2, 3, 3)),
+        time_s=history_time_s(3),
+    )
     packed = pack_agent_tokens(tokens, mask)
     assert packed.shape == (4, len(STORED_AGENT_CHANNELS)) == (4, AGENT_POINT_DIM - 2)
     np.testing.assert_array_equal(unpack_agent_tokens(packed, mask), tokens)

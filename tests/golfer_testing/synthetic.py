@@ -13,12 +13,10 @@ import torch
 from golfer.constants import NUM_FUTURE_STEPS, NUM_HISTORY_STEPS, NUM_OBJECT_TYPES, STEP_S
 from golfer.data.batch import Batch
 from golfer.data.tokens import (
-    AGENT_HEIGHT,
-    AGENT_LENGTH,
     AGENT_POINT_DIM,
+    AGENT_SIZE,
     AGENT_VX,
     AGENT_VY,
-    AGENT_WIDTH,
     AGENT_X,
     AGENT_Y,
     NO_SIGNAL,
@@ -102,14 +100,10 @@ def random_batch(
     agent_tokens = encode_agent_tokens(
         torch.empty(b, a, t, AGENT_POINT_DIM),
         agent_token_mask,
-        x=state[..., AGENT_X],
-        y=state[..., AGENT_Y],
-        velocity_x=state[..., AGENT_VX],
-        velocity_y=state[..., AGENT_VY],
+        xy=(state[..., AGENT_X], state[..., AGENT_Y]),
+        velocity_xy=(state[..., AGENT_VX], state[..., AGENT_VY]),
         heading=heading,
-        length=state[..., AGENT_LENGTH],
-        width=state[..., AGENT_WIDTH],
-        height=state[..., AGENT_HEIGHT],
+        size=state[..., AGENT_SIZE],
         time_s=time_s,
     )
     types = torch.randint(1, NUM_OBJECT_TYPES, (b, a), generator=g)
@@ -121,10 +115,8 @@ def random_batch(
     road_tokens = encode_road_tokens(
         torch.empty(b, p, v, ROAD_POINT_DIM),
         road_token_mask,
-        x=road_xy[..., ROAD_X],
-        y=road_xy[..., ROAD_Y],
-        direction_x=angle.cos(),
-        direction_y=angle.sin(),
+        xy=(road_xy[..., ROAD_X], road_xy[..., ROAD_Y]),
+        direction_xy=(angle.cos(), angle.sin()),
     )
     num_kinds = ROAD_CTX_KIND.stop - ROAD_CTX_KIND.start
     kinds = torch.randint(0, num_kinds, (b, p), generator=g).numpy()

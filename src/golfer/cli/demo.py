@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from golfer.config import DEVICES
+from golfer.cli.options import add_device_argument
 
 HELP = "run the whole pipeline end to end on simulated data (simulate ... submit)"
 DESCRIPTION = """\
@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="tiny data, a few steps: a smoke test")
     parser.add_argument("--out", type=Path, default=Path("golfer-demo"), help="output directory")
     parser.add_argument("--workers", type=int, default=2, help="processes for simulate/preprocess")
-    parser.add_argument("--device", choices=DEVICES, default="auto")
+    add_device_argument(parser, "training and prediction run")
     parser.add_argument("--seed", type=int, default=0, help="simulation and training seed")
     parser.add_argument("--train-steps", type=int, default=None, help="override the training steps")
     parser.add_argument(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from golfer.config import DEVICES
+from golfer.cli.options import add_device_argument
 
 HELP = "predict trajectories with trained checkpoints (ensemble of several) or a baseline"
 DESCRIPTION = """\
@@ -63,12 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="constant-velocity: one mode per factor (repeatable; default one mode, factor 1)",
     )
     parser.add_argument("--batch-size", type=int, default=64, help="targets per forward pass")
-    parser.add_argument(
-        "--device",
-        choices=DEVICES,
-        default="auto",
-        help="where the models run (default auto: cuda if available)",
-    )
+    add_device_argument(parser, "the models run")
     parser.add_argument(
         "--no-progress",
         action="store_true",

@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from golfer.config import DEVICES
+from golfer.cli.options import add_device_argument
 
 HELP = "train the Golfer model (one process, or many GPUs/machines under torchrun)"
 DESCRIPTION = """\
@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="continue the run in RUN_DIR from checkpoints/last.pt (config from RUN_DIR/config.yaml "
         "unless --config is given; overrides still apply)",
     )
-    parser.add_argument("--device", choices=DEVICES, default="auto")
+    add_device_argument(parser, "training runs")
     parser.add_argument(
         "--stop-after-step",
         type=int,

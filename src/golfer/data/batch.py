@@ -18,9 +18,45 @@ import torch
 from golfer.data.tokens import AGENT_CONTEXT_DIM, AGENT_POINT_DIM, ROAD_CONTEXT_DIM, ROAD_POINT_DIM
 from golfer.errors import ShapeError
 
+SetTensors = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
+"""One input set: point tokens, their mask, the slots' context vectors, the slots' mask."""
+
 
 @dataclass(frozen=True, eq=False)
-class Batch:
+class SceneSets:
+    """The model's two input sets, agents and road polylines: B rows of S slots of N tokens.
+
+    Attributes:
+        agent_tokens: (B, A, N, AGENT_POINT_DIM) float point tokens.
+        agent_token_mask: (B, A, N) bool valid tokens.
+        agent_context: (B, A, AGENT_CONTEXT_DIM) float.
+        agent_mask: (B, A) bool slot in use.
+        road_tokens, road_token_mask, road_context, road_mask: the same for P polylines
+            (ROAD_POINT_DIM, ROAD_CONTEXT_DIM).
+    """
+
+    agent_tokens: torch.Tensor
+    agent_token_mask: torch.Tensor
+    agent_context: torch.Tensor
+    agent_mask: torch.Tensor
+    road_tokens: torch.Tensor
+    road_token_mask: torch.Tensor
+    road_context: torch.Tensor
+    road_mask: torch.Tensor
+
+    @property
+    def agent_set(self) -> SetTensors:
+        """(tokens, token mask, context, set mask) of the agents."""
+        return self.agent_tokens, self.agent_token_mask, self.agent_context, self.agent_mask
+
+    @property
+    def road_set(self) -> SetTensors:
+        """(tokens, token mask, context, set mask) of the road polylines."""
+        return self.road_tokens, self.road_token_mask, self.road_context, self.road_mask
+
+
+@dataclass(frozen=True, eq=False)
+class Batch(SceneSets):
     """B agent-centric samples, padded, as torch tensors.
 
     Attributes:
@@ -41,14 +77,6 @@ class Batch:
         scenario_ids: B scenario ids.
     """
 
-    agent_tokens: torch.Tensor
-    agent_token_mask: torch.Tensor
-    agent_context: torch.Tensor
-    agent_mask: torch.Tensor
-    road_tokens: torch.Tensor
-    road_token_mask: torch.Tensor
-    road_context: torch.Tensor
-    road_mask: torch.Tensor
     target_future_xy: torch.Tensor
     target_future_mask: torch.Tensor
     origin_xy: torch.Tensor

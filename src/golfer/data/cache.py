@@ -509,10 +509,8 @@ class ShardReader:
         road[road_mask] = encode_road_tokens(
             np.empty((len(xy), ROAD_POINT_DIM), np.float32),
             np.ones(len(xy), bool),
-            x=xy[:, 0],
-            y=xy[:, 1],
-            direction_x=direction[:, 0],
-            direction_y=direction[:, 1],
+            xy=(xy[:, 0], xy[:, 1]),
+            direction_xy=(direction[:, 0], direction[:, 1]),
         )
         return Sample(
             agent_tokens=tokens,

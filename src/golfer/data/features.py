@@ -432,24 +432,15 @@ def _agent_tokens(
     )[agents.index]  # (R, A', H, 8) float64
     # Invalid states carry stale or non-finite values: zero them before any arithmetic.
     window = np.where(mask[..., None], window, 0.0)
-    x, y = rotate_into_frame(
-        window[..., 0] - frames.origin[:, 0, None, None],
-        window[..., 1] - frames.origin[:, 1, None, None],
-        frames.cos,
-        frames.sin,
-    )
-    vx, vy = rotate_into_frame(window[..., 2], window[..., 3], frames.cos, frames.sin)
+    dx = window[..., 0] - frames.origin[:, 0, None, None]
+    dy = window[..., 1] - frames.origin[:, 1, None, None]
     tokens = encode_agent_tokens(
         np.empty((*mask.shape, AGENT_POINT_DIM), np.float32),
         mask,
-        x=x,
-        y=y,
-        velocity_x=vx,
-        velocity_y=vy,
+        xy=rotate_into_frame(dx, dy, frames.cos, frames.sin),
+        velocity_xy=rotate_into_frame(window[..., 2], window[..., 3], frames.cos, frames.sin),
         heading=window[..., 4] - frames.heading[:, None, None],
-        length=window[..., 5],
-        width=window[..., 6],
-        height=window[..., 7],
+        size=window[..., 5:8],
         time_s=history_time_s(config.num_history_steps)[None, None],
     )
     return tokens, mask
@@ -493,15 +484,11 @@ def _road_tokens(
     rdx = (pts[..., 0] - frames.origin[:, 0, None, None]).astype(np.float32)
     rdy = (pts[..., 1] - frames.origin[:, 1, None, None]).astype(np.float32)
     c32, s32 = frames.cos.astype(np.float32), frames.sin.astype(np.float32)
-    x, y = rotate_into_frame(rdx, rdy, c32, s32)
-    dir_x, dir_y = rotate_into_frame(dirs[..., 0], dirs[..., 1], c32, s32)
     tokens = encode_road_tokens(
         np.empty((*mask.shape, ROAD_POINT_DIM), np.float32),
         mask,
-        x=x,
-        y=y,
-        direction_x=dir_x,
-        direction_y=dir_y,
+        xy=rotate_into_frame(rdx, rdy, c32, s32),
+        direction_xy=rotate_into_frame(dirs[..., 0], dirs[..., 1], c32, s32),
     )
     return tokens, mask
 

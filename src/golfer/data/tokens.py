@@ -114,27 +114,22 @@ def encode_agent_tokens(
     out: Array,
     mask: Array,
     *,
-    x: Array,
-    y: Array,
-    velocity_x: Array | float,
-    velocity_y: Array | float,
+    xy: tuple[Array, Array],
+    velocity_xy: tuple[Array | float, Array | float],
     heading: Array | float,
-    length: Array,
-    width: Array,
-    height: Array,
+    size: Array,
     time_s: Array,
 ) -> Array:
     """Fill (..., AGENT_POINT_DIM) ``out`` with agent states; zeros where (...) ``mask`` is false.
 
-    Every state field broadcasts to ``out.shape[:-1]``; ``heading`` is relative to the frame's
-    +x axis, radians (0 where unknown: ``cos = 1``). Returns ``out``.
+    ``xy`` and ``velocity_xy`` are (x, y) pairs; ``heading`` is relative to the frame's +x axis,
+    radians (0 where unknown: ``cos = 1``); ``size`` is (..., 3) length, width, height. Every
+    field broadcasts to ``out.shape[:-1]`` (``size`` to ``out[..., AGENT_SIZE]``). Returns ``out``.
     """
-    out[..., AGENT_X], out[..., AGENT_Y] = x, y
-    out[..., AGENT_VX], out[..., AGENT_VY] = velocity_x, velocity_y
+    out[..., AGENT_X], out[..., AGENT_Y] = xy
+    out[..., AGENT_VX], out[..., AGENT_VY] = velocity_xy
     out[..., AGENT_SIN_HEADING], out[..., AGENT_COS_HEADING] = _sin_cos(heading)
-    out[..., AGENT_LENGTH] = length
-    out[..., AGENT_WIDTH] = width
-    out[..., AGENT_HEIGHT] = height
+    out[..., AGENT_SIZE] = size
     out[..., AGENT_TIME] = time_s
     out[..., AGENT_VALID] = 1.0
     _zero_invalid(out, mask)
@@ -145,14 +140,15 @@ def encode_road_tokens(
     out: Array,
     mask: Array,
     *,
-    x: Array,
-    y: Array,
-    direction_x: Array | float,
-    direction_y: Array | float,
+    xy: tuple[Array, Array],
+    direction_xy: tuple[Array | float, Array | float],
 ) -> Array:
-    """Fill (..., ROAD_POINT_DIM) ``out`` with road points; zeros where (...) ``mask`` is false."""
-    out[..., ROAD_X], out[..., ROAD_Y] = x, y
-    out[..., ROAD_DIR_X], out[..., ROAD_DIR_Y] = direction_x, direction_y
+    """Fill (..., ROAD_POINT_DIM) ``out`` with road points; zeros where (...) ``mask`` is false.
+
+    ``xy`` and ``direction_xy`` are (x, y) pairs broadcasting to ``out.shape[:-1]``.
+    """
+    out[..., ROAD_X], out[..., ROAD_Y] = xy
+    out[..., ROAD_DIR_X], out[..., ROAD_DIR_Y] = direction_xy
     _zero_invalid(out, mask)
     return out
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import torch
 
 from golfer.constants import STEP_S
-from golfer.data.batch import Batch
+from golfer.data.batch import Batch, SceneSets
 from golfer.data.tokens import (
     AGENT_CONTEXT_DIM,
     AGENT_CTX_IS_SDC,
@@ -105,7 +105,7 @@ def no_goal(batch: Batch) -> GoalConditioning:
 
 
 @dataclass(frozen=True, eq=False)
-class GoalTokens:
+class GoalTokens(SceneSets):
     """The visible goal states as one extra agent and one extra polyline per sample.
 
     Exactly one of the two is in use per sample with a visible state (both masked otherwise).
@@ -120,25 +120,6 @@ class GoalTokens:
         road_context: (B, 1, ROAD_CONTEXT_DIM).
         road_mask: (B, 1) bool.
     """
-
-    agent_tokens: torch.Tensor
-    agent_token_mask: torch.Tensor
-    agent_context: torch.Tensor
-    agent_mask: torch.Tensor
-    road_tokens: torch.Tensor
-    road_token_mask: torch.Tensor
-    road_context: torch.Tensor
-    road_mask: torch.Tensor
-
-    @property
-    def agent_set(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(tokens, token mask, context, set mask) of the goal agent."""
-        return self.agent_tokens, self.agent_token_mask, self.agent_context, self.agent_mask
-
-    @property
-    def road_set(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(tokens, token mask, context, set mask) of the goal polyline."""
-        return self.road_tokens, self.road_token_mask, self.road_context, self.road_mask
 
 
 def build_goal_tokens(batch: Batch, goal: GoalConditioning, num_tokens: int) -> GoalTokens:
@@ -223,14 +204,10 @@ def _goal_agent_tokens(batch: Batch, states: _VisibleStates) -> torch.Tensor:
     return encode_agent_tokens(
         batch.agent_tokens.new_empty(b, g, AGENT_POINT_DIM),
         states.mask,
-        x=states.xy[..., 0],
-        y=states.xy[..., 1],
-        velocity_x=0.0,  # velocity and heading are unknown at a future state
-        velocity_y=0.0,
+        xy=(states.xy[..., 0], states.xy[..., 1]),
+        velocity_xy=(0.0, 0.0),  # velocity and heading are unknown at a future state
         heading=0.0,
-        length=size[..., 0],
-        width=size[..., 1],
-        height=size[..., 2],
+        size=size,
         time_s=states.time_s,
     )
 
@@ -241,8 +218,6 @@ def _goal_road_tokens(batch: Batch, states: _VisibleStates) -> torch.Tensor:
     return encode_road_tokens(
         batch.agent_tokens.new_empty(b, g, ROAD_POINT_DIM),
         states.mask,
-        x=states.xy[..., 0],
-        y=states.xy[..., 1],
-        direction_x=0.0,
-        direction_y=0.0,
+        xy=(states.xy[..., 0], states.xy[..., 1]),
+        direction_xy=(0.0, 0.0),
     )

@@ -12,7 +12,7 @@ import torch
 from torch import nn
 
 from golfer.constants import STEP_S
-from golfer.data.batch import Batch
+from golfer.data.batch import Batch, SetTensors
 from golfer.data.tokens import (
     AGENT_CONTEXT_DIM,
     AGENT_POINT_DIM,
@@ -41,10 +41,6 @@ INPUT_NAMES = (
 def batch_inputs(batch: Batch) -> tuple[torch.Tensor, ...]:
     """The positional inputs of :meth:`GolferModel.forward_tensors` taken from ``batch``."""
     return tuple(getattr(batch, name) for name in INPUT_NAMES)
-
-
-_SetTensors = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
-"""One group of sets: tokens, token mask, context, set mask."""
 
 
 class GolferModel(nn.Module):
@@ -94,8 +90,8 @@ class GolferModel(nn.Module):
         feature extractors and join the agent and road sets as one more slot each.
         """
         enc = self.encoder
-        agents: _SetTensors = (agent_tokens, agent_token_mask, agent_context, agent_mask)
-        roads: _SetTensors = (road_tokens, road_token_mask, road_context, road_mask)
+        agents: SetTensors = (agent_tokens, agent_token_mask, agent_context, agent_mask)
+        roads: SetTensors = (road_tokens, road_token_mask, road_context, road_mask)
         if goal_tokens is not None:
             # One extractor call over scene and goal sets: BatchNorm sees all valid tokens at once.
             agents = _append_set(agents, goal_tokens.agent_set)
@@ -139,7 +135,7 @@ def constant_velocity_anchor(
     return velocity.unsqueeze(1) * time_s.view(1, -1, 1)
 
 
-def _append_set(scene: _SetTensors, extra: _SetTensors) -> _SetTensors:
+def _append_set(scene: SetTensors, extra: SetTensors) -> SetTensors:
     """Concatenate two groups of sets (tokens, token mask, context, set mask) along S.
 
     The group with fewer tokens per set is padded with masked tokens.
