@@ -455,7 +455,20 @@ def _git_commit() -> str:
             check=True,
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+            # The bench's own outputs do not make the code dirty (a cell run beside another
+            # one finds them modified).
+            [
+                "git",
+                "-C",
+                str(REPO),
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                ":!bench/results",
+                ":!docs/quality.md",
+            ],
             capture_output=True,
             text=True,
             check=True,
@@ -558,9 +571,14 @@ def exploration_lines(path: Path) -> list[str]:
         group = [r for r in rows if r["data"] == key]
         cv = next((r for r in group if r["name"] == "cv"), None)
         spec = group[0]["data_spec"]
+        which = (
+            "the benchmark's simulator"
+            if group[0]["simulator"] == simulator_fingerprint()
+            else "an earlier simulator than the benchmark's"
+        )
         lines += [
             "",
-            f"Data {key} (simulator fingerprint {group[0]['simulator']}; "
+            f"Data {key} (simulator fingerprint {group[0]['simulator']}, {which}; "
             f"{spec['train_scenarios']} training / {spec['val_scenarios']} validation scenarios, "
             f"seed {spec['seed']}):",
             "",
@@ -624,6 +642,7 @@ def render_doc(results: dict[str, Any]) -> str:
         g = variants["golfer"]
         per = g["per_seed"]
         steps = per[0].get("train_steps", 0)
+        longest = max(x.get("train_cpu_s", math.nan) for x in per)
         lines += [
             "",
             "## Budget",
@@ -633,7 +652,8 @@ def render_doc(results: dict[str, Any]) -> str:
             f"used {g['mean'].get('train_cpu_s', math.nan):.0f} ± "
             f"{g['std'].get('train_cpu_s', math.nan):.0f} CPU seconds (one intra-op thread, the "
             "DataLoader worker on the other core): about the wall time on an unloaded 2-core "
-            f"machine, within the 10-minute budget. Here it took {g['mean']['train_wall_s']:.0f} s "
+            f"machine, {'within' if longest <= 600 else 'over'} the 10-minute budget (longest "
+            f"seed: {longest:.0f} CPU s). Here it took {g['mean']['train_wall_s']:.0f} s "
             "of wall time at load averages (1 min, start and end of each cell) "
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
             + ".",
@@ -763,6 +783,7 @@ def _store_cell(
     results["cells"].setdefault(name, {})[str(seed)] = {
         "data": run.data_key,
         "commit": results["stamp"]["commit"],
+        "command": results["stamp"]["command"],
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "metrics": metrics,
     }
