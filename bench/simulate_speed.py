@@ -1,7 +1,8 @@
 """Speed of ``golfer simulate``: scenarios per second against a naive baseline, same run.
 
 Baseline: one fresh network and SUMO run per scenario (warm-up plus one 9.1 s window), which is
-what a straightforward generator does. golfer: one network and one long run per 50 windows.
+what a straightforward generator does. golfer: one network and one long run per
+``golfer simulate``'s default windows per network (10, non-overlapping).
 Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores.
 
     python bench/simulate_speed.py            # 1,000 scenarios, 20 baseline scenarios
