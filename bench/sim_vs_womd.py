@@ -5,7 +5,8 @@ Simulates scenarios with the simulator of this checkout (or measures existing fi
 writes every distance (Wasserstein-1 for continuous statistics, Jensen-Shannon for categorical
 ones) to --out, stamped with commit, machine, load and command. With --baseline (an earlier
 result file of this script, e.g. the simulator before a change) it prints the before/after
-table that docs/data.md quotes, with each distance's ratio to the baseline.
+table that docs/data.md quotes, with each distance's ratio to the baseline. The side-by-side
+table of both datasets (as ``golfer stats`` prints it) comes first.
 
     python bench/sim_vs_womd.py                     # 1,000 scenarios, 2 workers
     python bench/sim_vs_womd.py --quick             # 100 scenarios
@@ -30,6 +31,7 @@ from typing import Any
 from golfer.atomic import atomic_write_text
 from golfer.stats import STATS, Dataset, collect, dataset_paths, distances
 from golfer.stats.plots import write_plots
+from golfer.stats.report import format_table
 
 REPO = Path(__file__).resolve().parents[1]
 # The provenance helper lives beside the tests, not in src/.
@@ -134,6 +136,8 @@ def main() -> None:
     if args.plots:
         for path in write_plots(datasets, args.plots):
             print(path, file=sys.stderr)
+    print(format_table(datasets))  # side by side, as `golfer stats` prints it
+    print()
     print(_table(result, baseline))
     headline = {k: v for k, v in result.items() if k not in ("distances", "stats")}
     if baseline is not None:
