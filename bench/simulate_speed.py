@@ -8,6 +8,7 @@ Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores
     python bench/simulate_speed.py            # 1,000 scenarios, 20 baseline scenarios
     python bench/simulate_speed.py --quick    # 100 scenarios, 6 baseline scenarios
     python bench/simulate_speed.py --keep DIR # keep the 1,000 scenarios (bench/sim_vs_womd.py)
+    python bench/simulate_speed.py --scenarios 100 --baseline-scenarios 4   # a shorter run
 
 The last line printed is one JSON object with the figures.
 """
@@ -49,9 +50,13 @@ def main() -> None:
     parser.add_argument(
         "--keep", metavar="DIR", help="write golfer's scenarios to DIR and keep them (for stats)"
     )
+    parser.add_argument("--scenarios", type=int, default=1000, help="golfer's scenarios")
+    parser.add_argument(
+        "--baseline-scenarios", type=int, default=20, help="the baseline's scenarios"
+    )
     args = parser.parse_args()
-    n = 100 if args.quick else 1000
-    n_base = 6 if args.quick else 20
+    n = 100 if args.quick else args.scenarios
+    n_base = 6 if args.quick else args.baseline_scenarios
     with tempfile.TemporaryDirectory(prefix="golfer-bench-sim-") as tmp:
         out = Path(tmp)
         start, cpu0 = time.perf_counter(), _cpu_s()
@@ -82,6 +87,8 @@ def main() -> None:
             (cpu2 - cpu1) * 1000.0 / summary.num_scenarios / args.workers, 1
         ),
         "load_average_1min_at_end": round(os.getloadavg()[0], 2),
+        "windows_per_network": runner.WINDOWS_PER_NETWORK,
+        "window_stride_steps": runner.WINDOW_STRIDE_STEPS,
         "baseline": "fresh network + SUMO run per scenario",
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),
