@@ -9,6 +9,8 @@ Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores
     python bench/simulate_speed.py --quick    # 100 scenarios, 6 baseline scenarios
     python bench/simulate_speed.py --keep DIR # keep the 1,000 scenarios (bench/sim_vs_womd.py)
     python bench/simulate_speed.py --scenarios 100 --baseline-scenarios 4   # a shorter run
+    python bench/simulate_speed.py --windows-per-network 50 --window-stride 20 \
+        --out bench/results/simulate_speed_overlapping.json     # overlapping windows: faster
 
 The last line printed is one JSON object with the figures.
 """
@@ -54,6 +56,10 @@ def main() -> None:
     parser.add_argument(
         "--baseline-scenarios", type=int, default=20, help="the baseline's scenarios"
     )
+    parser.add_argument(
+        "--windows-per-network", type=int, help="golfer's option (default: simulate's default)"
+    )
+    parser.add_argument("--window-stride", type=int, help="golfer's option (steps)")
     args = parser.parse_args()
     n = 100 if args.quick else args.scenarios
     n_base = 6 if args.quick else args.baseline_scenarios
@@ -65,7 +71,15 @@ def main() -> None:
         done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
         base_s, cpu1 = time.perf_counter() - start, _cpu_s()
         data = Path(args.keep) if args.keep else out / "golfer"
-        summary = simulate(data, n, seed=args.seed, workers=args.workers, progress=False)
+        summary = simulate(
+            data,
+            n,
+            seed=args.seed,
+            workers=args.workers,
+            progress=False,
+            windows_per_network=args.windows_per_network,
+            window_stride_steps=args.window_stride,
+        )
         cpu2 = _cpu_s()
         size = sum(p.stat().st_size for p in summary.paths)
     rate = summary.num_scenarios / summary.seconds
@@ -87,8 +101,8 @@ def main() -> None:
             (cpu2 - cpu1) * 1000.0 / summary.num_scenarios / args.workers, 1
         ),
         "load_average_1min_at_end": round(os.getloadavg()[0], 2),
-        "windows_per_network": runner.WINDOWS_PER_NETWORK,
-        "window_stride_steps": runner.WINDOW_STRIDE_STEPS,
+        "windows_per_network": args.windows_per_network or runner.WINDOWS_PER_NETWORK,
+        "window_stride_steps": args.window_stride or runner.WINDOW_STRIDE_STEPS,
         "baseline": "fresh network + SUMO run per scenario",
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),
