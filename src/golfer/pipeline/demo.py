@@ -262,10 +262,17 @@ def _preprocess_training(run: _DemoRun, base: ExperimentConfig) -> Path:
     return cache
 
 
-def _train_model(
-    run: _DemoRun, base: ExperimentConfig, cache: Path
-) -> tuple[TrainSummary, LoadedCheckpoint, TrainConfig]:
-    """Train the demo experiment on ``cache``; its summary, last checkpoint and recipe."""
+@dataclass(frozen=True)
+class _Trained:
+    """What training gave: its summary, the last checkpoint (loaded) and the recipe it ran."""
+
+    summary: TrainSummary
+    checkpoint: LoadedCheckpoint
+    recipe: TrainConfig
+
+
+def _train_model(run: _DemoRun, base: ExperimentConfig, cache: Path) -> _Trained:
+    """Train the demo experiment on ``cache``."""
     from golfer.experiment import load_checkpoint
     from golfer.train import train
 
@@ -290,7 +297,7 @@ def _train_model(
         checkpoint = load_checkpoint(summary.last_checkpoint, device=run.device)
         run.paths["checkpoint"] = summary.last_checkpoint
         run.paths["tensorboard"] = run.out / "run" / "tb"
-    return summary, checkpoint, tc
+    return _Trained(summary, checkpoint, tc)
 
 
 def _predict_validation(run: _DemoRun, checkpoint: LoadedCheckpoint) -> dict[str, Predictions]:
@@ -337,8 +344,7 @@ def _pictures(
     run: _DemoRun,
     results: dict[str, EvaluationResult],
     predictions: dict[str, Predictions],
-    summary: TrainSummary,
-    checkpoint: LoadedCheckpoint,
+    trained: _Trained,
 ) -> None:
     """PNGs of validation scenarios, the HTML report and the viewer."""
     from golfer.io import read_scenarios
@@ -357,7 +363,9 @@ def _pictures(
             )
         run.paths["viz"] = viz_dir
         run.paths.update(
-            _html_report(run.out, results, predictions, run.val_glob, summary, checkpoint)
+            _html_report(
+                run.out, results, predictions, run.val_glob, trained.summary, trained.checkpoint
+            )
         )
 
 
@@ -396,13 +404,12 @@ def _submit(run: _DemoRun, checkpoint: LoadedCheckpoint) -> tuple[SubmissionSumm
     return sub, n_params
 
 
-def _report_header(
-    run: _DemoRun, summary: TrainSummary, tc: TrainConfig, n_params: int
-) -> list[str]:
+def _report_header(run: _DemoRun, trained: _Trained, n_params: int) -> list[str]:
     """The first lines of report.md: title, machine, data and model."""
     from golfer.io import expand_paths
 
     n_files = len(expand_paths(run.val_glob))
+    summary = trained.summary
     return [
         "# golfer demo report",
         "",
@@ -414,7 +421,7 @@ def _report_header(
         f"(seed {run.config.seed}). Model: the `demo` experiment (configs/demo.yaml), "
         f"{n_params:,} parameters, {summary.step} steps on {run.device}, final training loss "
         f"{summary.final_loss:.3f}. The tables are of the last checkpoint; training "
-        f"validated every {tc.validate_every} steps (curves and pictures: "
+        f"validated every {trained.recipe.validate_every} steps (curves and pictures: "
         "`tensorboard --logdir run/tb`; the best one is run/checkpoints/best.pt).",
         "",
     ]
@@ -495,14 +502,14 @@ def run_demo(
     _simulate_splits(run)
     base = experiment_preset("demo")
     cache = _preprocess_training(run, base)
-    summary, checkpoint, tc = _train_model(run, base, cache)
-    predictions = _predict_validation(run, checkpoint)
+    trained = _train_model(run, base, cache)
+    predictions = _predict_validation(run, trained.checkpoint)
     results, metrics = _evaluate(run, predictions)
-    _pictures(run, results, predictions, summary, checkpoint)
-    sub, n_params = _submit(run, checkpoint)
+    _pictures(run, results, predictions, trained)
+    sub, n_params = _submit(run, trained.checkpoint)
     run.timings["total"] = time.perf_counter() - run.started
 
-    header = _report_header(run, summary, tc, n_params)
+    header = _report_header(run, trained, n_params)
     atomic_write_text(out / "report.md", _markdown_report(run, results, metrics, header, sub))
     run.paths["report"] = out / "report.md"
     return DemoResult(out, metrics, run.timings, run.paths)

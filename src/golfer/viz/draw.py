@@ -272,6 +272,15 @@ def _draw_polygons(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
     return handles
 
 
+def _red_markers(
+    ax: Any, x: np.ndarray, y: np.ndarray, marker: str, size: float, edge: float, zorder: int
+) -> None:
+    """Red markers with a white edge at (x, y) (stop signs, targets)."""
+    ax.scatter(
+        x, y, marker=marker, s=size, c="#d62728", edgecolors="white", linewidths=edge, zorder=zorder
+    )
+
+
 def _draw_stop_signs(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
     from matplotlib.lines import Line2D
 
@@ -279,16 +288,7 @@ def _draw_stop_signs(ax: Any, m: MapFeatures, xy: RaggedArray) -> list[Any]:
     if not len(stops):
         return []
     p = xy.values[xy.offsets[stops]]
-    ax.scatter(
-        p[:, 0],
-        p[:, 1],
-        marker="8",
-        s=60,
-        c="#d62728",
-        edgecolors="white",
-        linewidths=0.8,
-        zorder=6,
-    )
+    _red_markers(ax, p[:, 0], p[:, 1], "8", 60, 0.8, 6)
     return [Line2D([], [], marker="8", color="#d62728", lw=0, label="stop sign")]
 
 
@@ -414,16 +414,7 @@ def _draw_target_marks(ax: Any, scenario: Scenario, step: int) -> list[Any]:
     if not (len(t_idx) and step < tr.num_steps):
         return []
     valid_t = t_idx[tr.valid[t_idx, step]]
-    ax.scatter(
-        tr.x[valid_t, step],
-        tr.y[valid_t, step],
-        marker="*",
-        s=90,
-        c="#d62728",
-        edgecolors="white",
-        linewidths=0.6,
-        zorder=12,
-    )
+    _red_markers(ax, tr.x[valid_t, step], tr.y[valid_t, step], "*", 90, 0.6, 12)
     return [Line2D([], [], marker="*", color="#d62728", lw=0, markersize=10, label="target")]
 
 
