@@ -164,7 +164,7 @@ class _Window:
     keep: np.ndarray
 
     @property
-    def object_type(self) -> np.ndarray:
+    def object_types(self) -> np.ndarray:
         return _KIND_TYPE[self.kind]
 
 
@@ -238,7 +238,7 @@ def _choose_targets(w: _Window, rng: np.random.Generator) -> _Targets | None:
     # of types), then the rest by score; as many as drawn for this window.
     chosen: list[int] = [int(np.argmax(score))]
     for t in (ObjectType.PEDESTRIAN, ObjectType.CYCLIST):
-        of_type = np.where(w.object_type == t, score, -np.inf)
+        of_type = np.where(w.object_types == t, score, -np.inf)
         best = int(np.argmax(of_type))
         if np.isfinite(of_type[best]) and best not in chosen:
             chosen.append(best)
@@ -270,13 +270,13 @@ def _measured_tracks(w: _Window, steps: int, rng: np.random.Generator) -> Tracks
             "velocity_x": speed * np.cos(heading),
             "velocity_y": speed * np.sin(heading),
         },
-        w.object_type[sel],
+        w.object_types[sel],
         sel == w.sdc,
         rng,
     )
     return Tracks(
         ids=d.objs[sel].astype(np.int64),
-        object_types=w.object_type[sel],
+        object_types=w.object_types[sel],
         x=np.where(valid, measured["x"], 0.0),
         y=np.where(valid, measured["y"], 0.0),
         z=np.zeros(valid.shape, dtype=np.float64),
@@ -359,12 +359,12 @@ def cut_window(
         metadata={"simulator": "eclipse-sumo", "start_step": str(start)},
     )
     stats = WindowStats(
-        tracks_by_type=_count_by_type(w.object_type[w.keep]),
+        tracks_by_type=_count_by_type(w.object_types[w.keep]),
         targets=len(targets),
         targets_turning=int(chosen.turn[targets].sum()),
         targets_changing_lane=int(chosen.lane_change[targets].sum()),
         targets_stopping=int(chosen.stop[targets].sum()),
-        targets_by_type=_count_by_type(w.object_type[targets]),
+        targets_by_type=_count_by_type(w.object_types[targets]),
     )
     return scenario, stats
 
