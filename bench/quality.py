@@ -607,7 +607,7 @@ def exploration_lines(path: Path) -> list[str]:
 
 def render_doc(results: dict[str, Any]) -> str:
     variants = results["variants"]
-    stamp = results["stamp"]
+    stamp = results["meta"]
     lines = [
         "# Learning quality",
         "",
@@ -782,8 +782,8 @@ def _store_cell(
 ) -> None:
     results["cells"].setdefault(name, {})[str(seed)] = {
         "data": run.data_key,
-        "commit": results["stamp"]["commit"],
-        "command": results["stamp"]["command"],
+        "commit": results["meta"]["commit"],
+        "command": results["meta"]["command"],
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "metrics": metrics,
     }
@@ -871,7 +871,7 @@ def main(argv: list[str] | None = None) -> int:
         data_key = prepare_data(root, spec, args.workers, log)
         results = load_results(results_path)
         drop_other_data(results, data_key, log)
-        results["stamp"] = {
+        results["meta"] = {  # the stamp: commit, machine, command
             "commit": _git_commit(),
             "machine": machine(),
             "command": shlex.join(["python", "bench/quality.py", *(argv or sys.argv[1:])]),
