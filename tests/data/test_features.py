@@ -285,3 +285,31 @@ def test_all_agents_memory_is_bounded_and_chunks_change_nothing() -> None:
         for name in ("agent_tokens", "road_tokens", "future_xy", "road_kinds"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
         assert a.track_id == b.track_id
+
+
+def test_road_ahead_ranks_polylines_by_distance_to_the_path() -> None:
+    from golfer.data.features import _ahead, _Frames, _point_distances
+
+    frames = _Frames(origin=np.array([[1.0, 2.0]]), heading=np.array([0.3]))
+    # Three one-point polylines, relative to the origin: beside the path's middle, behind the
+    # origin, and beyond the path's end.
+    pts = np.array([[[5.0, 3.0]], [[-4.0, 0.0]], [[13.0, 4.0]]]) + frames.origin
+    on = _point_distances(pts, frames, np.array([[10.0, 0.0]]))[0, :, 0]
+    np.testing.assert_allclose(on, [3.0, 4.0, 5.0])  # 5 = |(13, 4) - (10, 0)|
+    off = _point_distances(pts, frames, np.zeros((1, 2)))[0, :, 0]
+    np.testing.assert_allclose(off, [np.sqrt(34.0), 4.0, np.sqrt(185.0)])
+
+    tracks = make_tracks(np.zeros((1, 91, 2)), np.zeros((1, 91)))
+    tracks = dataclasses.replace(
+        tracks,
+        velocity_x=np.full((1, 91), 30.0, np.float32),
+        velocity_y=np.full((1, 91), 40.0, np.float32),
+    )
+    cfg = FeatureConfig(road_radius_m=60.0, road_ahead_s=2.0)
+    # 2 s at 50 m/s is 100 m, capped at the 60 m radius along the velocity.
+    np.testing.assert_allclose(_ahead(cfg, tracks, np.array([0]), 10), [[36.0, 48.0]])
+    assert not _ahead(FeatureConfig(), tracks, np.array([0]), 10).any()
+    with pytest.raises(ConfigError, match="road_ahead_s"):
+        FeatureConfig(road_ahead_s=-1.0)
+    with pytest.raises(ConfigError, match="twice"):
+        FeatureConfig(road_radius_m=150.0, road_ahead_s=1.0)

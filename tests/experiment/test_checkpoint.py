@@ -100,15 +100,19 @@ def test_weights_of_another_model_config(tmp_path: Path) -> None:
         load_checkpoint(ok, expected_config=tiny_experiment())
 
 
-def test_any_changed_byte_of_the_weights_is_refused(tmp_path: Path) -> None:
+def test_no_changed_byte_gives_a_changed_checkpoint(tmp_path: Path) -> None:
     # Issue 17 (6): corruptions that torch still loads (tensor bytes are not checksummed by it)
-    # gave a model with changed weights; the content hash catches every one.
+    # gave a model with changed weights; the content hash catches every one. A flip that still
+    # loads is one in bytes no content depends on (zip padding, an unused pickle memo index):
+    # what loads must then be exactly what was written.
     config = tiny_experiment()
     torch.manual_seed(0)
-    path = _write(tmp_path / "c.pt", GolferModel(config.model))
+    model = GolferModel(config.model)
+    path = _write(tmp_path / "c.pt", model)
+    original = load_checkpoint(path)
     data = bytearray(path.read_bytes())
     rng = np.random.default_rng(0)
-    loaded_changed = 0
+    refused = 0
     for _ in range(40):
         damaged = bytearray(data)
         for pos in rng.integers(0, len(data), 3):
@@ -116,11 +120,14 @@ def test_any_changed_byte_of_the_weights_is_refused(tmp_path: Path) -> None:
         bad = tmp_path / "bad.pt"
         bad.write_bytes(bytes(damaged))
         try:
-            load_checkpoint(bad)
+            loaded = load_checkpoint(bad)
         except CheckpointError:
+            refused += 1
             continue
-        loaded_changed += 1
-    assert loaded_changed == 0
+        assert loaded.config == original.config and loaded.step == original.step
+        for name, tensor in original.model.state_dict().items():
+            assert torch.equal(loaded.model.state_dict()[name], tensor), name
+    assert refused >= 30  # most random flips land in content
 
 
 def test_a_changed_tensor_with_a_valid_container_is_refused(tmp_path: Path) -> None:

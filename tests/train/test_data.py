@@ -81,3 +81,30 @@ def test_the_cache_future_displacement(train_cache: Path) -> None:
         valid = np.flatnonzero(s.future_mask)
         expect = float(np.linalg.norm(s.future_xy[valid[-1]])) if len(valid) else 0.0
         assert abs(float(disp[i]) - expect) < 1e-3
+
+
+def test_type_balance_repeats_the_rare_types() -> None:
+    import numpy as np
+
+    from golfer.train.data import type_balanced
+
+    # 8 vehicles (1), 2 pedestrians (2), 1 cyclist (3), at indices 10..20.
+    types = np.array([1] * 8 + [2] * 2 + [3])
+    indices = np.arange(10, 21)
+    assert list(type_balanced(indices, types, TrainConfig(type_balance=0.0))) == list(indices)
+    equal = type_balanced(indices, types, TrainConfig(type_balance=1.0))
+    counts = {k: int(np.isin(equal, indices[types == k]).sum()) for k in (1, 2, 3)}
+    assert counts == {1: 8, 2: 8, 3: 8}
+    assert list(equal) == sorted(equal) and set(equal) == set(indices)
+    # a = 0.5: n_max^0.5 * n_t^0.5 = sqrt(8 * 2) = 4 pedestrians, sqrt(8) = 2.83 -> 3 cyclists.
+    half = type_balanced(indices, types, TrainConfig(type_balance=0.5, seed=1))
+    assert list(np.bincount(half)[10:]) == [1] * 8 + [2, 2, 3]
+    again = type_balanced(indices, types, TrainConfig(type_balance=0.5, seed=1))
+    assert list(again) == list(half)
+
+
+def test_the_cache_object_types(train_cache: Path) -> None:
+    ds = CacheDataset(train_cache)
+    types = ds.object_types()
+    assert types.shape == (len(ds),)
+    assert [int(types[i]) for i in (0, len(ds) - 1)] == [ds[0].object_type, ds[-1].object_type]

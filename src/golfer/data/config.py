@@ -29,6 +29,11 @@ class FeatureConfig:
             ~1 m spacing); the last point of each feature is always kept.
         road_radius_m: polylines whose nearest point is farther than this from the target are left
             out. Together with ``agent_radius_m`` this bounds the coordinates stored in fp16.
+        road_ahead_s: polylines are ranked by their distance to the target's path over the next
+            ``road_ahead_s`` seconds at its current velocity (a segment from its position, at
+            most ``road_radius_m`` long) instead of to its position: with a fixed number of
+            polylines, a fast target keeps the road it drives into rather than the road behind
+            it. 0 ranks by the distance to the position.
         close_polygons: repeat the first point of crosswalks, speed bumps and driveways at
             their end, so their closing edge is a token too.
         min_future_steps: with ``all_agents`` (training), an agent valid at the current step is a
@@ -42,6 +47,7 @@ class FeatureConfig:
     points_per_polyline: int = 20
     road_point_stride: int = 2
     road_radius_m: float = 100.0
+    road_ahead_s: float = 0.0
     close_polygons: bool = True
     min_future_steps: int = 10
 
@@ -53,11 +59,13 @@ class FeatureConfig:
         check(self.points_per_polyline >= 2, "points_per_polyline must be >= 2")
         check(self.road_point_stride >= 1, "road_point_stride must be >= 1")
         check(self.road_radius_m > 0, "road_radius_m must be > 0")
+        check(self.road_ahead_s >= 0, "road_ahead_s must be >= 0")
         check(self.min_future_steps >= 1, "min_future_steps must be >= 1")
         # Bounds of coordinates in the agent frame must stay where fp16 keeps ~6 cm.
         check(
-            max(self.agent_radius_m, self.road_radius_m) <= 200.0,
-            "agent_radius_m and road_radius_m must be <= 200 (the cache stores fp16 positions)",
+            max(self.agent_radius_m, self.road_radius_m * (2 if self.road_ahead_s else 1)) <= 200.0,
+            "agent_radius_m and road_radius_m (twice it with road_ahead_s) must be <= 200 (the "
+            "cache stores fp16 positions)",
         )
 
 

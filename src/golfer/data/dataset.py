@@ -91,6 +91,15 @@ class CacheDataset(Dataset[Sample]):
             out.append(np.linalg.norm(end, axis=1))
         return np.concatenate(out).astype(np.float32)
 
+    def object_types(self) -> np.ndarray:
+        """(N,) int8 object type of every sample's target (:class:`~golfer.constants.ObjectType`
+        values). Reads one small array per shard."""
+        out = [
+            np.asarray(ShardReader(d, self.config.points_per_polyline).array("object_type"))
+            for d in self.shard_dirs
+        ]
+        return np.concatenate(out).astype(np.int8)
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_readers"] = {}

@@ -45,7 +45,7 @@ from golfer.data.tokens import (
     history_time_s,
 )
 from golfer.geometry import rotate_into_frame, world_to_agent
-from golfer.scenario import MapFeatures, Scenario
+from golfer.scenario import MapFeatures, Scenario, Tracks
 
 
 @dataclass(frozen=True, eq=False)
@@ -338,7 +338,8 @@ def _target_samples(
     history = _history(scenario, config, state_ok)
     agents = _select_agents(scenario, config, targets, frames, history)
     agent_tokens, agent_token_mask = _agent_tokens(scenario, config, frames, history, agents)
-    road_set = _select_polylines(config, polylines, frames)
+    ahead_xy = _ahead(config, tracks, targets, cur)
+    road_set = _select_polylines(config, polylines, frames, ahead_xy)
     road_tokens, road_token_mask = _road_tokens(polylines, frames, road_set)
     future_xy, future_mask = _future(scenario, targets, frames, state_ok)
     agent_object_types = tracks.object_types[agents.index]
@@ -446,10 +447,34 @@ def _agent_tokens(
     return tokens, mask
 
 
+def _ahead(config: FeatureConfig, tracks: Tracks, targets: np.ndarray, cur: int) -> np.ndarray:
+    """(R, 2) float64 world displacement of each target over ``config.road_ahead_s`` at its
+    current velocity, at most ``config.road_radius_m`` long (zeros when the option is off)."""
+    v = np.stack([tracks.velocity_x[targets, cur], tracks.velocity_y[targets, cur]], -1)
+    ahead = v.astype(np.float64) * config.road_ahead_s
+    length = np.linalg.norm(ahead, axis=-1, keepdims=True)
+    return ahead * np.minimum(1.0, config.road_radius_m / np.maximum(length, 1e-9))
+
+
+def _point_distances(far: np.ndarray, frames: _Frames, ahead_xy: np.ndarray) -> np.ndarray:
+    """(R, S, V) distance of every polyline point (S, V, 2) to each target's path: the segment
+    from its position along (R, 2) ``ahead_xy`` (its position where that is zero)."""
+    ddx = far[None, ..., 0] - frames.origin[:, 0, None, None]
+    ddy = far[None, ..., 1] - frames.origin[:, 1, None, None]
+    if not ahead_xy.any():
+        return np.sqrt(ddx * ddx + ddy * ddy)
+    ux, uy = ahead_xy[:, 0, None, None], ahead_xy[:, 1, None, None]
+    length2 = np.maximum(ux * ux + uy * uy, 1e-12)
+    t = np.clip((ddx * ux + ddy * uy) / length2, 0.0, 1.0)
+    ex, ey = ddx - t * ux, ddy - t * uy
+    return np.sqrt(ex * ex + ey * ey)
+
+
 def _select_polylines(
-    config: FeatureConfig, polylines: RoadPolylines, frames: _Frames
+    config: FeatureConfig, polylines: RoadPolylines, frames: _Frames, ahead_xy: np.ndarray
 ) -> _Selection:
-    """The nearest ``config.max_polylines`` polylines within the radius (by their nearest point)."""
+    """The nearest ``config.max_polylines`` polylines within the radius (by their nearest point
+    to the target's position, or to its path ahead: :func:`_ahead`)."""
     r, s = frames.heading.size, polylines.num_polylines
     num_kept = min(config.max_polylines, s)
     if not s:
@@ -457,9 +482,7 @@ def _select_polylines(
         return _Selection(index=empty, used=empty.astype(bool), count=np.zeros(r, np.int64))
     # Squared distances to every point; padding points sit far away instead of being masked.
     far = np.where(polylines.mask[..., None], polylines.xy, 1e9)
-    ddx = far[None, ..., 0] - frames.origin[:, 0, None, None]
-    ddy = far[None, ..., 1] - frames.origin[:, 1, None, None]
-    d = np.sqrt((ddx * ddx + ddy * ddy).min(axis=2))  # (R, S)
+    d = _point_distances(far, frames, ahead_xy).min(axis=2)  # (R, S)
     d = np.round(d * 100.0) / 100.0
     d[d > config.road_radius_m] = np.inf
     if num_kept < s:

@@ -62,6 +62,12 @@ class TrainConfig:
             the vehicle samples are stationary, while the benchmark's targets never are parked:
             leaving most of them out spends the budget on the motion that is evaluated.
         stationary_radius_m: the future displacement below which a sample counts as stationary.
+        type_balance: exponent a of the per-type resampling of the kept samples: type t's
+            share of an epoch goes from its count n_t to ``n_t^(1-a)`` (0 keeps the cache's
+            mix; 1 gives vehicles, pedestrians and cyclists equal shares). The metrics
+            average over the three types, while a SUMO cache holds several times more vehicle
+            samples than cyclist ones; the rarer types' samples are repeated (a fixed pattern
+            drawn with ``seed``), the common type's are kept once.
     """
 
     train_cache: str = ""
@@ -88,6 +94,7 @@ class TrainConfig:
     log_every: int = 10
     stationary_keep_fraction: float = 1.0
     stationary_radius_m: float = 0.5
+    type_balance: float = 0.0
 
     def __post_init__(self) -> None:
         check(self.val_max_scenarios >= 0, "val_max_scenarios must be >= 0")
@@ -121,6 +128,7 @@ class TrainConfig:
             "stationary_keep_fraction must be in [0, 1]",
         )
         check(self.stationary_radius_m >= 0, "stationary_radius_m must be >= 0")
+        check(0.0 <= self.type_balance <= 1.0, "type_balance must be in [0, 1]")
 
 
 def check_warmup(warmup_steps: int, total_steps: int) -> None:

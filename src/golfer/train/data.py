@@ -50,10 +50,15 @@ def open_train_dataset(config: ExperimentConfig) -> Dataset[Any]:
         raise DataError(f"train.train_cache: {exc}") from None
     if len(dataset) == 0:
         raise DataError(f"train.train_cache {path}: the cache holds no samples")
-    if config.train.stationary_keep_fraction < 1.0:
-        keep = stationary_subset(dataset.future_displacement_m(), config.train)
-        return Subset(dataset, keep.tolist())
-    return dataset
+    train = config.train
+    if train.stationary_keep_fraction == 1.0 and train.type_balance == 0.0:
+        return dataset
+    keep = np.arange(len(dataset))
+    if train.stationary_keep_fraction < 1.0:
+        keep = stationary_subset(dataset.future_displacement_m(), train)
+    if train.type_balance > 0.0:
+        keep = type_balanced(keep, dataset.object_types()[keep], train)
+    return Subset(dataset, keep.tolist())
 
 
 def stationary_subset(displacement_m: np.ndarray, config: TrainConfig) -> np.ndarray:
@@ -69,6 +74,30 @@ def stationary_subset(displacement_m: np.ndarray, config: TrainConfig) -> np.nda
     kept = rng.permutation(stationary)[: round(config.stationary_keep_fraction * len(stationary))]
     drop = np.setdiff1d(stationary, kept)
     return np.setdiff1d(np.arange(len(displacement_m)), drop)
+
+
+def type_balanced(indices: np.ndarray, object_types: np.ndarray, config: TrainConfig) -> np.ndarray:
+    """``indices`` with each type's samples repeated to ``n_max^a * n_t^(1-a)`` entries
+    (a = ``config.type_balance``, n_t the type's count, n_max the largest count): every sample
+    ``floor`` times, and a seeded draw of them once more for the fraction left.
+
+    Args:
+        indices: (N,) sample indices.
+        object_types: (N,) the type of each.
+
+    Returns:
+        (M,) ascending indices, M >= N; each type's count grows by at most ``n_max / n_t``.
+    """
+    kinds, counts = np.unique(object_types, return_counts=True)
+    n_max = float(counts.max())
+    rng = np.random.default_rng([config.seed, 0x7E5])
+    parts = []
+    for kind, n in zip(kinds, counts, strict=True):
+        mine = indices[object_types == kind]
+        wanted = round(n_max**config.type_balance * float(n) ** (1.0 - config.type_balance))
+        whole, extra = divmod(wanted, int(n))
+        parts += [np.tile(mine, whole), rng.permutation(mine)[:extra]]
+    return np.sort(np.concatenate(parts))
 
 
 def _ignore_sigint_in_worker(worker_id: int) -> None:
