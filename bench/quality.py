@@ -330,6 +330,7 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
         # about the wall time of the same run on an unloaded machine with a core per process.
         "train_cpu_s": cpu,
         "train_samples_per_s": summary.step * tc.batch_size / max(wall, 1e-9),
+        "train_cpu_threads": tc.cpu_threads,
         "train_steps": summary.step,
         "train_samples": summary.step * tc.batch_size,
         "loss_spikes": count_loss_spikes(losses, tc.warmup_steps, floor),
@@ -642,21 +643,22 @@ def render_doc(results: dict[str, Any]) -> str:
         g = variants["golfer"]
         per = g["per_seed"]
         steps = per[0].get("train_steps", 0)
-        longest = max(x.get("train_cpu_s", math.nan) for x in per)
+        longest_wall = max(x["train_wall_s"] for x in per)
         lines += [
             "",
             "## Budget",
             "",
             f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
-            f"samples ({per[0].get('train_samples', 0):,} samples) per seed. Its training process "
-            f"used {g['mean'].get('train_cpu_s', math.nan):.0f} ± "
-            f"{g['std'].get('train_cpu_s', math.nan):.0f} CPU seconds (one intra-op thread, the "
-            "DataLoader worker on the other core): about the wall time on an unloaded 2-core "
-            f"machine, {'within' if longest <= 600 else 'over'} the 10-minute budget (longest "
-            f"seed: {longest:.0f} CPU s). Here it took {g['mean']['train_wall_s']:.0f} s "
-            "of wall time at load averages (1 min, start and end of each cell) "
+            f"samples ({per[0].get('train_samples', 0):,} samples) per seed on "
+            f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s), with one DataLoader worker "
+            "process beside them. The budget is 10 minutes of wall time on the 2-core machine: "
+            f"the longest seed took {longest_wall:.0f} s "
+            f"({'within' if longest_wall <= 600 else 'over'} it), the mean "
+            f"{g['mean']['train_wall_s']:.0f} ± {g['std']['train_wall_s']:.0f} s, at load "
+            "averages (1 min, start and end of each cell) "
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
-            + ".",
+            + f"; the training process used {g['mean'].get('train_cpu_s', math.nan):.0f} CPU "
+            "seconds (all its threads; the worker's are not counted).",
         ]
     lines += [
         "",
@@ -743,8 +745,8 @@ def render_doc(results: dict[str, Any]) -> str:
                 "count, `loss - median > 4 |median|`: "
                 f"{t.get('loss_spikes_abs_median', 'not measured')})",
                 f"- longest golfer training: {t['max_train_wall_s']:.0f} s of wall time at the "
-                f"load above, {t.get('max_train_cpu_s', math.nan):.0f} CPU seconds of its "
-                "process (the 10-minute budget on an unloaded 2-core machine)",
+                "load above (budget: 600 s on the 2-core machine): "
+                f"{'met' if t['max_train_wall_s'] <= 600 else 'not met'}",
             ]
     lines += exploration_lines(EXPLORE_RESULTS)
     return "\n".join(lines) + "\n"
@@ -798,7 +800,7 @@ def run_cells(
     log: Callable[[str], None],
 ) -> None:
     """Run the (variant, seed) cells of ``todo``, ``jobs`` at a time (each a process training on
-    one intra-op thread), writing the results file as each cell ends."""
+    its variant's ``train.cpu_threads``), writing the results file as each cell ends."""
     import concurrent.futures
     import multiprocessing
 
@@ -838,7 +840,8 @@ def main(argv: list[str] | None = None) -> int:
         "--jobs",
         type=int,
         default=1,
-        help="cells trained at once, each a process on one intra-op thread (default 1)",
+        help="cells trained at once, each a process on its variant's train.cpu_threads "
+        "(default 1; the golfer recipe uses both cores of the benchmark machine)",
     )
     parser.add_argument(
         "--render", action="store_true", help="only rewrite docs/quality.md from the results file"

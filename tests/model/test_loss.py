@@ -189,3 +189,20 @@ def test_nll_floor_is_the_nll_of_an_exact_mean_at_the_bounds() -> None:
     # Any error or larger scale costs more.
     assert gaussian_nll(zero, tight, torch.tensor(0.5), torch.tensor([0.01, 0.0])).item() > gauss
     assert laplace_nll(zero, tight * 2, zero).item() > nll_floor("laplace", 0.05, 0.99)
+
+
+def test_closest_mode_by_endpoint() -> None:
+    target = torch.tensor([[[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]]])
+    means = torch.stack(
+        [
+            torch.tensor(
+                [[1.0, 0.0], [2.0, 0.0], [4.0, 0.0]]
+            ),  # best on average, 1 m off at the end
+            torch.tensor([[0.0, 0.0], [0.0, 0.0], [3.0, 0.2]]),  # far on the way, 0.2 m at the end
+        ]
+    ).unsqueeze(0)
+    valid = torch.ones(1, 3, dtype=torch.bool)
+    assert closest_mode(means, target, valid, "ade").item() == 0
+    assert closest_mode(means, target, valid, "fde").item() == 1
+    # The last *valid* step is the endpoint: with step 2 invalid, mode 0 is exact at step 1.
+    assert closest_mode(means, target, torch.tensor([[True, True, False]]), "fde").item() == 0

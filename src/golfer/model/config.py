@@ -21,6 +21,7 @@ ActivationKind = Literal["relu", "gelu", "silu"]
 GoalMaskUnit = Literal["state", "sample"]
 AnchorKind = Literal["none", "constant_velocity"]
 LikelihoodKind = Literal["gaussian", "laplace"]
+AssignmentKind = Literal["ade", "fde"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,10 @@ class ModelConfig:
             are the Laplace scales b, the correlation is 0): the NLL grows linearly, not
             quadratically, with the error, so one sample far from every mode cannot dominate a
             batch's loss late in training, when the scales are small.
+        mode_assignment: which mode the loss trains on each sample (winner takes all):
+            ``"ade"``, the smallest mean distance over the supervised steps; ``"fde"``, the
+            smallest distance at the last supervised step (modes then spread over endpoints,
+            which is what the miss rate and mAP count).
         min_scale_m, max_scale_m: bounds of the scales.
         max_correlation: |rho| bound of the Gaussian correlation.
         goal_enabled: masked goal conditioning in training (off: always fully masked).
@@ -104,6 +109,7 @@ class ModelConfig:
     anchor_velocity_steps: int = 1
     initial_scale_m: float | None = None
     likelihood: LikelihoodKind = "gaussian"
+    mode_assignment: AssignmentKind = "ade"
     min_scale_m: float = 0.05
     max_scale_m: float = 200.0
     max_correlation: float = 0.99
@@ -167,6 +173,10 @@ class ModelConfig:
         check(
             self.likelihood in ("gaussian", "laplace"),
             f"model.likelihood: unknown {self.likelihood!r} (known: gaussian, laplace)",
+        )
+        check(
+            self.mode_assignment in ("ade", "fde"),
+            f"model.mode_assignment: unknown {self.mode_assignment!r} (known: ade, fde)",
         )
         check(
             self.anchor_velocity_steps >= 1,

@@ -13,7 +13,7 @@ import torch.nn.functional as F
 
 from golfer.data.batch import Batch
 from golfer.errors import ShapeError
-from golfer.model.config import LikelihoodKind
+from golfer.model.config import AssignmentKind, LikelihoodKind
 from golfer.model.decoder import ModelOutput
 from golfer.model.goal import GoalConditioning
 
@@ -94,8 +94,11 @@ def step_nll(output: ModelOutput, target: torch.Tensor, likelihood: LikelihoodKi
     return gaussian_nll(means, scales, output.correlation.float(), target)
 
 
-def closest_mode(means: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Index of the mode with the smallest mean Euclidean distance to ``target`` over valid steps.
+def closest_mode(
+    means: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, by: AssignmentKind = "ade"
+) -> torch.Tensor:
+    """Index of the mode closest to ``target``: by the mean Euclidean distance over the valid
+    steps (``by="ade"``) or by the distance at the last valid step (``"fde"``).
 
     Args:
         means: (B, K, T, 2).
@@ -105,6 +108,10 @@ def closest_mode(means: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) 
     Returns:
         (B,) int64 (0 for a sample without valid steps).
     """
+    if by == "fde":
+        t = mask.shape[1]
+        last = t - 1 - mask.flip(1).to(torch.int8).argmax(dim=1)  # (B,)
+        mask = mask & (torch.arange(t, device=mask.device) == last.unsqueeze(1))
     dist = (means - target.unsqueeze(1)).norm(dim=-1)  # (B, K, T)
     dist = torch.where(mask.unsqueeze(1), dist, torch.zeros_like(dist))
     return dist.sum(dim=-1).argmin(dim=-1)
@@ -115,15 +122,16 @@ def golfer_loss(
     batch: Batch,
     goal: GoalConditioning | None = None,
     likelihood: LikelihoodKind = "gaussian",
+    assignment: AssignmentKind = "ade",
 ) -> LossTerms:
     """Loss of ``output`` against the batch's target futures.
 
     Supervised steps are the valid future steps minus the visible goal states. Per sample, the NLL
     is the mean over supervised steps of the closest mode's NLL (Gaussian or Laplace, as the
-    model's ``likelihood``); the cross-entropy pushes the logits toward that mode. Both are
-    averaged over the samples with at least one supervised step; a batch with none gives zeros
-    (still connected to the graph, with zero gradients). The NLL can be negative (small scales
-    on a good fit).
+    model's ``likelihood``; closest by the model's ``mode_assignment``, :func:`closest_mode`);
+    the cross-entropy pushes the logits toward that mode. Both are averaged over the samples with
+    at least one supervised step; a batch with none gives zeros (still connected to the graph,
+    with zero gradients). The NLL can be negative (small scales on a good fit).
     """
     # float32 whatever autocast did upstream: squared normalised errors overflow half precision.
     means, scales, correlation = (
@@ -141,7 +149,7 @@ def golfer_loss(
     if goal is not None:
         mask = mask & ~goal.visible_mask
     target = torch.where(mask.unsqueeze(-1), target, torch.zeros_like(target))
-    best = closest_mode(means, target, mask)  # (B,)
+    best = closest_mode(means, target, mask, assignment)  # (B,)
     index = best.view(-1, 1, 1, 1).expand(-1, 1, t, 2)
     best_output = ModelOutput(
         means=means.gather(1, index),

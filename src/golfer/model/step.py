@@ -55,5 +55,9 @@ def step(
     if training:
         goal = sample_goal_conditioning(batch, config, generator)
     output = model(batch, goal)
-    loss = golfer_loss(output, batch, goal, config.likelihood) if with_loss else None
+    loss = (
+        golfer_loss(output, batch, goal, config.likelihood, config.mode_assignment)
+        if with_loss
+        else None
+    )
     return StepResult(loss=loss, output=output)
