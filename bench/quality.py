@@ -259,6 +259,28 @@ register(
     )
 )
 
+register(
+    Variant(
+        "cache_type_mix",
+        "the cache's mix of object types (`train.type_balance: 0`) instead of equal shares",
+        recipe(train={"type_balance": 0.0}),
+    )
+)
+register(
+    Variant(
+        "decoder_64",
+        "decoder branches 64 wide (the `small` preset's) instead of 256",
+        recipe(decoder_hidden_dim=64),
+    )
+)
+register(
+    Variant(
+        "endpoint_assignment",
+        "the loss trains the mode closest at the endpoint (`model.mode_assignment: fde`)",
+        recipe(mode_assignment="fde"),
+    )
+)
+
 
 # --- one cell ---------------------------------------------------------------------------------
 
@@ -684,12 +706,19 @@ def render_doc(results: dict[str, Any]) -> str:
         "0.2`; targets whose future ends within 0.5 m of where they are): in an `--all-agents` "
         "cache of SUMO data about two thirds of the vehicle samples are parked or waiting "
         "cars, while the evaluated targets are chosen among moving agents;",
+        "- vehicles, pedestrians and cyclists in equal shares of every epoch "
+        "(`train.type_balance: 1.0`; the rarer types' samples repeated): the metrics average "
+        "over the three types, while the kept samples of the benchmark's cache are about 32k "
+        "vehicles, 21k pedestrians and 1.3k cyclists;",
+        "- decoder branches 256 wide (`model.decoder_hidden_dim: 256`; 64 in the `small` "
+        "preset): the decoder sees one vector per sample, so the 4x width costs about 5% of a "
+        "step;",
         "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
         "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
         "hundreds;",
         "- 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2): "
         "about 1.5x the training samples/s;",
-        "- the `small` model (32 wide), AdamW at 3e-3 with 50 warm-up steps and a cosine decay, "
+        "- the `small` encoder (32 wide), AdamW at 3e-3 with 50 warm-up steps and a cosine decay, "
         "batch 32, gradients clipped at norm 1.",
         "",
         "These were chosen with short single-seed cells on a small data set "

@@ -11,6 +11,7 @@ features:
   points_per_polyline: 10
   road_point_stride: 4
   road_radius_m: 60.0
+  road_ahead_s: 0.0
   close_polygons: true
   min_future_steps: 10
 model:
@@ -28,7 +29,7 @@ model:
   activation: relu
   num_modes: 6
   num_future_steps: 80
-  decoder_hidden_dim: 64
+  decoder_hidden_dim: 256
   position_scale_m: 20.0
   velocity_scale_mps: 10.0
   step_unit_m: 0.5
@@ -36,6 +37,7 @@ model:
   anchor_velocity_steps: 5
   initial_scale_m: 2.0
   likelihood: laplace
+  mode_assignment: ade
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
@@ -71,3 +73,4 @@ train:
   log_every: 20
   stationary_keep_fraction: 0.2
   stationary_radius_m: 0.5
+  type_balance: 1.0

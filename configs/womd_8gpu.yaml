@@ -12,6 +12,7 @@ features:
   points_per_polyline: 20
   road_point_stride: 2
   road_radius_m: 100.0
+  road_ahead_s: 0.0
   close_polygons: true
   min_future_steps: 10
 model:

@@ -171,7 +171,11 @@ def _demo() -> ExperimentConfig:
     #   mode no longer spikes the loss late in training, and minADE improves (an L1 fit);
     # - 80% of the stationary samples (parked and waiting agents, two thirds of the vehicles
     #   of an --all-agents cache of SUMO data) left out: the evaluated targets move;
-    # - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells).
+    # - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells);
+    # - decoder branches 256 wide instead of the small preset's 64: the decoder sees one vector
+    #   per sample, so the 4x width costs about 5% of a step;
+    # - vehicles, pedestrians and cyclists in equal shares (train.type_balance=1): the metrics
+    #   average over the types, while the cache holds 25x more vehicle than cyclist samples.
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
     # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
@@ -193,6 +197,7 @@ def _demo() -> ExperimentConfig:
             velocity_scale_mps=10.0,
             anchor_velocity_steps=5,
             likelihood="laplace",
+            decoder_hidden_dim=256,
         ),
         train=TrainConfig(
             lr=3e-3,
@@ -204,6 +209,7 @@ def _demo() -> ExperimentConfig:
             log_every=20,
             amp="off",
             stationary_keep_fraction=0.2,
+            type_balance=1.0,
         ),
     )
 
