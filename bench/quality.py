@@ -261,6 +261,13 @@ register(
 
 register(
     Variant(
+        "previous_recipe",
+        "the recipe of 2026-12-16 (decoder 64 wide, the cache's type mix)",
+        recipe(decoder_hidden_dim=64, train={"type_balance": 0.0}),
+    )
+)
+register(
+    Variant(
         "cache_type_mix",
         "the cache's mix of object types (`train.type_balance: 0`) instead of equal shares",
         recipe(train={"type_balance": 0.0}),
@@ -564,6 +571,7 @@ def targets(variants: dict[str, Any]) -> dict[str, Any]:
         int(x.get("loss_spikes_abs_median", 0)) for x in variants["golfer"]["per_seed"]
     )
     out["max_train_wall_s"] = max(x["train_wall_s"] for x in variants["golfer"]["per_seed"])
+    out["min_train_wall_s"] = min(x["train_wall_s"] for x in variants["golfer"]["per_seed"])
     out["max_train_cpu_s"] = max(
         x.get("train_cpu_s", math.nan) for x in variants["golfer"]["per_seed"]
     )
@@ -574,9 +582,10 @@ def _pm(mean: float, std: float, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
-def exploration_lines(path: Path) -> list[str]:
+def exploration_lines(path: Path, baselines: dict[str, dict[str, Any]] | None = None) -> list[str]:
     """The doc's section on the exploration cells of ``bench/quality_explore.py`` (one table per
-    data set; ratios against that data's constant-velocity row)."""
+    data set; ratios against that data's constant-velocity row, or against ``baselines[key]``,
+    the baseline's metrics on data ``key`` from the results file)."""
     if not path.is_file():
         return []
     rows = [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
@@ -587,12 +596,13 @@ def exploration_lines(path: Path) -> list[str]:
         "Single-seed, short cells of `bench/quality_explore.py` (the `demo` experiment of their "
         "commit with the overrides shown; at the commits before the recipe landed the `demo` "
         "preset was the earlier recipe: Gaussian, current-velocity anchor, every sample). "
-        "They chose the recipe; they are no measurement of it (one seed, a small data set, "
-        "a third of the budget).",
+        "They chose the recipe; they are no measurement of it: one seed each, and the earlier "
+        "ones on a small data set at a third of the budget (those on the benchmark's own data "
+        "train for its full budget; there the ratios are against the baseline's row above).",
     ]
     for key in dict.fromkeys(r["data"] for r in rows):
         group = [r for r in rows if r["data"] == key]
-        cv = next((r for r in group if r["name"] == "cv"), None)
+        cv = next((r for r in group if r["name"] == "cv"), None) or (baselines or {}).get(key)
         spec = group[0]["data_spec"]
         which = (
             "the benchmark's simulator"
@@ -615,8 +625,9 @@ def exploration_lines(path: Path) -> list[str]:
             ade = f" ({r['min_ade'] / cv['min_ade']:.2f}x)" if rel and cv else ""
             bt = r["by_type"]
             types = ("VEHICLE", "PEDESTRIAN", "CYCLIST")
+            label = r["name"] + (f" (seed {r['seed']})" if r.get("seed") else "")
             lines.append(
-                f"| {r['name']} | `{r['commit'][:7]}{'+dirty' if 'dirty' in r['commit'] else ''}`"
+                f"| {label} | `{r['commit'][:7]}{'+dirty' if 'dirty' in r['commit'] else ''}`"
                 f" | {r['steps'] if r['name'] != 'cv' else '-'} | "
                 f"{' '.join(r['overrides']) or ('baseline' if r['name'] == 'cv' else '-')} | "
                 f"{r['soft_map']:.4f}{sm} | {r['min_ade']:.3f}{ade} | "
@@ -665,22 +676,23 @@ def render_doc(results: dict[str, Any]) -> str:
         g = variants["golfer"]
         per = g["per_seed"]
         steps = per[0].get("train_steps", 0)
-        longest_wall = max(x["train_wall_s"] for x in per)
         lines += [
             "",
             "## Budget",
             "",
             f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
             f"samples ({per[0].get('train_samples', 0):,} samples) per seed on "
-            f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s), with one DataLoader worker "
-            "process beside them. The budget is 10 minutes of wall time on the 2-core machine: "
-            f"the longest seed took {longest_wall:.0f} s "
-            f"({'within' if longest_wall <= 600 else 'over'} it), the mean "
-            f"{g['mean']['train_wall_s']:.0f} ± {g['std']['train_wall_s']:.0f} s, at load "
-            "averages (1 min, start and end of each cell) "
+            f"{per[0].get('train_cpu_threads', 1)} intra-op thread (`train.cpu_threads`), with one "
+            "DataLoader worker "
+            "process beside it. Wall time per seed: "
+            + ", ".join(f"{x['train_wall_s']:.0f}" for x in per)
+            + " s, at load averages (1 min, start and end of each cell) "
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
-            + f"; the training process used {g['mean'].get('train_cpu_s', math.nan):.0f} CPU "
-            "seconds (all its threads; the worker's are not counted).",
+            + "; the training process used "
+            + ", ".join(f"{x.get('train_cpu_s', math.nan):.0f}" for x in per)
+            + " CPU seconds (all its threads; the DataLoader worker's are not counted). The "
+            "budget is 10 minutes for a lone run on the 2-core machine; cells run two at a "
+            "time (`--jobs 2`) share the cores with each other's workers and take longer.",
         ]
     lines += [
         "",
@@ -721,9 +733,10 @@ def render_doc(results: dict[str, Any]) -> str:
         "- the `small` encoder (32 wide), AdamW at 3e-3 with 50 warm-up steps and a cosine decay, "
         "batch 32, gradients clipped at norm 1.",
         "",
-        "These were chosen with short single-seed cells on a small data set "
-        "(`bench/quality_explore.py`, listed at the end); the tables above are what the "
-        "choice gives.",
+        "These were chosen with single-seed cells of `bench/quality_explore.py` (listed at the "
+        "end: the earlier ones on a small data set, the last ones on this benchmark's data at "
+        "its budget); the tables above are what the choice gives. One seed is a weak guide: "
+        "the seeds of one recipe differ by up to 0.2 m in minADE here.",
         "",
         "Loss spikes: steps after warm-up whose loss, measured from its lower bound (the NLL "
         "of an exact mean at the smallest scale, `golfer.model.nll_floor`; the cross-entropy "
@@ -773,11 +786,14 @@ def render_doc(results: dict[str, Any]) -> str:
                 f"bound over 5x the running median of the same): {t['loss_spikes']} (the earlier "
                 "count, `loss - median > 4 |median|`: "
                 f"{t.get('loss_spikes_abs_median', 'not measured')})",
-                f"- longest golfer training: {t['max_train_wall_s']:.0f} s of wall time at the "
-                "load above (budget: 600 s on the 2-core machine): "
-                f"{'met' if t['max_train_wall_s'] <= 600 else 'not met'}",
+                f"- golfer training wall time: longest {t['max_train_wall_s']:.0f} s, shortest "
+                f"{t.get('min_train_wall_s', math.nan):.0f} s (the budget: 600 s for a lone run "
+                "on the 2-core machine; cells side by side take longer)",
             ]
-    lines += exploration_lines(EXPLORE_RESULTS)
+    baseline = variants.get("constant_velocity")
+    lines += exploration_lines(
+        EXPLORE_RESULTS, {stamp["data"]: baseline["mean"]} if baseline else None
+    )
     return "\n".join(lines) + "\n"
 
 
@@ -878,6 +894,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.render:
         results = load_results(args.results or RESULTS)
+        results["targets"] = targets(results["variants"])
         DOC.write_text(render_doc(results))
         print(json.dumps({"targets": results.get("targets", {}), "doc": str(DOC)}))
         return 0
