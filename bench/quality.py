@@ -647,7 +647,9 @@ def render_doc(results: dict[str, Any]) -> str:
         "",
         "Written by `bench/quality.py` from `bench/results/quality.json`; do not edit by hand.",
         "",
-        f"Last run: commit `{stamp['commit']}`, {stamp['date']}, `{stamp['command']}`.",
+        f"Last run: commit `{stamp['commit']}`, {stamp['date']}, `{stamp['command']}` (each "
+        "variant's cells name their own commit below; the results file has each cell's command "
+        "and date).",
         f"Machine: {stamp['machine']} (shared with other work: the load average at the start and "
         "end of each cell is in the results file).",
         "",
@@ -658,14 +660,16 @@ def render_doc(results: dict[str, Any]) -> str:
         "",
         "## Variants",
         "",
-        "| variant | seeds | soft mAP | mAP | minADE (m) | minFDE (m) | miss rate | overlap | "
-        "train s | samples/s | loss spikes |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| variant | seeds | commit | soft mAP | mAP | minADE (m) | minFDE (m) | miss rate | "
+        "overlap | train s | samples/s | loss spikes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, v in variants.items():
         m, s = v["mean"], v["std"]
+        cells = results.get("cells", {}).get(name, {}).values()
+        commits = ", ".join(sorted({f"`{c['commit'][:7]}`" for c in cells})) or "-"
         lines.append(
-            f"| {name} | {len(v['seeds'])} | {_pm(m['soft_map'], s['soft_map'])} | "
+            f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], s['soft_map'])} | "
             f"{_pm(m['map'], s['map'])} | {_pm(m['min_ade'], s['min_ade'])} | "
             f"{_pm(m['min_fde'], s['min_fde'])} | {_pm(m['miss_rate'], s['miss_rate'])} | "
             f"{_pm(m['overlap_rate'], s['overlap_rate'])} | {m['train_wall_s']:.0f} | "
