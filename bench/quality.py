@@ -728,7 +728,10 @@ def render_doc(results: dict[str, Any]) -> str:
         "vehicles, 21k pedestrians and 1.3k cyclists;",
         "- decoder branches 256 wide (`model.decoder_hidden_dim: 256`; 64 in the `small` "
         "preset): the decoder sees one vector per sample, so the 4x width costs about 5% of a "
-        "step;",
+        "step. These two changes of 2026-12-18 were chosen on single-seed cells; over 3 seeds "
+        "the recipe without them (the `previous_recipe` row, where measured) is ahead on the "
+        "means of soft mAP and minADE and behind on cyclists, by less than two standard errors "
+        "of the difference: more seeds are to decide whether they stay;",
         "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
         "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
         "hundreds;",
