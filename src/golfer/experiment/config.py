@@ -176,6 +176,9 @@ def _demo() -> ExperimentConfig:
     #   per sample, so the 4x width costs about 5% of a step;
     # - vehicles, pedestrians and cyclists in equal shares (train.type_balance=1): the metrics
     #   average over the types, while the cache holds 25x more vehicle than cyclist samples.
+    #   These two were chosen on single seeds; over 3 seeds the recipe without them (the
+    #   `previous_recipe` row of docs/quality.md) is ahead on the means, within two standard
+    #   errors: more seeds are to decide whether they stay.
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
     # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
