@@ -262,22 +262,22 @@ register(
 register(
     Variant(
         "previous_recipe",
-        "the recipe of 2026-12-16 (decoder 64 wide, the cache's type mix)",
-        recipe(decoder_hidden_dim=64, train={"type_balance": 0.0}),
+        "the recipe of 2026-12-16 (decoder 64 wide, the cache's type mix; 1800 steps on 1 thread)",
+        recipe(
+            decoder_hidden_dim=64,
+            train={"type_balance": 0.0, "max_steps": 1800, "cpu_threads": 1, "ema_decay": 0.0},
+        ),
     )
 )
 register(
     Variant(
-        "cache_type_mix",
-        "the cache's mix of object types (`train.type_balance: 0`) instead of equal shares",
-        recipe(train={"type_balance": 0.0}),
-    )
-)
-register(
-    Variant(
-        "decoder_64",
-        "decoder branches 64 wide (the `small` preset's) instead of 256",
-        recipe(decoder_hidden_dim=64),
+        "wide_decoder_type_balance",
+        "decoder branches 256 wide and equal type shares (`train.type_balance: 1`): the recipe "
+        "of b3e3cc2 (1800 steps on 1 thread)",
+        recipe(
+            decoder_hidden_dim=256,
+            train={"type_balance": 1.0, "max_steps": 1800, "cpu_threads": 1, "ema_decay": 0.0},
+        ),
     )
 )
 register(
@@ -375,6 +375,35 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
     return load_checkpoint(summary.last_checkpoint), extra
 
 
+def cell_checkpoint(root: Path, name: str, seed: int) -> Path:
+    """Where the cell (``name``, ``seed``) on the data folder ``root`` keeps its final
+    checkpoint (the ensemble rows read them)."""
+    return root / "checkpoints" / f"{name}-{seed}.pt"
+
+
+def evaluate_cell(predictions: Any, val: str) -> dict[str, Any]:
+    """The metric summary (``M`` of the issue, without the cost keys) of ``predictions``."""
+    from golfer.constants import MAX_TRAJECTORIES
+    from golfer.io import read_scenarios
+    from golfer.metrics import evaluate_predictions
+
+    result = evaluate_predictions(
+        predictions.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val)
+    )
+    summary: dict[str, Any] = result.summary.to_dict()
+    return summary
+
+
+def _optimizer_weights(checkpoint: Any) -> Any:
+    """``checkpoint`` with the optimizer's own weights in place of their average."""
+    from golfer.experiment.checkpoint import load_model_weights
+    from golfer.model import GolferModel
+
+    model = GolferModel(checkpoint.config.model)
+    load_model_weights(model, checkpoint.state, "train_weights")
+    return dataclasses.replace(checkpoint, model=model.eval())
+
+
 def run_cell(
     variant: Variant,
     seed: int,
@@ -386,11 +415,11 @@ def run_cell(
 ) -> dict[str, Any]:
     """Train (unless the baseline), predict and evaluate one cell; the M dict of the issue.
 
-    ``max_steps`` replaces the variant's budget (``--quick``, exploration).
+    ``max_steps`` replaces the variant's budget (``--quick``, exploration). With a weight
+    average (``train.ema_decay``) the optimizer's own weights are evaluated too, under
+    ``without_average``: the same run with and without the average, a paired comparison.
+    The final checkpoint is kept as :func:`cell_checkpoint`.
     """
-    from golfer.constants import MAX_TRAJECTORIES
-    from golfer.io import read_scenarios
-    from golfer.metrics import evaluate_predictions
     from golfer.predict import predict_baseline, predict_checkpoints
 
     val = str(root / "val" / "*")
@@ -415,14 +444,17 @@ def run_cell(
             config = dataclasses.replace(config, train=tc)
         cache = prepare_cache(root, config.features, workers)
         checkpoint, extra = _train_cell(config, cache, seed, work)
+        kept = cell_checkpoint(root, variant.name, seed)
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(checkpoint.path, kept)
         t0 = time.perf_counter()
         predictions = predict_checkpoints([checkpoint], val).predictions
         extra["predict_wall_s"] = time.perf_counter() - t0
         extra["parameters"] = sum(p.numel() for p in checkpoint.model.parameters())
-    result = evaluate_predictions(
-        predictions.sorted_by_score(MAX_TRAJECTORIES), read_scenarios(val)
-    )
-    cell: dict[str, Any] = result.summary.to_dict()
+        if "train_weights" in checkpoint.state:
+            raw = predict_checkpoints([_optimizer_weights(checkpoint)], val).predictions
+            extra["without_average"] = evaluate_cell(raw, val)
+    cell = evaluate_cell(predictions, val)
     cell.update(extra)
     cell["load_average_1m"] = [load_before[0], os.getloadavg()[0]]
     return cell

@@ -29,7 +29,7 @@ model:
   activation: relu
   num_modes: 6
   num_future_steps: 80
-  decoder_hidden_dim: 256
+  decoder_hidden_dim: 64
   position_scale_m: 20.0
   velocity_scale_mps: 10.0
   step_unit_m: 0.5
@@ -60,17 +60,18 @@ train:
   warmup_steps: 50
   schedule: cosine
   min_lr_ratio: 0.01
-  max_steps: 1800
+  max_steps: 2600
   epochs: null
   grad_clip_norm: 1.0
   amp: 'off'
   seed: 0
   num_workers: 1
-  cpu_threads: 1
+  cpu_threads: 2
   checkpoint_every: 200
   validate_every: 0
   val_pictures: 2
   log_every: 20
   stationary_keep_fraction: 0.2
   stationary_radius_m: 0.5
-  type_balance: 1.0
+  type_balance: 0.0
+  ema_decay: 0.998

@@ -31,11 +31,19 @@ model:
   num_modes: 6
   num_future_steps: 80
   decoder_hidden_dim: 256
+  position_scale_m: 1.0
+  velocity_scale_mps: 1.0
   step_unit_m: 0.5
+  trajectory_anchor: none
+  anchor_velocity_steps: 1
+  initial_scale_m: null
+  likelihood: gaussian
+  mode_assignment: ade
   min_scale_m: 0.05
   max_scale_m: 200.0
   max_correlation: 0.99
   goal_enabled: true
+  goal_mask_unit: sample
   goal_mask_ratio: 0.85
   goal_max_visible: 1
   goal_join_agents_prob: 0.5
@@ -64,3 +72,7 @@ train:
   validate_every: 5000
   val_pictures: 2
   log_every: 50
+  stationary_keep_fraction: 1.0
+  stationary_radius_m: 0.5
+  type_balance: 0.0
+  ema_decay: 0.0

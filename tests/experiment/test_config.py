@@ -54,6 +54,7 @@ def test_missing_sections_take_defaults(tmp_path: Path) -> None:
         ("train:\n  batch_size: 0\n", "batch_size"),
         ("train:\n  epochs: 3\n", "max_steps"),
         ("features:\n  max_agents: 1\n", "max_agents"),
+        ("train:\n  ema_decay: 1.0\n", "ema_decay"),
     ],
 )
 def test_errors_name_the_key_and_file(tmp_path: Path, text: str, key: str) -> None:

@@ -63,6 +63,36 @@ def test_resume_continues_exactly(tmp_path: Path, train_cache: Path) -> None:
     assert summary["interrupted"] is False
 
 
+def test_weight_average_is_the_ema_of_the_optimizer_weights_and_resumes_exactly(
+    tmp_path: Path, train_cache: Path
+) -> None:
+    config = tiny_experiment(f"train.train_cache={train_cache}", max_steps=4, ema_decay=0.5)
+    path = write_config(tmp_path / "tiny.yaml", config)
+    run = tmp_path / "b"
+    assert _cli("--config", path, "--out", run, "--stop-after-step", 1) == 0
+    first = read_checkpoint(run / "checkpoints" / "last.pt")
+    # The first update copies the weights; the optimizer's own weights are kept beside them.
+    for key, value in first["model"].items():
+        assert torch.equal(value, first["train_weights"][key]), key
+    assert _cli("--resume", run, "--stop-after-step", 2) == 0
+    second = read_checkpoint(run / "checkpoints" / "last.pt")
+    changed = 0
+    for key, value in second["model"].items():
+        expected = 0.5 * first["model"][key] + 0.5 * second["train_weights"][key]
+        torch.testing.assert_close(value, expected, rtol=0, atol=1e-6)
+        changed += int(not torch.equal(second["train_weights"][key], first["train_weights"][key]))
+    assert changed > 0
+    # Two resumptions land on the weights of an uninterrupted run, average included.
+    assert _cli("--resume", run) == 0
+    assert _cli("--config", path, "--out", tmp_path / "a") == 0
+    a = read_checkpoint(tmp_path / "a" / "checkpoints" / "last.pt")
+    b = read_checkpoint(run / "checkpoints" / "last.pt")
+    for name in ("model", "train_weights"):
+        for key, value in a[name].items():
+            assert torch.equal(value, b[name][key]), (name, key)
+    assert any(not torch.equal(v, a["train_weights"][k]) for k, v in a["model"].items())
+
+
 def test_an_existing_run_is_never_overwritten(
     tmp_path: Path, train_cache: Path, capsys: Any
 ) -> None:

@@ -10,7 +10,9 @@ key                    content
 ``version``            :data:`CHECKPOINT_VERSION`
 ``config``             the full :class:`~golfer.experiment.config.ExperimentConfig` as a plain dict
 ``step``               optimizer steps done
-``model``              model ``state_dict``
+``model``              model ``state_dict``: the weights predictions use (with
+                       ``train.ema_decay`` the exponential moving average of the training weights)
+``train_weights``      with ``train.ema_decay`` only: the optimizer's own weights (for resumption)
 ``optimizer``          optimizer ``state_dict``
 ``scheduler``          LR scheduler ``state_dict``
 ``scaler``             fp16 gradient scaler ``state_dict``
@@ -268,10 +270,14 @@ def config_of(state: dict[str, Any]) -> ExperimentConfig:
         ) from None
 
 
-def load_model_weights(model: torch.nn.Module, state: dict[str, Any]) -> None:
-    """Load ``state["model"]`` strictly; a mismatch is a :class:`CheckpointError` saying what differs."""
+def load_model_weights(model: torch.nn.Module, state: dict[str, Any], key: str = "model") -> None:
+    """Load ``state[key]`` strictly; a mismatch is a :class:`CheckpointError` saying what differs.
+
+    ``key`` is ``"model"`` (the weights predictions use) or ``"train_weights"`` (the optimizer's
+    weights of a run with a weight average, for resumption).
+    """
     where = state.get("path", "checkpoint")
-    weights = state["model"]
+    weights = state[key]
     own = model.state_dict()
     missing = sorted(set(own) - set(weights))
     unexpected = sorted(set(weights) - set(own))

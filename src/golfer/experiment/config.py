@@ -68,6 +68,10 @@ class TrainConfig:
             average over the three types, while a SUMO cache holds several times more vehicle
             samples than cyclist ones; the rarer types' samples are repeated (a fixed pattern
             drawn with ``seed``), the common type's are kept once.
+        ema_decay: keep an exponential moving average of the weights with this decay per step
+            (0: none); validation, ``best.pt`` and every prediction use the average, the
+            optimizer continues from its own weights. A noisy small-batch run ends nearer the
+            minimum it circles, and seeds differ less.
     """
 
     train_cache: str = ""
@@ -95,6 +99,7 @@ class TrainConfig:
     stationary_keep_fraction: float = 1.0
     stationary_radius_m: float = 0.5
     type_balance: float = 0.0
+    ema_decay: float = 0.0
 
     def __post_init__(self) -> None:
         check(self.val_max_scenarios >= 0, "val_max_scenarios must be >= 0")
@@ -129,6 +134,7 @@ class TrainConfig:
         )
         check(self.stationary_radius_m >= 0, "stationary_radius_m must be >= 0")
         check(0.0 <= self.type_balance <= 1.0, "type_balance must be in [0, 1]")
+        check(0.0 <= self.ema_decay < 1.0, "ema_decay must be in [0, 1) (0: no average)")
 
 
 def check_warmup(warmup_steps: int, total_steps: int) -> None:
@@ -151,9 +157,9 @@ class ExperimentConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
-QUALITY_STEPS = 1800
-"""Training budget of the CPU recipe in steps (57,600 samples): the quality benchmark's
-``golfer`` row (``bench/quality.py``); about 8 minutes on 2 unloaded cores (docs/quality.md)."""
+QUALITY_STEPS = 2600
+"""Training budget of the CPU recipe in steps (83,200 samples): the quality benchmark's
+``golfer`` row (``bench/quality.py``); about 9 minutes on 2 unloaded cores (docs/quality.md)."""
 
 
 def _demo() -> ExperimentConfig:
@@ -172,13 +178,13 @@ def _demo() -> ExperimentConfig:
     # - 80% of the stationary samples (parked and waiting agents, two thirds of the vehicles
     #   of an --all-agents cache of SUMO data) left out: the evaluated targets move;
     # - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells);
-    # - decoder branches 256 wide instead of the small preset's 64: the decoder sees one vector
-    #   per sample, so the 4x width costs about 5% of a step;
-    # - vehicles, pedestrians and cyclists in equal shares (train.type_balance=1): the metrics
-    #   average over the types, while the cache holds 25x more vehicle than cyclist samples.
-    #   These two were chosen on single seeds; over 3 seeds the recipe without them (the
-    #   `previous_recipe` row of docs/quality.md) is ahead on the means, within two standard
-    #   errors: more seeds are to decide whether they stay.
+    # - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
+    #   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
+    #   `wide_decoder_type_balance` row of docs/quality.md);
+    # - both cores for the one training process and 2600 steps: 1.37x the steps/s of 1 thread,
+    #   so the 10-minute budget of a lone run holds 44% more steps than 1800 on 1 thread;
+    # - an exponential moving average of the weights (decay 0.998) for validation and
+    #   prediction; every cell also evaluates the optimizer's own weights (docs/quality.md).
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
     # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
@@ -200,19 +206,18 @@ def _demo() -> ExperimentConfig:
             velocity_scale_mps=10.0,
             anchor_velocity_steps=5,
             likelihood="laplace",
-            decoder_hidden_dim=256,
         ),
         train=TrainConfig(
             lr=3e-3,
             warmup_steps=50,
             max_steps=QUALITY_STEPS,
             num_workers=1,
-            cpu_threads=1,
+            cpu_threads=2,
             checkpoint_every=200,
             log_every=20,
             amp="off",
             stationary_keep_fraction=0.2,
-            type_balance=1.0,
+            ema_decay=0.998,
         ),
     )
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from torch.utils.data import DataLoader, Dataset
 
 from golfer.atomic import atomic_write_text, remove_stale_temporaries
@@ -156,7 +157,12 @@ def _autocast(config: TrainConfig, device: torch.device) -> AbstractContextManag
 
 
 def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
-    """AdamW with weight decay on weight matrices only (biases and norm scales are not decayed)."""
+    """AdamW with weight decay on weight matrices only (biases and norm scales are not decayed).
+
+    The fused kernel where this torch has one for the device: on the 2-core CPU it takes the
+    update from about 28 ms to 5 ms of a 300 ms step of the ``demo`` model (the per-tensor loop
+    is the default there); older torch builds have it on CUDA only and get the plain loop.
+    """
     decay = [p for p in model.parameters() if p.requires_grad and p.ndim >= 2]
     no_decay = [p for p in model.parameters() if p.requires_grad and p.ndim < 2]
     groups = [
@@ -164,7 +170,17 @@ def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.A
         {"params": no_decay, "weight_decay": 0.0},
     ]
     beta1, beta2 = config.betas
-    return torch.optim.AdamW(groups, lr=config.lr, betas=(beta1, beta2))
+    try:
+        return torch.optim.AdamW(groups, lr=config.lr, betas=(beta1, beta2), fused=True)
+    except (RuntimeError, ValueError):
+        return torch.optim.AdamW(groups, lr=config.lr, betas=(beta1, beta2))
+
+
+def make_weight_average(model: torch.nn.Module, config: TrainConfig) -> AveragedModel | None:
+    """The exponential moving average of ``model``'s weights (``None`` when ``ema_decay`` is 0)."""
+    if config.ema_decay <= 0:
+        return None
+    return AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(config.ema_decay))
 
 
 def total_steps_of(config: TrainConfig, batches_per_epoch: int) -> int:
@@ -360,9 +376,10 @@ def train(
 class _Run:
     """Everything the loop reads and changes, in one place (rather than in closures).
 
-    Attributes past ``text`` change as the run goes: ``step_index`` counts optimizer steps over
-    all invocations of the run; ``last_saved`` is the step of the newest ``last.pt`` (-1: none
-    written by this run yet).
+    ``average`` is the weight average (``train.ema_decay``) or ``None``. Attributes past
+    ``text`` change as the run goes: ``step_index`` counts optimizer steps over all invocations
+    of the run; ``last_saved`` is the step of the newest ``last.pt`` (-1: none written by this
+    run yet).
     """
 
     config: ExperimentConfig
@@ -377,6 +394,7 @@ class _Run:
     loader: DataLoader[Any]
     num_samples: int
     total_steps: int
+    average: AveragedModel | None = None
     writer: ScalarWriter = field(default_factory=NullWriter)
     jsonl: _JsonlLog = field(default_factory=lambda: _JsonlLog(None))
     text: _TextLog = field(default_factory=lambda: _TextLog(None))
@@ -397,6 +415,15 @@ class _Run:
     @property
     def batches_per_epoch(self) -> int:
         return self.sampler.batches_per_epoch
+
+    @property
+    def eval_model(self) -> GolferModel:
+        """The weights that validation, checkpoints' ``model`` and predictions use."""
+        if self.average is None:
+            return self.model
+        averaged = self.average.module
+        assert isinstance(averaged, GolferModel)
+        return averaged
 
     @property
     def last_path(self) -> Path:
@@ -498,6 +525,7 @@ def _set_up(
     optimizer = make_optimizer(model, tc)
     scheduler = make_scheduler(optimizer, tc, total_steps)
     scaler = torch.amp.GradScaler("cuda", enabled=_uses_scaler(tc, dev))
+    average = make_weight_average(model, tc)
     return _Run(
         config=config,
         run_dir=run_dir,
@@ -511,6 +539,7 @@ def _set_up(
         loader=loader,
         num_samples=num_samples,
         total_steps=total_steps,
+        average=average,
     )
 
 
@@ -520,7 +549,12 @@ def _uses_scaler(config: TrainConfig, device: torch.device) -> bool:
 
 def _restore(run: _Run, state: dict[str, Any]) -> None:
     """Continue from a checkpoint: weights, optimizer, schedule, scaler, RNGs and metrics."""
-    load_model_weights(run.model, state)
+    has_train_weights = "train_weights" in state
+    load_model_weights(run.model, state, "train_weights" if has_train_weights else "model")
+    if run.average is not None:
+        # A run that starts averaging on resume starts from the optimizer's weights.
+        load_model_weights(run.average.module, state)
+        run.average.n_averaged.fill_(int(state["step"]))
     run.optimizer.load_state_dict(state["optimizer"])
     run.scheduler.load_state_dict(state["scheduler"])
     if "scaler" in state and _uses_scaler(run.tc, run.ctx.device):
@@ -581,7 +615,8 @@ def _checkpoint_state(run: _Run) -> dict[str, Any]:
     return {
         "config": to_dict(run.config),
         "step": step_index,
-        "model": run.model.state_dict(),
+        "model": run.eval_model.state_dict(),
+        **({} if run.average is None else {"train_weights": run.model.state_dict()}),
         "optimizer": run.optimizer.state_dict(),
         "scheduler": run.scheduler.state_dict(),
         "scaler": run.scaler.state_dict(),
@@ -610,7 +645,7 @@ def _write_checkpoint(run: _Run, path: Path) -> None:
 def _run_validation(run: _Run) -> None:
     """Validate, log, and write ``best.pt`` when soft mAP improved (every rank calls this)."""
     result: ValidationResult | None = validate(
-        run.model, run.config, run.ctx, autocast=_autocast(run.tc, run.ctx.device)
+        run.eval_model, run.config, run.ctx, autocast=_autocast(run.tc, run.ctx.device)
     )
     if result is None:
         run.model.train()
@@ -621,7 +656,7 @@ def _run_validation(run: _Run) -> None:
             run.writer.add_scalar(f"val/{key}", value, run.step_index)
         if not isinstance(run.writer, NullWriter):
             log_prediction_pictures(
-                run.writer, run.model, run.config, run.step_index, run.ctx.device
+                run.writer, run.eval_model, run.config, run.step_index, run.ctx.device
             )
         run.jsonl.write({"split": "val", "step": run.step_index, **run.last_val})
         log.info("step %d validation: %s", run.step_index, result.format_line())
@@ -704,6 +739,8 @@ def _optimizer_step(run: _Run, batch: Batch, epoch: int, stop: _StopRequest) -> 
     run.scaler.update()
     lr = float(run.scheduler.get_last_lr()[0])
     run.scheduler.step()
+    if run.average is not None:
+        run.average.update_parameters(run.model)
     run.step_index += 1
     run.final_loss = mean_loss
     return _StepStats(
