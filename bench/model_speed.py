@@ -34,7 +34,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from golfer.data.batch import Batch
-from golfer.model import GolferModel, count_parameters, golfer_loss, model_preset
+from golfer.model import GolferModel, ModelConfig, count_parameters, golfer_loss, model_preset
 
 # The test helpers (random batches, the metrics oracle) live beside the tests, not in src/.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -54,9 +54,13 @@ def _sync(device: torch.device) -> None:
 class Runner:
     """One model and one batch; ``step()`` runs a training step (or an inference pass)."""
 
-    def __init__(self, preset: str, batch: Batch, device: torch.device, *, train: bool) -> None:
+    def __init__(
+        self, preset: str | ModelConfig, batch: Batch, device: torch.device, *, train: bool
+    ) -> None:
         torch.manual_seed(0)
-        self.model = GolferModel(model_preset(preset, goal_enabled=False)).to(device)
+        if isinstance(preset, str):
+            preset = model_preset(preset, goal_enabled=False)
+        self.model = GolferModel(preset).to(device)
         self.model.train(train)
         self.batch = batch
         self.device = device

@@ -882,22 +882,32 @@ def run_cells(
     results: dict[str, Any],
     jobs: int,
     log: Callable[[str], None],
+    *,
+    variants: dict[str, Variant] | None = None,
+    cell: Callable[[str, int, _CellRun], dict[str, Any]] = _cell_by_name,
+    after_cell: Callable[[], None] | None = None,
 ) -> None:
     """Run the (variant, seed) cells of ``todo``, ``jobs`` at a time (each a process training on
-    its variant's ``train.cpu_threads``), writing the results file as each cell ends."""
+    its variant's ``train.cpu_threads``), writing the results file as each cell ends.
+
+    ``variants`` (default :data:`VARIANTS`) and ``cell`` (a module-level function of a name, a
+    seed and ``run``, so that worker processes can import it) let other benchmarks run their own
+    rows; ``after_cell`` runs after each stored cell (e.g. to rewrite a doc).
+    """
     import concurrent.futures
     import multiprocessing
 
+    variants = VARIANTS if variants is None else variants
     # Caches first, once per feature config: parallel cells must not build the same one.
     for name in dict.fromkeys(n for n, _ in todo):
-        experiment = VARIANTS[name].experiment
+        experiment = variants[name].experiment
         if experiment is not None:
             prepare_cache(run.root, experiment().features, run.workers)
     for name, seed in todo:
         log(f"[quality] {name} seed {seed} ...")
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max(jobs, 1), mp_context=context) as pool:
-        futures = {pool.submit(_cell_by_name, n, s, run): (n, s) for n, s in todo}
+        futures = {pool.submit(cell, n, s, run): (n, s) for n, s in todo}
         for future in concurrent.futures.as_completed(futures):
             name, seed = futures[future]
             metrics = future.result()
@@ -907,6 +917,8 @@ def run_cells(
                 f"{metrics['min_ade']:.3f} m, {metrics['train_wall_s']:.0f} s, "
                 f"{metrics['loss_spikes']} spikes"
             )
+            if after_cell is not None:
+                after_cell()
 
 
 def _parse_list(text: str | None) -> list[str] | None:

@@ -29,6 +29,8 @@ def test_defaults_are_the_paper_settings() -> None:
         ({"goal_mask_ratio": 1.5}, "goal_mask_ratio"),
         ({"goal_max_visible": 81}, "goal_max_visible"),
         ({"agent_layers": 0}, "agent_layers"),
+        ({"interaction_mix": "attention"}, "interaction_mix"),
+        ({"interaction_mix": "softmax"}, "interaction_mix"),
     ],
 )
 def test_cross_field_checks(overrides: dict[str, object], message: str) -> None:
@@ -59,6 +61,26 @@ def test_attention_baseline_has_equal_width_and_depth() -> None:
             "interaction_layers",
         ):
             assert getattr(pool, field) == getattr(attention, field)
+
+
+def test_attention_in_one_stage_only() -> None:
+    from golfer.model.mnm import MultiHeadAttention
+
+    def attention_in(module: object) -> bool:
+        return any(isinstance(m, MultiHeadAttention) for m in module.modules())  # type: ignore[attr-defined]
+
+    for name, extractors, interaction in (
+        ("small", False, False),
+        ("small_attention", True, True),
+        ("small_attention_extractors", True, False),
+        ("small_attention_interaction", False, True),
+    ):
+        encoder = GolferModel(model_preset(name)).encoder
+        assert attention_in(encoder.agent_encoder) == extractors, name
+        assert attention_in(encoder.road_encoder) == extractors, name
+        assert attention_in(encoder.pl2a) == interaction, name
+        assert attention_in(encoder.a2a) == interaction, name
+        assert model_preset(name).is_attention == (extractors and interaction), name
 
 
 def test_parameter_counts_grow_with_the_preset() -> None:

@@ -22,6 +22,12 @@ VARIANTS = {
     "mnm": {},
     "attention": {"mix": "attention", "extractor_match": "matmul", "interaction_match": "matmul"},
     "batchnorm_mean": {"norm": "batch", "mix": "mean", "extractor_match": "product"},
+    "attention_extractors": {
+        "mix": "attention",
+        "extractor_match": "matmul",
+        "interaction_mix": "max",
+    },
+    "attention_interaction": {"interaction_mix": "attention", "interaction_match": "matmul"},
 }
 
 

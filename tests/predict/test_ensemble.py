@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from golfer.errors import DataError
-from golfer.predict.ensemble import align_predictions, ensemble_predictions, weighted_kmeans
+from golfer.predict.ensemble import (
+    align_predictions,
+    ensemble_predictions,
+    pooled_top_k,
+    weighted_kmeans,
+)
 from golfer.predictions import Predictions
 
 
@@ -119,3 +124,17 @@ def test_single_model_ensemble_keeps_modes() -> None:
 def test_align_refuses_different_targets() -> None:
     with pytest.raises(DataError, match="different targets"):
         align_predictions([make_predictions([1, 2], 0.0), make_predictions([1, 3], 0.0)])
+
+
+def test_pooled_top_k_keeps_the_best_scores_of_all_models() -> None:
+    a = make_predictions([1, 2], shift=0.0)
+    b = make_predictions([2, 1], shift=0.5)
+    a.scores[:] = np.array([6, 5, 4, 3, 2, 1], dtype=np.float32)
+    b.scores[:] = np.array([1, 1, 1, 1, 1, 7], dtype=np.float32) * 3  # scale must not matter
+    out = pooled_top_k([a, b], k=3)
+    assert out.track_ids.tolist() == [1, 2] and out.num_modes == 3
+    # Normalised halves: a's modes 6/21/2, 5/21/2, ...; b's last mode 7/12/2 leads.
+    np.testing.assert_allclose(out.scores[0], [7 / 24, 6 / 42, 5 / 42], rtol=1e-6)
+    b_row = int(np.flatnonzero(b.track_ids == 1)[0])
+    np.testing.assert_array_equal(out.trajectories_xy[0, 0], b.trajectories_xy[b_row, 5])
+    np.testing.assert_array_equal(out.trajectories_xy[0, 1], a.trajectories_xy[0, 0])

@@ -35,7 +35,11 @@ class ModelConfig:
         agent_layers: stacked feature-extractor blocks over an agent's history tokens.
         road_layers: stacked feature-extractor blocks over a polyline's point tokens.
         interaction_layers: stacked ego-interaction blocks (pl2a and a2a each).
-        mix: Mix of every block; ``"attention"`` turns the network into the attention baseline.
+        mix: Mix of the feature extractors' blocks, and of the interaction's unless
+            ``interaction_mix`` is set; ``"attention"`` (with both matches ``"matmul"``) turns
+            the network into the attention baseline.
+        interaction_mix: Mix of the ego-interaction blocks (``None``: ``mix``); with ``mix``
+            this puts attention in the extractors only or in the interaction only.
         extractor_match: Match of the feature extractors (the paper: concat with the context).
         interaction_match: Match of the ego interaction (the paper: element-wise product with f_E).
         norm: Norm of every block (BatchNorm counts valid tokens only).
@@ -94,6 +98,7 @@ class ModelConfig:
     road_layers: int = 3
     interaction_layers: int = 2
     mix: MixKind = "max"
+    interaction_mix: MixKind | None = None
     extractor_match: MatchKind = "concat"
     interaction_match: MatchKind = "product"
     norm: NormKind = "layer"
@@ -135,20 +140,28 @@ class ModelConfig:
         for name in ("agent_layers", "road_layers", "interaction_layers"):
             value = getattr(self, name)
             check(value >= 1, f"model.{name} must be at least 1, got {value}")
-        check(self.mix in ("max", "mean", "attention"), f"model.mix: unknown {self.mix!r}")
+        for name in ("mix", "interaction_mix"):
+            mix = getattr(self, name)
+            check(
+                mix in ("max", "mean", "attention") or (name != "mix" and mix is None),
+                f"model.{name}: unknown {mix!r}",
+            )
         check(self.norm in ("layer", "batch"), f"model.norm: unknown {self.norm!r}")
         check(
             self.activation in ("relu", "gelu", "silu"),
             f"model.activation: unknown {self.activation!r}",
         )
-        for name in ("extractor_match", "interaction_match"):
-            match = getattr(self, name)
+        for name, mix_name in (
+            ("extractor_match", "mix"),
+            ("interaction_match", "interaction_mix" if self.interaction_mix else "mix"),
+        ):
+            match, mix = getattr(self, name), getattr(self, mix_name)
             check(match in ("concat", "product", "matmul"), f"model.{name}: unknown {match!r}")
             # Attention is one operator: its Mix (softmax(QK^T)) only makes sense with its Match
             # (the matmul with the values), and the matmul has no pooled context to work on.
             check(
-                (self.mix == "attention") == (match == "matmul"),
-                f"model.{name}={match!r} does not fit model.mix={self.mix!r} "
+                (mix == "attention") == (match == "matmul"),
+                f"model.{name}={match!r} does not fit model.{mix_name}={mix!r} "
                 "(mix 'attention' goes with match 'matmul', and only with it)",
             )
 
@@ -216,9 +229,14 @@ class ModelConfig:
         )
 
     @property
+    def mix_of_interaction(self) -> MixKind:
+        """The Mix of the ego-interaction blocks."""
+        return self.mix if self.interaction_mix is None else self.interaction_mix
+
+    @property
     def is_attention(self) -> bool:
         """True for the attention baseline (Mix = attention everywhere)."""
-        return self.mix == "attention"
+        return self.mix == "attention" and self.mix_of_interaction == "attention"
 
 
 _SMALL: dict[str, Any] = {
@@ -240,9 +258,16 @@ PRESETS: dict[str, ModelConfig] = {
     "base": ModelConfig(),
     "small_attention": ModelConfig(**_SMALL, **_ATTENTION),
     "base_attention": ModelConfig(**_ATTENTION),
+    "small_attention_extractors": ModelConfig(
+        **_SMALL, mix="attention", extractor_match="matmul", interaction_mix="max"
+    ),
+    "small_attention_interaction": ModelConfig(
+        **_SMALL, interaction_mix="attention", interaction_match="matmul"
+    ),
 }
 """Named configurations: ``small`` trains in minutes on 2 CPU cores (tests, demo), ``base`` is the
-real model; ``*_attention`` is the attention baseline at the same width and depth."""
+real model; ``*_attention`` is the attention baseline at the same width and depth;
+``small_attention_extractors`` / ``small_attention_interaction`` have attention in one stage only."""
 
 
 def model_preset(name: str, **overrides: Any) -> ModelConfig:

@@ -18,18 +18,18 @@ import torch
 from torch import nn
 
 from golfer.data.tokens import AGENT_VX, AGENT_VY, AGENT_X, AGENT_Y, ROAD_X, ROAD_Y
-from golfer.model.config import MatchKind, ModelConfig
+from golfer.model.config import MatchKind, MixKind, ModelConfig
 from golfer.model.layers import MLP, Norm, masked_max
 from golfer.model.mnm import MnMContextBlock
 
 
 def _context_block(
-    config: ModelConfig, match: MatchKind, *, update_tokens: bool = True
+    config: ModelConfig, mix: MixKind, match: MatchKind, *, update_tokens: bool = True
 ) -> MnMContextBlock:
     return MnMContextBlock(
         config.hidden_dim,
         config.num_heads,
-        mix=config.mix,
+        mix=mix,
         match=match,
         norm=config.norm,
         activation=config.activation,
@@ -60,7 +60,7 @@ class PolylineEncoder(nn.Module):
         self.token_embed = MLP(point_dim, d, d, config.activation)
         self.context_embed = MLP(context_dim, d, d, config.activation)
         self.blocks = nn.ModuleList(
-            _context_block(config, config.extractor_match) for _ in range(num_layers)
+            _context_block(config, config.mix, config.extractor_match) for _ in range(num_layers)
         )
         self.out_norm = Norm(2 * d, config.norm)
         self.out = nn.Linear(2 * d, d)
@@ -107,6 +107,7 @@ class EgoInteraction(nn.Module):
         self.blocks = nn.ModuleList(
             _context_block(
                 config,
+                config.mix_of_interaction,
                 config.interaction_match,
                 # Only the context leaves the last block: its token MLP would be dead weight.
                 update_tokens=i < config.interaction_layers - 1,

@@ -11,7 +11,12 @@ from golfer.predict.baseline import (
     constant_velocity,
     constant_velocity_scenario,
 )
-from golfer.predict.ensemble import EnsembleResult, ensemble_predictions, weighted_kmeans
+from golfer.predict.ensemble import (
+    EnsembleResult,
+    ensemble_predictions,
+    pooled_top_k,
+    weighted_kmeans,
+)
 from golfer.predict.runner import (
     PredictResult,
     fill_missing_targets,
@@ -27,6 +32,7 @@ __all__ = [
     "constant_velocity_scenario",
     "ensemble_predictions",
     "fill_missing_targets",
+    "pooled_top_k",
     "predict_baseline",
     "predict_checkpoints",
     "weighted_kmeans",

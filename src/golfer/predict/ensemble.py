@@ -229,3 +229,26 @@ def ensemble_predictions(
         trajectories_xy=result.trajectories_xy.astype(np.float32),
         scores=result.scores.astype(np.float32),
     ).sorted_by_score()
+
+
+def pooled_top_k(parts: Sequence[Predictions], k: int = MAX_TRAJECTORIES) -> Predictions:
+    """The naive ensemble: all models' modes pooled per target, the ``k`` highest scores kept.
+
+    Scores are normalised per target and model and divided by the number of models, as in
+    :func:`ensemble_predictions`, so that no model dominates by the scale of its scores; the
+    kept scores are not renormalised. Targets come out sorted by (scenario id, track id).
+    The baseline against which the weighted k-means is measured (docs/ablations.md).
+    """
+    aligned = align_predictions(parts)
+    ref = aligned[0]
+    scores = np.concatenate(
+        [_normalised_rows(p.scores.astype(np.float64)) for p in aligned], axis=1
+    ) / len(aligned)
+    return Predictions(
+        scenario_ids=ref.scenario_ids,
+        track_ids=ref.track_ids,
+        object_types=ref.object_types,
+        trajectories_xy=np.concatenate([p.trajectories_xy for p in aligned], axis=1),
+        scores=scores.astype(np.float32),
+    ).sorted_by_score(k)
+
