@@ -500,6 +500,7 @@ def render_doc(results: dict[str, Any]) -> str:
     lines += _claim_section("raw_match", results, None)
     lines += _ensemble_section(results, found["ensemble"])
     lines += _default_section(results)
+    lines += quality.average_lines(results.get("variants", {}))
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -569,7 +570,29 @@ def _costs(results: dict[str, Any], log: Callable[[str], None]) -> None:
             log(f"[ablations] no cost for {name}: {exc}")
 
 
-def _write(results: dict[str, Any], path: Path, data_key: str, doc: bool) -> None:
+def _update_ensemble(results: dict[str, Any], root: Path, data_key: str) -> None:
+    """(Re)compute the ensemble rows when the ``golfer`` row's seeds 0-2 are all there and
+    changed since the last computation (their cells' dates identify them)."""
+    cells = results["cells"].get("golfer", {})
+    seeds = [str(s) for s in quality.DEFAULT_SEEDS]
+    if not all(cells.get(s, {}).get("data") == data_key for s in seeds):
+        return
+    source = [f"{s}@{cells[s]['date']}" for s in seeds]
+    if results.get("ensemble", {}).get("source") == source:
+        return
+    ensemble = ensemble_rows(root, list(quality.DEFAULT_SEEDS))
+    if ensemble is not None:
+        results["ensemble"] = {"data": data_key, "source": source, **ensemble}
+
+
+def _write(
+    results: dict[str, Any], path: Path, data_key: str, doc: bool, root: Path | None = None
+) -> None:
+    """The results file (with the ensemble rows brought up to date), then the doc and plot."""
+    if root is not None:
+        _update_ensemble(results, root, data_key)
+    quality.write_results(path, results, data_key)  # the summaries _costs reads
+    _costs(results, lambda line: print(line, file=sys.stderr, flush=True))
     quality.write_results(path, results, data_key)
     if doc:
         DOC.write_text(render_doc(results))
@@ -653,18 +676,9 @@ def main(argv: list[str] | None = None) -> int:
                 log,
                 variants=VARIANTS,
                 cell=ablation_cell,
-                after_cell=lambda: _write(results, path, data_key, doc),
+                after_cell=lambda: _write(results, path, data_key, doc, root),
             )
-        ensemble = ensemble_rows(root, list(quality.DEFAULT_SEEDS))
-        if ensemble is not None:
-            results["ensemble"] = {
-                "data": data_key,
-                "commit": results["meta"]["commit"],
-                **ensemble,
-            }
-        quality.write_results(path, results, data_key)
-        _costs(results, log)
-        _write(results, path, data_key, doc)
+        _write(results, path, data_key, doc, root)
     finally:
         shutil.rmtree(temp, ignore_errors=True)
     print(

@@ -271,6 +271,13 @@ register(
 )
 register(
     Variant(
+        "steps_2600",
+        "the recipe for 2600 steps instead of 2000 (about 12 minutes a seed: over the budget)",
+        recipe(train={"max_steps": 2600}),
+    )
+)
+register(
+    Variant(
         "wide_decoder_type_balance",
         "decoder branches 256 wide and equal type shares (`train.type_balance: 1`): the recipe "
         "of b3e3cc2 (1800 steps on 1 thread)",
@@ -671,6 +678,42 @@ def exploration_lines(path: Path, baselines: dict[str, dict[str, Any]] | None = 
     return lines
 
 
+def average_lines(variants: dict[str, Any]) -> list[str]:
+    """The doc's paired comparison of each run's weight average against its optimizer weights
+    (variants whose every cell evaluated both; see :func:`run_cell`)."""
+    paired = {
+        n: v for n, v in variants.items() if all("without_average" in c for c in v["per_seed"])
+    }
+    if not paired:
+        return []
+    lines = [
+        "",
+        "## The weight average against the optimizer's own weights (the same runs)",
+        "",
+        "Each run evaluated twice: its exponential moving average of the weights "
+        "(`train.ema_decay`, what it predicts with) and the weights the optimizer ended on. "
+        "Same seed, data order and steps, so the difference is paired: mean ± standard "
+        "deviation of the per-seed differences (average minus optimizer weights).",
+        "",
+        "| variant | seeds | soft mAP average | soft mAP optimizer | difference | "
+        "minADE average (m) | minADE optimizer (m) | difference |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, v in paired.items():
+        cells = [(c, c["without_average"]) for c in v["per_seed"]]
+        row = [f"| {name} | {len(cells)} "]
+        for key in ("soft_map", "min_ade"):
+            avg = [a[key] for a, _ in cells]
+            raw = [r[key] for _, r in cells]
+            diff = [a - r for a, r in zip(avg, raw)]
+            row.append(
+                f"| {_pm(_mean(avg), _std(avg))} | {_pm(_mean(raw), _std(raw))} | "
+                f"{_mean(diff):+.3f} ± {_std(diff):.3f} "
+            )
+        lines.append("".join(row) + "|")
+    return lines
+
+
 def render_doc(results: dict[str, Any]) -> str:
     variants = results["variants"]
     stamp = results["meta"]
@@ -708,6 +751,7 @@ def render_doc(results: dict[str, Any]) -> str:
             f"{m['train_samples_per_s']:.0f} | "
             f"{sum(int(x['loss_spikes']) for x in v['per_seed'])} |"
         )
+    lines += average_lines(variants)
     if "golfer" in variants:
         g = variants["golfer"]
         per = g["per_seed"]

@@ -157,9 +157,10 @@ class ExperimentConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
-QUALITY_STEPS = 2600
-"""Training budget of the CPU recipe in steps (83,200 samples): the quality benchmark's
-``golfer`` row (``bench/quality.py``); about 9 minutes on 2 unloaded cores (docs/quality.md)."""
+QUALITY_STEPS = 2000
+"""Training budget of the CPU recipe in steps (64,000 samples): the quality benchmark's
+``golfer`` row (``bench/quality.py``); about 9.5 minutes on 2 unloaded cores (2 threads and a
+DataLoader worker at about 118 samples/s, docs/quality.md)."""
 
 
 def _demo() -> ExperimentConfig:
@@ -181,8 +182,10 @@ def _demo() -> ExperimentConfig:
     # - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
     #   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
     #   `wide_decoder_type_balance` row of docs/quality.md);
-    # - both cores for the one training process and 2600 steps: 1.37x the steps/s of 1 thread,
-    #   so the 10-minute budget of a lone run holds 44% more steps than 1800 on 1 thread;
+    # - both cores for the one training process and 2000 steps: with fused AdamW about 118
+    #   samples/s beside the DataLoader worker, against about 104 for 1 thread, so the
+    #   10-minute budget of a lone run holds 2000 steps instead of 1800 (the 2600-step row of
+    #   docs/quality.md, 12 minutes a seed, shows what the budget leaves on the table);
     # - an exponential moving average of the weights (decay 0.998) for validation and
     #   prediction; every cell also evaluates the optimizer's own weights (docs/quality.md).
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
