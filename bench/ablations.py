@@ -21,8 +21,8 @@ Results go to ``bench/results/ablations.json`` (the shape of ``bench/results/qua
 ``{"variants": {NAME: {"seeds", "mean", "std", "per_seed"}}, "cells": ..., "ensemble": ...}``)
 as each cell ends, and ``docs/ablations.md`` (tables and ``docs/images/ablations_cost.png``) is
 rewritten after each; a rerun keeps the cells already there and runs the missing ones, so the
-table, hours of 2-core training, grows over several invocations. ``--quick`` (under a minute)
-runs two rows on a tiny data set into a temporary folder. The last line of stdout is one JSON
+table, hours of 2-core training, grows over several invocations. ``--quick`` (about a minute)
+runs two rows of two seeds on a tiny data set into a temporary folder. The last line of stdout is one JSON
 object.
 """
 
@@ -128,12 +128,22 @@ def _row(name: str, claim: str, description: str, build: Callable[[], Any], **kw
     ROWS[name] = Row(quality.Variant(name, description, build), claim, **kw)
 
 
+# In the order they run: one row per claim first, so that a partial table has each verdict.
 _row("golfer", "mnm", "the default (MnM, max-pool Mix) at the ablation budget", ablation())
 _row(
     "attention",
     "mnm",
     "Mix = attention everywhere, 34 wide (parameters within 2% of the default)",
     ablation(**_ATTENTION_EQUAL_PARAMS),
+)
+_row("goal_off", "goal", "no goal conditioning", ablation(goal_enabled=False))
+_row("heads_1", "heads", "1 head (the default has 2)", ablation(num_heads=1))
+_row("heads_4", "heads", "4 heads", ablation(num_heads=4))
+_row(
+    "goal_per_state",
+    "goal",
+    "the per-state reading: 85% of the future states masked, then at most one kept",
+    ablation(goal_mask_unit="state"),
 )
 _row(
     "attention_extractors",
@@ -147,15 +157,6 @@ _row(
     "attention in the ego interaction only (the extractors keep max-pool and concat)",
     ablation(interaction_mix="attention", interaction_match="matmul"),
 )
-_row("goal_off", "goal", "no goal conditioning", ablation(goal_enabled=False))
-_row(
-    "goal_per_state",
-    "goal",
-    "the per-state reading: 85% of the future states masked, then at most one kept",
-    ablation(goal_mask_unit="state"),
-)
-_row("heads_1", "heads", "1 head (the default has 2)", ablation(num_heads=1))
-_row("heads_4", "heads", "4 heads", ablation(num_heads=4))
 _row(
     "interaction_concat",
     "match",
@@ -167,13 +168,6 @@ _row(
     "raw_match",
     "the paper's raw-token Match (`model.match_normalized: false`)",
     ablation(match_normalized=False),
-)
-_row(
-    "attention_equal_time",
-    "mnm",
-    "attention as in `attention`, trained for the steps that take it the default's wall time",
-    _equal_time_attention,
-    derived=True,
 )
 _row(
     "goal_ratio_050",
@@ -199,8 +193,16 @@ _row(
     "the goal always joins the road set (`goal_join_agents_prob: 0`)",
     ablation(goal_join_agents_prob=0.0),
 )
+_row(
+    "attention_equal_time",
+    "mnm",
+    "attention as in `attention`, trained for the steps that take it the default's wall time",
+    _equal_time_attention,
+    derived=True,
+)
 VARIANTS = {name: row.variant for name, row in ROWS.items()}
 QUICK_ROWS = ("golfer", "attention")
+QUICK_SEEDS = (0, 1)
 
 
 def ablation_cell(name: str, seed: int, run: Any) -> dict[str, Any]:
@@ -570,27 +572,33 @@ def _costs(results: dict[str, Any], log: Callable[[str], None]) -> None:
             log(f"[ablations] no cost for {name}: {exc}")
 
 
-def _update_ensemble(results: dict[str, Any], root: Path, data_key: str) -> None:
-    """(Re)compute the ensemble rows when the ``golfer`` row's seeds 0-2 are all there and
-    changed since the last computation (their cells' dates identify them)."""
+def _update_ensemble(
+    results: dict[str, Any], root: Path, data_key: str, seeds: tuple[int, ...]
+) -> None:
+    """(Re)compute the ensemble rows when the ``golfer`` row has all ``seeds`` and they changed
+    since the last computation (their cells' dates identify them)."""
     cells = results["cells"].get("golfer", {})
-    seeds = [str(s) for s in quality.DEFAULT_SEEDS]
-    if not all(cells.get(s, {}).get("data") == data_key for s in seeds):
+    if not all(cells.get(str(s), {}).get("data") == data_key for s in seeds):
         return
-    source = [f"{s}@{cells[s]['date']}" for s in seeds]
+    source = [f"{s}@{cells[str(s)]['date']}" for s in seeds]
     if results.get("ensemble", {}).get("source") == source:
         return
-    ensemble = ensemble_rows(root, list(quality.DEFAULT_SEEDS))
+    ensemble = ensemble_rows(root, list(seeds))
     if ensemble is not None:
         results["ensemble"] = {"data": data_key, "source": source, **ensemble}
 
 
 def _write(
-    results: dict[str, Any], path: Path, data_key: str, doc: bool, root: Path | None = None
+    results: dict[str, Any],
+    path: Path,
+    data_key: str,
+    doc: bool,
+    root: Path | None = None,
+    ensemble_seeds: tuple[int, ...] = quality.DEFAULT_SEEDS,
 ) -> None:
     """The results file (with the ensemble rows brought up to date), then the doc and plot."""
     if root is not None:
-        _update_ensemble(results, root, data_key)
+        _update_ensemble(results, root, data_key, ensemble_seeds)
     quality.write_results(path, results, data_key)  # the summaries _costs reads
     _costs(results, lambda line: print(line, file=sys.stderr, flush=True))
     quality.write_results(path, results, data_key)
@@ -644,7 +652,8 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [n for n in names if n not in ROWS]
     if unknown:
         parser.error(f"unknown row {unknown[0]!r} (known: {', '.join(ROWS)})")
-    seeds = [int(s) for s in quality._parse_list(args.seeds) or []] or list(quality.DEFAULT_SEEDS)
+    default_seeds = QUICK_SEEDS if args.quick else quality.DEFAULT_SEEDS
+    seeds = [int(s) for s in quality._parse_list(args.seeds) or []] or list(default_seeds)
     temp = Path(tempfile.mkdtemp(prefix="golfer-ablations-"))
     try:
         if args.quick:
@@ -676,9 +685,9 @@ def main(argv: list[str] | None = None) -> int:
                 log,
                 variants=VARIANTS,
                 cell=ablation_cell,
-                after_cell=lambda: _write(results, path, data_key, doc, root),
+                after_cell=lambda: _write(results, path, data_key, doc, root, default_seeds),
             )
-        _write(results, path, data_key, doc, root)
+        _write(results, path, data_key, doc, root, default_seeds)
     finally:
         shutil.rmtree(temp, ignore_errors=True)
     print(
