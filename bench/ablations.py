@@ -214,6 +214,7 @@ def ablation_cell(name: str, seed: int, run: Any) -> dict[str, Any]:
         run.workers,
         run.temp / f"{name}-{seed}",
         max_steps=run.max_steps,
+        keep_checkpoint=quality.cell_checkpoint(run.root, run.results_path.stem, name, seed),
     )
 
 
@@ -249,12 +250,12 @@ def step_cost(config: Any) -> dict[str, float]:
     }
 
 
-def ensemble_rows(root: Path, seeds: list[int]) -> dict[str, Any] | None:
+def ensemble_rows(root: Path, benchmark: str, seeds: list[int]) -> dict[str, Any] | None:
     """Weighted k-means and pooled top 6 of the ``golfer`` row's seeds (``None``: not all kept)."""
     from golfer.experiment import load_checkpoint
     from golfer.predict import ensemble_predictions, pooled_top_k, predict_checkpoints
 
-    paths = [quality.cell_checkpoint(root, "golfer", s) for s in seeds]
+    paths = [quality.cell_checkpoint(root, benchmark, "golfer", s) for s in seeds]
     if not all(p.is_file() for p in paths):
         return None
     val = str(root / "val" / "*")
@@ -573,7 +574,7 @@ def _costs(results: dict[str, Any], log: Callable[[str], None]) -> None:
 
 
 def _update_ensemble(
-    results: dict[str, Any], root: Path, data_key: str, seeds: tuple[int, ...]
+    results: dict[str, Any], root: Path, benchmark: str, data_key: str, seeds: tuple[int, ...]
 ) -> None:
     """(Re)compute the ensemble rows when the ``golfer`` row has all ``seeds`` and they changed
     since the last computation (their cells' dates identify them)."""
@@ -583,7 +584,7 @@ def _update_ensemble(
     source = [f"{s}@{cells[str(s)]['date']}" for s in seeds]
     if results.get("ensemble", {}).get("source") == source:
         return
-    ensemble = ensemble_rows(root, list(seeds))
+    ensemble = ensemble_rows(root, benchmark, list(seeds))
     if ensemble is not None:
         results["ensemble"] = {"data": data_key, "source": source, **ensemble}
 
@@ -598,7 +599,7 @@ def _write(
 ) -> None:
     """The results file (with the ensemble rows brought up to date), then the doc and plot."""
     if root is not None:
-        _update_ensemble(results, root, data_key, ensemble_seeds)
+        _update_ensemble(results, root, path.stem, data_key, ensemble_seeds)
     quality.write_results(path, results, data_key)  # the summaries _costs reads
     _costs(results, lambda line: print(line, file=sys.stderr, flush=True))
     quality.write_results(path, results, data_key)

@@ -382,10 +382,10 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
     return load_checkpoint(summary.last_checkpoint), extra
 
 
-def cell_checkpoint(root: Path, name: str, seed: int) -> Path:
-    """Where the cell (``name``, ``seed``) on the data folder ``root`` keeps its final
-    checkpoint (the ensemble rows read them)."""
-    return root / "checkpoints" / f"{name}-{seed}.pt"
+def cell_checkpoint(root: Path, benchmark: str, name: str, seed: int) -> Path:
+    """Where the cell (``name``, ``seed``) of ``benchmark`` (its results file's stem) on the
+    data folder ``root`` keeps its final checkpoint (the ensemble rows read them)."""
+    return root / "checkpoints" / benchmark / f"{name}-{seed}.pt"
 
 
 def evaluate_cell(predictions: Any, val: str) -> dict[str, Any]:
@@ -419,13 +419,14 @@ def run_cell(
     work: Path,
     *,
     max_steps: int | None = None,
+    keep_checkpoint: Path | None = None,
 ) -> dict[str, Any]:
     """Train (unless the baseline), predict and evaluate one cell; the M dict of the issue.
 
     ``max_steps`` replaces the variant's budget (``--quick``, exploration). With a weight
     average (``train.ema_decay``) the optimizer's own weights are evaluated too, under
     ``without_average``: the same run with and without the average, a paired comparison.
-    The final checkpoint is kept as :func:`cell_checkpoint`.
+    The final checkpoint is copied to ``keep_checkpoint`` (see :func:`cell_checkpoint`).
     """
     from golfer.predict import predict_baseline, predict_checkpoints
 
@@ -451,9 +452,9 @@ def run_cell(
             config = dataclasses.replace(config, train=tc)
         cache = prepare_cache(root, config.features, workers)
         checkpoint, extra = _train_cell(config, cache, seed, work)
-        kept = cell_checkpoint(root, variant.name, seed)
-        kept.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(checkpoint.path, kept)
+        if keep_checkpoint is not None:
+            keep_checkpoint.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(checkpoint.path, keep_checkpoint)
         t0 = time.perf_counter()
         predictions = predict_checkpoints([checkpoint], val).predictions
         extra["predict_wall_s"] = time.perf_counter() - t0
@@ -904,6 +905,7 @@ def _cell_by_name(name: str, seed: int, run: _CellRun) -> dict[str, Any]:
         run.workers,
         run.temp / f"{name}-{seed}",
         max_steps=run.max_steps,
+        keep_checkpoint=cell_checkpoint(run.root, run.results_path.stem, name, seed),
     )
 
 
