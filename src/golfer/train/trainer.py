@@ -159,9 +159,10 @@ def _autocast(config: TrainConfig, device: torch.device) -> AbstractContextManag
 def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
     """AdamW with weight decay on weight matrices only (biases and norm scales are not decayed).
 
-    The fused kernel where this torch has one for the device: on the 2-core CPU it takes the
-    update from about 28 ms to 5 ms of a 300 ms step of the ``demo`` model (the per-tensor loop
-    is the default there); older torch builds have it on CUDA only and get the plain loop.
+    The fused kernel where this torch has one for the device: one pass over all tensors instead
+    of CPU's default per-tensor loop, which launches several small kernels per parameter (the
+    ``demo`` model has about a hundred); builds before torch 2.4 have it on CUDA only and get
+    the plain loop.
     """
     decay = [p for p in model.parameters() if p.requires_grad and p.ndim >= 2]
     no_decay = [p for p in model.parameters() if p.requires_grad and p.ndim < 2]
