@@ -271,9 +271,17 @@ register(
 )
 register(
     Variant(
+        "ema_0998",
+        "the recipe with a weight average (`train.ema_decay: 0.998`) for prediction",
+        recipe(train={"ema_decay": 0.998}),
+    )
+)
+register(
+    Variant(
         "steps_2600",
-        "the recipe for 2600 steps instead of 2000 (about 12 minutes a seed: over the budget)",
-        recipe(train={"max_steps": 2600}),
+        "the recipe for 2600 steps instead of 2000 (about 12 minutes a seed: over the budget), "
+        "with the weight average of `ema_0998`",
+        recipe(train={"max_steps": 2600, "ema_decay": 0.998}),
     )
 )
 register(
@@ -799,16 +807,20 @@ def render_doc(results: dict[str, Any]) -> str:
         "0.2`; targets whose future ends within 0.5 m of where they are): in an `--all-agents` "
         "cache of SUMO data about two thirds of the vehicle samples are parked or waiting "
         "cars, while the evaluated targets are chosen among moving agents;",
-        "- vehicles, pedestrians and cyclists in equal shares of every epoch "
-        "(`train.type_balance: 1.0`; the rarer types' samples repeated): the metrics average "
-        "over the three types, while the kept samples of the benchmark's cache are about 32k "
-        "vehicles, 21k pedestrians and 1.3k cyclists;",
-        "- decoder branches 256 wide (`model.decoder_hidden_dim: 256`; 64 in the `small` "
-        "preset): the decoder sees one vector per sample, so the 4x width costs about 5% of a "
-        "step. These two changes of 2026-12-18 were chosen on single-seed cells; over 3 seeds "
-        "the recipe without them (the `previous_recipe` row, where measured) is ahead on the "
-        "means of soft mAP and minADE and behind on cyclists, by less than two standard errors "
-        "of the difference: more seeds are to decide whether they stay;",
+        "- the decoder branches 64 wide (the `small` preset's) and the cache's mix of object "
+        "types (`train.type_balance: 0`): branches 256 wide with vehicles, pedestrians and "
+        "cyclists in equal shares of every epoch, chosen on single-seed cells on 2026-12-18, "
+        "were behind on both means over 3 seeds (the `wide_decoder_type_balance` row, against "
+        "`previous_recipe`), though ahead on cyclists;",
+        "- both cores for the training process (`train.cpu_threads: 2`, beside one DataLoader "
+        "worker) and AdamW's fused kernel: a lone run does 2000 steps in 7-8 minutes, where "
+        "1800 steps on one thread took about 9 (the `steps_2600` row shows what 600 more steps "
+        "give, at about 11-12 minutes a seed);",
+        "- an exponential moving average of the weights (`train.ema_decay: 0.998`) for "
+        "validation and prediction. With the cosine decay to 1% of the peak rate the average "
+        "and the optimizer's final weights nearly coincide (the paired table above); the "
+        "average matters for validations in the middle of a run, where `best.pt` is chosen "
+        "(`golfer demo` validates several times);",
         "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
         "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
         "hundreds;",

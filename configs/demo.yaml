@@ -74,4 +74,4 @@ train:
   stationary_keep_fraction: 0.2
   stationary_radius_m: 0.5
   type_balance: 0.0
-  ema_decay: 0.998
+  ema_decay: 0.0

@@ -91,6 +91,15 @@ def test_weight_average_is_the_ema_of_the_optimizer_weights_and_resumes_exactly(
         for key, value in a[name].items():
             assert torch.equal(value, b[name][key]), (name, key)
     assert any(not torch.equal(v, a["train_weights"][k]) for k, v in a["model"].items())
+    # The average never feeds back: without it the run takes exactly the same steps.
+    plain = write_config(
+        tmp_path / "plain.yaml", tiny_experiment(f"train.train_cache={train_cache}", max_steps=4)
+    )
+    assert _cli("--config", plain, "--out", tmp_path / "plain") == 0
+    c = read_checkpoint(tmp_path / "plain" / "checkpoints" / "last.pt")
+    assert "train_weights" not in c
+    for key, value in c["model"].items():
+        assert torch.equal(value, a["train_weights"][key]), key
 
 
 def test_an_existing_run_is_never_overwritten(

@@ -186,8 +186,9 @@ def _demo() -> ExperimentConfig:
     #   samples/s beside the DataLoader worker, against about 104 for 1 thread, so the
     #   10-minute budget of a lone run holds 2000 steps instead of 1800 (the 2600-step row of
     #   docs/quality.md, 12 minutes a seed, shows what the budget leaves on the table);
-    # - an exponential moving average of the weights (decay 0.998) for validation and
-    #   prediction; every cell also evaluates the optimizer's own weights (docs/quality.md).
+    # - no weight average (train.ema_decay 0): over 3 seeds an average with decay 0.998 was
+    #   level on soft mAP and 0.08 +- 0.07 m behind on minADE against the optimizer's own
+    #   weights of the same runs (the `ema_0998` row of docs/quality.md).
     # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
     # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
@@ -220,7 +221,6 @@ def _demo() -> ExperimentConfig:
             log_every=20,
             amp="off",
             stationary_keep_fraction=0.2,
-            ema_decay=0.998,
         ),
     )
 
