@@ -760,6 +760,14 @@ def render_doc(results: dict[str, Any]) -> str:
             f"{m['train_samples_per_s']:.0f} | "
             f"{sum(int(x['loss_spikes']) for x in v['per_seed'])} |"
         )
+    derived = [
+        f"- `{name}` seed {seed}: {c['derived_from']}"
+        for name in variants
+        for seed, c in sorted(results.get("cells", {}).get(name, {}).items())
+        if c.get("derived_from")
+    ]
+    if derived:
+        lines += ["", "Cells evaluated from another row's runs:", "", *derived]
     lines += average_lines(variants)
     if "golfer" in variants:
         g = variants["golfer"]
@@ -771,7 +779,7 @@ def render_doc(results: dict[str, Any]) -> str:
             "",
             f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
             f"samples ({per[0].get('train_samples', 0):,} samples) per seed on "
-            f"{per[0].get('train_cpu_threads', 1)} intra-op thread (`train.cpu_threads`), with one "
+            f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s) (`train.cpu_threads`), with one "
             "DataLoader worker "
             "process beside it. Wall time per seed: "
             + ", ".join(f"{x['train_wall_s']:.0f}" for x in per)
@@ -816,11 +824,11 @@ def render_doc(results: dict[str, Any]) -> str:
         "worker) and AdamW's fused kernel: a lone run does 2000 steps in 7-8 minutes, where "
         "1800 steps on one thread took about 9 (the `steps_2600` row shows what 600 more steps "
         "give, at about 11-12 minutes a seed);",
-        "- an exponential moving average of the weights (`train.ema_decay: 0.998`) for "
-        "validation and prediction. With the cosine decay to 1% of the peak rate the average "
-        "and the optimizer's final weights nearly coincide (the paired table above); the "
-        "average matters for validations in the middle of a run, where `best.pt` is chosen "
-        "(`golfer demo` validates several times);",
+        "- no weight average (`train.ema_decay: 0`): with decay 0.998 the average was level "
+        "with the optimizer's own weights on soft mAP and behind on minADE (the paired table "
+        "above: cosine decay to 1% of the peak rate leaves little noise to average, and the "
+        "average lags the last steps' progress); the option stays for longer or constant-rate "
+        "schedules;",
         "- the scales start at 2 m (`model.initial_scale_m`) and positions and velocities enter "
         "the network divided by 20 m and 10 m/s: the first steps' NLL is a few nats instead of "
         "hundreds;",
