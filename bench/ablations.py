@@ -520,42 +520,47 @@ def _default_section(results: dict[str, Any]) -> list[str]:
 
 
 def render_plot(results: dict[str, Any], path: Path) -> None:
-    """Soft mAP against training wall time for the MnM and attention rows (error bars: std)."""
+    """Soft mAP against training cost for the MnM and attention rows (error bars: std over
+    seeds): the floating-point operations of the whole run (load-independent) and the wall time."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    v = results.get("variants", {})
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
-    for name in (
-        "golfer",
-        "attention",
-        "attention_equal_time",
-        "attention_extractors",
-        "attention_interaction",
-    ):
+    v, costs = results.get("variants", {}), results.get("cost", {})
+    fig, (ax_flops, ax_wall) = plt.subplots(1, 2, figsize=(9.6, 4.0), dpi=110, sharey=True)
+    for name in _PLOTTED:
         if name not in v:
             continue
         m, s = v[name]["mean"], v[name]["std"]
-        ax.errorbar(
-            m["train_wall_s"],
-            m["soft_map"],
-            xerr=s["train_wall_s"],
-            yerr=s["soft_map"],
-            fmt="o" if name == "golfer" else "s",
-            capsize=3,
-            label=name,
+        style = {"fmt": "o" if name == "golfer" else "s", "capsize": 3, "label": name}
+        gflops = costs.get(name, {}).get("train_gflops_per_step", math.nan)
+        ax_flops.errorbar(
+            gflops * m["train_steps"] / 1e3, m["soft_map"], yerr=s["soft_map"], **style
         )
-    ax.set_xlabel("training wall time per seed (s, one thread)")
-    ax.set_ylabel("soft mAP (validation)")
-    ax.set_title("MnM (golfer) against attention")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+        ax_wall.errorbar(
+            m["train_wall_s"], m["soft_map"], xerr=s["train_wall_s"], yerr=s["soft_map"], **style
+        )
+    ax_flops.set_xlabel("training compute per seed (TFLOP, 32-sample steps at full size)")
+    ax_wall.set_xlabel("training wall time per seed (s, one thread)")
+    ax_flops.set_ylabel("soft mAP (validation)")
+    fig.suptitle("MnM (golfer) against attention")
+    for ax in (ax_flops, ax_wall):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     plt.close(fig)
+
+
+_PLOTTED = (
+    "golfer",
+    "attention",
+    "attention_equal_time",
+    "attention_extractors",
+    "attention_interaction",
+)
 
 
 # --- main -------------------------------------------------------------------------------------
