@@ -311,18 +311,28 @@ def verdict_against(rows: list[str], ref: str, variants: dict[str, Any]) -> str:
     return "not distinguishable"
 
 
+def ensemble_tests(ensemble: dict[str, Any]) -> dict[str, tuple[float, float]]:
+    """Per tested metric: the k-means ensemble minus the single models' mean, and two standard
+    errors of that mean."""
+    singles = ensemble["singles"]
+    n = len(singles)
+    out = {}
+    for key, _ in TESTED:
+        values = [x[key] for x in singles]
+        mean = sum(values) / n
+        std = math.sqrt(sum((x - mean) ** 2 for x in values) / (n - 1)) if n > 1 else 0.0
+        out[key] = (ensemble["kmeans"][key] - mean, 2 * std / math.sqrt(n))
+    return out
+
+
 def ensemble_verdict(ensemble: dict[str, Any] | None) -> str:
     if not ensemble:
         return "not measured yet"
-    singles = ensemble["singles"]
-    n = len(singles)
     better = worse = False
+    tests = ensemble_tests(ensemble)
     for key, higher in TESTED:
-        values = [s[key] for s in singles]
-        mean = sum(values) / n
-        std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else 0.0
-        diff = ensemble["kmeans"][key] - mean
-        if abs(diff) > 2 * std / math.sqrt(n):
+        diff, two_se = tests[key]
+        if abs(diff) > two_se:
             better |= (diff > 0) == higher
             worse |= (diff > 0) != higher
     if better and not worse:
@@ -422,6 +432,8 @@ def _claim_section(claim: str, results: dict[str, Any], verdict: str | None) -> 
     lines = [f"## {title}", "", f"The paper: {text}"]
     if verdict is not None:
         lines += ["", f"**Verdict: {verdict}.**"]
+    if claim == "mnm":
+        lines += _cost_lines(results)
     names = [n for n, r in ROWS.items() if r.claim == claim and n in results["variants"]]
     if claim != "mnm" and "golfer" in results["variants"]:
         names = ["golfer", *names]
@@ -432,6 +444,24 @@ def _claim_section(claim: str, results: dict[str, Any], verdict: str | None) -> 
         lines += ["", "Not run yet: " + ", ".join(f"`{n}`" for n in missing) + "."]
     lines += ["", *(f"- `{n}`: {ROWS[n].variant.description}" for n in names + missing)]
     return [*lines, ""]
+
+
+def _cost_lines(results: dict[str, Any]) -> list[str]:
+    """MnM's cost against attention's at equal parameters (samples/s, FLOPs, saved tensors)."""
+    v, cost = results.get("variants", {}), results.get("cost", {})
+    if not all(n in v and n in cost for n in ("golfer", "attention")):
+        return []
+    g, a = cost["golfer"], cost["attention"]
+    speed = (
+        v["golfer"]["mean"]["train_samples_per_s"] / v["attention"]["mean"]["train_samples_per_s"]
+    )
+    return [
+        "",
+        f"Cost: MnM trains {speed:.2f}x the samples/s of attention at equal parameters, with "
+        f"{a['train_gflops_per_step'] / g['train_gflops_per_step']:.2f}x fewer FLOPs per step "
+        f"and {a['saved_tensors_mb_per_step'] / g['saved_tensors_mb_per_step']:.2f}x less "
+        "saved-tensor memory; the quality columns say whether it gives anything up for it.",
+    ]
 
 
 def _ensemble_section(results: dict[str, Any], verdict: str) -> list[str]:
@@ -452,6 +482,15 @@ def _ensemble_section(results: dict[str, Any], verdict: str) -> list[str]:
         lines.append(_metrics_line(f"`golfer` seed {e['seeds'][i]} alone", single))
     lines.append(_metrics_line("weighted k-means of the 18 modes into 6 (the paper)", e["kmeans"]))
     lines.append(_metrics_line("the 6 best scores of the pooled 18 modes", e["top6"]))
+    tests = ensemble_tests(e)
+    lines += [
+        "",
+        "The k-means ensemble minus the single models' mean: "
+        + ", ".join(
+            f"{key} {diff:+.3f} (2 SE {two_se:.3f})" for key, (diff, two_se) in tests.items()
+        )
+        + ".",
+    ]
     lines += [
         "",
         "Verdict rule: the k-means ensemble against the mean of the single models, beyond two "
