@@ -821,7 +821,7 @@ def render_doc(results: dict[str, Any]) -> str:
         "were behind on both means over 3 seeds (the `wide_decoder_type_balance` row, against "
         "`previous_recipe`), though ahead on cyclists;",
         "- both cores for the training process (`train.cpu_threads: 2`, beside one DataLoader "
-        "worker) and AdamW's fused kernel: a lone run does 2000 steps in 7-8 minutes, where "
+        "worker) and AdamW's fused kernel: a lone run does 2000 steps in 6-8 minutes, where "
         "1800 steps on one thread took about 9 (the `steps_2600` row shows what 600 more steps "
         "give, at about 11-12 minutes a seed);",
         "- no weight average (`train.ema_decay: 0`): with decay 0.998 the average was level "
