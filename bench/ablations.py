@@ -206,16 +206,8 @@ QUICK_SEEDS = (0, 1)
 
 
 def ablation_cell(name: str, seed: int, run: Any) -> dict[str, Any]:
-    """:func:`quality.run_cell` of the row ``name`` (a process-pool task)."""
-    return quality.run_cell(
-        VARIANTS[name],
-        seed,
-        run.root,
-        run.workers,
-        run.temp / f"{name}-{seed}",
-        max_steps=run.max_steps,
-        keep_checkpoint=quality.cell_checkpoint(run.root, run.results_path.stem, name, seed),
-    )
+    """The cell of the row ``name`` (a process-pool task: it must be importable by name)."""
+    return quality._cell_by_name(name, seed, run, VARIANTS)
 
 
 # --- cost and the ensemble -------------------------------------------------------------------

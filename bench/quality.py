@@ -916,10 +916,13 @@ class _CellRun:
     data_key: str
 
 
-def _cell_by_name(name: str, seed: int, run: _CellRun) -> dict[str, Any]:
-    """:func:`run_cell` of the variant ``name`` (a process-pool task: variants do not pickle)."""
+def _cell_by_name(
+    name: str, seed: int, run: _CellRun, variants: dict[str, Variant] | None = None
+) -> dict[str, Any]:
+    """:func:`run_cell` of the variant ``name`` of ``variants`` (default :data:`VARIANTS`; a
+    process-pool task: variants do not pickle)."""
     return run_cell(
-        VARIANTS[name],
+        (VARIANTS if variants is None else variants)[name],
         seed,
         run.root,
         run.workers,

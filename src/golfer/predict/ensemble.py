@@ -251,4 +251,3 @@ def pooled_top_k(parts: Sequence[Predictions], k: int = MAX_TRAJECTORIES) -> Pre
         trajectories_xy=np.concatenate([p.trajectories_xy for p in aligned], axis=1),
         scores=scores.astype(np.float32),
     ).sorted_by_score(k)
-
