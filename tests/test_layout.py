@@ -183,6 +183,9 @@ def test_tests_mirror_src() -> None:
     helpers = {"golfer_testing", "__pycache__"}
     folders = {p.name for p in tests.iterdir() if p.is_dir() and p.name not in helpers}
     packages = {p.parent.name for p in (SRC / "golfer").glob("*/__init__.py")}
+    # tests/bench holds the tests of the benchmark scripts' own logic (bench/ at the repo root).
+    assert (SRC.parent / "bench").is_dir()
+    packages.add("bench")
     assert folders <= packages, f"test folders without a src package: {folders - packages}"
 
 
