@@ -337,11 +337,36 @@ def ensemble_verdict(ensemble: dict[str, Any] | None) -> str:
 def verdicts(results: dict[str, Any]) -> dict[str, str]:
     v = results.get("variants", {})
     return {
-        "mnm": verdict_against(["attention", "attention_equal_time"], "golfer", v),
+        "mnm": mnm_verdict(v),
         "goal": verdict_against(["goal_off"], "golfer", v),
         "heads": _heads_verdict(v),
         "ensemble": ensemble_verdict(results.get("ensemble")),
+        "match": verdict_against(["interaction_concat"], "golfer", v),
+        "raw_match": verdict_against(["golfer"], "raw_token_match", v),
     }
+
+
+MNM_RULE = (
+    "Verdict rule for this claim, which has two halves (no less expressive at equal size; a "
+    "lower cost): refuted when attention is ahead of MnM beyond 2 SE at equal parameters or at "
+    "equal training wall time; confirmed when it is ahead at neither and MnM is ahead at equal "
+    "wall time (the lower cost turned into quality); else not distinguishable."
+)
+
+
+def mnm_verdict(v: dict[str, Any]) -> str:
+    """The MnM claim (see :data:`MNM_RULE`) from the ``attention`` (equal parameters) and
+    ``attention_equal_time`` rows against ``golfer``."""
+    rows = ("attention", "attention_equal_time")
+    if "golfer" not in v or not all(r in v for r in rows):
+        return "not measured yet"
+    attention_ahead = [_ahead(v[r], v["golfer"]) for r in rows]
+    mnm_ahead_in_time = _ahead(v["golfer"], v["attention_equal_time"])
+    if None in attention_ahead or mnm_ahead_in_time is None:
+        return "not measured yet (fewer than 2 seeds)"
+    if any(attention_ahead):
+        return "refuted"
+    return "confirmed" if mnm_ahead_in_time else "not distinguishable"
 
 
 def _heads_verdict(v: dict[str, Any]) -> str:
@@ -425,7 +450,7 @@ def _claim_section(claim: str, results: dict[str, Any], verdict: str | None) -> 
     if verdict is not None:
         lines += ["", f"**Verdict: {verdict}.**"]
     if claim == "mnm":
-        lines += _cost_lines(results)
+        lines += ["", MNM_RULE, *_cost_lines(results), *_where_lines(results)]
     names = [n for n, r in ROWS.items() if r.claim == claim and n in results["variants"]]
     if claim != "mnm" and "golfer" in results["variants"]:
         names = ["golfer", *names]
@@ -454,6 +479,30 @@ def _cost_lines(results: dict[str, Any]) -> list[str]:
         f"and {a['saved_tensors_mb_per_step'] / g['saved_tensors_mb_per_step']:.2f}x less "
         "saved-tensor memory; the quality columns say whether it gives anything up for it.",
     ]
+
+
+def _where_lines(results: dict[str, Any]) -> list[str]:
+    """Attention in one part of the network only, against the default, in words."""
+    v = results.get("variants", {})
+    parts = []
+    for name, where in (
+        ("attention_extractors", "in the feature extractors only"),
+        ("attention_interaction", "in the ego interaction only"),
+    ):
+        if name not in v or "golfer" not in v:
+            continue
+        tests = {key: compare(v[name], v["golfer"], key, higher) for key, higher in TESTED}
+        if _ahead(v[name], v["golfer"]):
+            word = "ahead of MnM beyond 2 SE"
+        elif _ahead(v["golfer"], v[name]):
+            word = "behind MnM beyond 2 SE"
+        else:
+            word = "not distinguishable from MnM"
+        parts.append(
+            f"{where}, attention is {word} (soft mAP {tests['soft_map']['diff']:+.3f}, minADE "
+            f"{tests['min_ade']['diff']:+.3f} m)"
+        )
+    return ["", "Where it matters: " + "; ".join(parts) + "."] if parts else []
 
 
 def _ensemble_section(results: dict[str, Any], verdict: str) -> list[str]:
@@ -530,8 +579,8 @@ def render_doc(results: dict[str, Any]) -> str:
     lines += _claim_section("mnm", results, found["mnm"])
     lines += _claim_section("goal", results, found["goal"])
     lines += [*_claim_section("heads", results, found["heads"]), HEADS_NOTE, ""]
-    lines += _claim_section("match", results, None)
-    lines += _claim_section("raw_match", results, None)
+    lines += _claim_section("match", results, found["match"])
+    lines += _claim_section("raw_match", results, found["raw_match"])
     lines += _ensemble_section(results, found["ensemble"])
     lines += _default_section(results)
     lines += quality.average_lines(results.get("variants", {}))

@@ -64,6 +64,22 @@ def test_verdicts_follow_the_rule() -> None:
     ) == ("refuted")
 
 
+def test_mnm_verdict_reads_both_halves_of_the_claim() -> None:
+    golfer = _variant([0.30, 0.31, 0.32], [1.50, 1.55, 1.60])
+    level = _variant([0.30, 0.31, 0.32], [1.50, 1.55, 1.60])
+    worse = _variant([0.20, 0.21, 0.22], [1.50, 1.55, 1.60])
+    better = _variant([0.40, 0.41, 0.42], [1.50, 1.55, 1.60])
+    v = {"golfer": golfer, "attention": level}
+    assert ablations.mnm_verdict(v) == "not measured yet"
+    # Level at equal parameters, behind at equal wall time: no less expressive, and cheaper.
+    v["attention_equal_time"] = worse
+    assert ablations.mnm_verdict(v) == "confirmed"
+    v["attention_equal_time"] = level
+    assert ablations.mnm_verdict(v) == "not distinguishable"
+    v["attention"] = better
+    assert ablations.mnm_verdict(v) == "refuted"
+
+
 def test_ensemble_verdict_against_the_single_models_mean() -> None:
     singles = [{"soft_map": s, "min_ade": 1.6} for s in (0.30, 0.31, 0.32)]
     better = {"singles": singles, "kmeans": {"soft_map": 0.35, "min_ade": 1.6}}
