@@ -17,6 +17,16 @@ backward pass (each storage once), the part that grows with the scene.
 
 The last line of the output is one JSON object with ``speedup_vs_attention_P{256,512,1024}``
 (MnM-pool samples/s over attention samples/s), ``latency_ms_8_targets`` and the memory figures.
+
+What bounds the speedup: at the largest scene one training step of each model also runs under
+``torch.profiler``, and its CPU self time is split into the categories of :data:`CATEGORIES`
+(linear maps and matmuls, attention's softmax, reductions such as the pools and the sums of
+broadcast gradients, norms, element-wise, the rest). At equal width both models run the same
+per-token MLP and linear maps of nearly the same size, so the speedup cannot exceed attention's
+whole step over MnM's time in linear maps alone
+(``speedup_bound_P1024``: what MnM would reach if everything but its matmuls were free).
+
+    python bench/model_speed.py --out bench/results/model_speed.json   # also writes the results
 """
 
 from __future__ import annotations
@@ -31,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torch.profiler import ProfilerActivity, profile
 from torch.utils.flop_counter import FlopCounterMode
 
 from golfer.data.batch import Batch
@@ -38,12 +49,77 @@ from golfer.model import GolferModel, ModelConfig, count_parameters, golfer_loss
 
 # The test helpers (random batches, the metrics oracle) live beside the tests, not in src/.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from bench_stamp import stamp
 from golfer_testing.synthetic import random_batch
 
 POLYLINES = (256, 512, 1024)
 NUM_AGENTS = 64
 LATENCY_TARGETS = 8
 LATENCY_POLYLINES = 512
+
+
+CATEGORIES: dict[str, tuple[str, ...]] = {
+    "linear": ("addmm", "mm", "bmm", "baddbmm", "addbmm", "matmul", "linear", "einsum", "dot"),
+    "attention_softmax": ("softmax", "scaled_dot_product", "_safe_softmax", "flash_attention"),
+    "reductions": ("max", "amax", "mean", "sum", "scatter", "gather", "index"),
+    "norm": ("layer_norm", "native_layer_norm", "batch_norm", "rms_norm"),
+    "elementwise": (
+        "add",
+        "mul",
+        "sub",
+        "div",
+        "where",
+        "relu",
+        "gelu",
+        "threshold",
+        "masked_fill",
+        "fill",
+        "copy",
+        "clone",
+        "cat",
+        "stack",
+        "zero",
+        "exp",
+        "log",
+        "sqrt",
+        "clamp",
+        "neg",
+        "abs",
+        "pow",
+        "fused_adam",
+        "sgd",
+        "foreach",
+        "lerp",
+        "sign",
+        "eq",
+        "ne",
+        "gt",
+        "lt",
+        "ge",
+        "le",
+        "logical",
+        "bitwise",
+        "any",
+        "all",
+        "expand",
+        "empty",
+        "ones",
+        "zeros",
+        "full",
+        "resize",
+    ),
+}
+"""Profiler op names (``aten::NAME``, backward ops included by their stem) by category; the first
+category whose stem starts the name wins, and ops named nowhere count as ``other``."""
+
+
+def op_category(name: str) -> str:
+    """The category of a profiler op name (``aten::addmm`` -> ``linear``)."""
+    stem = name.split("::")[-1].lstrip("_").lower()
+    for category, stems in CATEGORIES.items():
+        if any(stem.startswith(s) for s in stems):
+            return category
+    return "other"
 
 
 def _sync(device: torch.device) -> None:
@@ -112,6 +188,17 @@ class Runner:
         self.peak_bytes = max(self.peak_bytes, peak)
 
 
+def profile_step(runner: Runner) -> dict[str, float]:
+    """Seconds of CPU self time per op category (:func:`op_category`) in one step of ``runner``."""
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        runner.step(timed=False)
+    totals: dict[str, float] = {}
+    for event in prof.key_averages():
+        category = op_category(event.key)
+        totals[category] = totals.get(category, 0.0) + event.self_cpu_time_total / 1e6
+    return totals
+
+
 def _alternate(runners: list[Runner], warmup: int, repeats: int) -> None:
     for _ in range(warmup):
         for runner in runners:
@@ -119,6 +206,24 @@ def _alternate(runners: list[Runner], warmup: int, repeats: int) -> None:
     for _ in range(repeats):
         for runner in runners:
             runner.step()
+
+
+def _profile_figures(
+    mnm: Runner, attention: Runner, p: int, log: Callable[[str], None]
+) -> dict[str, Any]:
+    """Each model's step time by op category at ``p`` polylines, and the speedup bound."""
+    shares = {"mnm": profile_step(mnm), "attention": profile_step(attention)}
+    out: dict[str, Any] = {}
+    for name, seconds in shares.items():
+        total = sum(seconds.values())
+        out[f"profile_share_{name}_P{p}"] = {k: v / total for k, v in sorted(seconds.items())}
+        log(
+            f"P={p:5d} {name:9s} self time by category: "
+            + ", ".join(f"{k} {100 * v / total:.0f}%" for k, v in sorted(seconds.items()))
+        )
+    # Profiled steps run slower than timed ones; the ratio uses the profiled times of both.
+    out[f"speedup_bound_P{p}"] = sum(shares["attention"].values()) / shares["mnm"]["linear"]
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -139,6 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="torch CPU threads (default: 1 on CPU, where other processes' load makes more threads "
         "wait on each other; torch's default on GPU)",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="also write the results there (stamped JSON)"
     )
     args = parser.parse_args(argv)
 
@@ -198,6 +306,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         result["params_mnm"] = count_parameters(mnm.model)
         result["params_attention"] = count_parameters(attention.model)
+        if p == POLYLINES[-1]:
+            result.update(_profile_figures(mnm, attention, p, log))
         del mnm, attention, batch
         if on_gpu:
             torch.cuda.empty_cache()
@@ -211,6 +321,8 @@ def main(argv: list[str] | None = None) -> int:
     log(
         f"latency 8 targets, P={LATENCY_POLYLINES}: mnm {1000 * mnm.best_s:.1f} ms, attention {1000 * attention.best_s:.1f} ms"
     )
+    if args.out is not None:
+        args.out.write_text(json.dumps({**stamp(), **result}, indent=1) + "\n")
     print(json.dumps(result))
     return 0
 
