@@ -780,8 +780,8 @@ def render_doc(results: dict[str, Any]) -> str:
             f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
             f"samples ({per[0].get('train_samples', 0):,} samples) per seed on "
             f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s) (`train.cpu_threads`), with one "
-            "DataLoader worker "
-            "process beside it. Wall time per seed: "
+            "DataLoader worker process beside it (the recipe of the cells' commit; see "
+            "`train.num_workers` below). Wall time per seed: "
             + ", ".join(f"{x['train_wall_s']:.0f}" for x in per)
             + " s, at load averages (1 min, start and end of each cell) "
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
@@ -820,10 +820,15 @@ def render_doc(results: dict[str, Any]) -> str:
         "cyclists in equal shares of every epoch, chosen on single-seed cells on 2026-12-18, "
         "were behind on both means over 3 seeds (the `wide_decoder_type_balance` row, against "
         "`previous_recipe`), though ahead on cyclists;",
-        "- both cores for the training process (`train.cpu_threads: 2`, beside one DataLoader "
-        "worker) and AdamW's fused kernel: a lone run does 2000 steps in 6-8 minutes, where "
-        "1800 steps on one thread took about 9 (the `steps_2600` row shows what 600 more steps "
-        "give, at about 11-12 minutes a seed);",
+        "- both cores for the training process (`train.cpu_threads: 2`) and AdamW's fused "
+        "kernel: a lone run does 2000 steps in 6-8 minutes (with one DataLoader worker, as the "
+        "cells above ran), where 1800 steps on one thread took about 9 (the `steps_2600` row "
+        "shows what 600 more steps give, at about 11-12 minutes a seed);",
+        "- batches built in the training process (`train.num_workers: 0`, since 2026-12-18 "
+        "evening): on 2 cores a loader process takes CPU from the two compute threads, and "
+        "`bench/train_speed.py --quick` measured 1.09x the samples/s without it, with the same "
+        "batches and so the same training (the same final loss); the `golfer` cells above ran "
+        "with one worker, so their wall times are about 9% above what the recipe now takes;",
         "- no weight average (`train.ema_decay: 0`): with decay 0.998 the average was level "
         "with the optimizer's own weights on soft mAP and behind on minADE (the paired table "
         "above: cosine decay to 1% of the peak rate leaves little noise to average, and the "

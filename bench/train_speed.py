@@ -1,11 +1,12 @@
 """Training throughput of ``golfer train`` and the share of time spent waiting for data.
 
 Trains the demo experiment on a cache of the real WOMD test scenarios (every agent with a future,
-~110 samples, epochs repeat) through :func:`golfer.train.train`, once with the demo's DataLoader
-workers and once with ``num_workers=0`` (the baseline: batches built in the training process),
-and reports steady-state samples/s (after warm-up steps) and the data-wait fraction of each.
+~110 samples, epochs repeat) through :func:`golfer.train.train`, once as the demo config says
+(``num_workers=0``: batches built in the training process, ``cpu_threads=2``) and once with one
+DataLoader worker process (the baseline, the recipe's setting until 2026-12-18), and reports
+steady-state samples/s (after warm-up steps) and the data-wait fraction of each.
 
-A third run uses torch's default CPU threads instead of the demo's ``cpu_threads=1``.
+A third run uses one compute thread (``cpu_threads=1``) instead of the demo's two.
 
 It also times training steps of the ``womd_8gpu`` recipe's model (``base``) at its per-GPU batch
 on this machine, counts its FLOPs per sample (torch's FlopCounterMode) and the bytes autograd
@@ -83,6 +84,7 @@ def bench_loop(
         "train_samples_per_s": s["steps_timed"] * batch / s["seconds"],
         "data_wait_fraction": s["wait_s"] / s["seconds"],
         "step_ms": 1000 * s["seconds"] / s["steps_timed"],
+        "final_loss": s["final_loss"],
     }
 
 
@@ -179,8 +181,8 @@ def main() -> None:
             FILES, cache, experiment_preset("demo").features, all_agents=True, progress=False
         )
         default = bench_loop(cache, args.device, steps, warmup, None)
-        baseline = bench_loop(cache, args.device, steps, warmup, 0)
-        all_threads = bench_loop(cache, args.device, steps, warmup, None, 0)
+        baseline = bench_loop(cache, args.device, steps, warmup, 1)
+        one_thread = bench_loop(cache, args.device, steps, warmup, None, 1)
         torch.set_num_threads(os.cpu_count() or 1)
         small_batch = None if args.device == "cuda" else (2 if args.quick else 16)
         recipe = bench_recipe_model(cache, args.device, 1 if args.quick else 4, small_batch)
@@ -195,10 +197,10 @@ def main() -> None:
         "train_samples_per_s": default["train_samples_per_s"],
         "data_wait_fraction": default["data_wait_fraction"],
         "default_workers": default,
-        "baseline_num_workers_0": baseline,
-        "speedup_vs_num_workers_0": default["train_samples_per_s"]
+        "baseline_num_workers_1": baseline,
+        "speedup_vs_num_workers_1": default["train_samples_per_s"]
         / baseline["train_samples_per_s"],
-        "torch_default_threads": all_threads,
+        "cpu_threads_1": one_thread,
         "womd_8gpu_model": recipe,
     }
     print(json.dumps(result))

@@ -65,7 +65,7 @@ train:
   grad_clip_norm: 1.0
   amp: 'off'
   seed: 0
-  num_workers: 1
+  num_workers: 0
   cpu_threads: 2
   checkpoint_every: 200
   validate_every: 0

@@ -215,7 +215,9 @@ def _demo() -> ExperimentConfig:
             lr=3e-3,
             warmup_steps=50,
             max_steps=QUALITY_STEPS,
-            num_workers=1,
+            # On 2 cores a loader process takes CPU from the two compute threads: batches built
+            # in the training process are ~1.1x faster (bench/train_speed.py), the same batches.
+            num_workers=0,
             cpu_threads=2,
             checkpoint_every=200,
             log_every=20,
