@@ -450,7 +450,8 @@ def _claim_section(claim: str, results: dict[str, Any], verdict: str | None) -> 
     if verdict is not None:
         lines += ["", f"**Verdict: {verdict}.**"]
     if claim == "mnm":
-        lines += ["", MNM_RULE, *_cost_lines(results), *_where_lines(results)]
+        lines += ["", MNM_RULE, *_equal_time_lines(results), *_cost_lines(results)]
+        lines += _where_lines(results)
     names = [n for n, r in ROWS.items() if r.claim == claim and n in results["variants"]]
     if claim != "mnm" and "golfer" in results["variants"]:
         names = ["golfer", *names]
@@ -478,6 +479,25 @@ def _cost_lines(results: dict[str, Any]) -> list[str]:
         f"{a['train_gflops_per_step'] / g['train_gflops_per_step']:.2f}x fewer FLOPs per step "
         f"and {a['saved_tensors_mb_per_step'] / g['saved_tensors_mb_per_step']:.2f}x less "
         "saved-tensor memory; the quality columns say whether it gives anything up for it.",
+    ]
+
+
+def _equal_time_lines(results: dict[str, Any]) -> list[str]:
+    """How far the equal-wall-time comparison is from its two-standard-error line."""
+    v = results.get("variants", {})
+    if not all(n in v for n in ("golfer", "attention_equal_time")):
+        return []
+    parts = []
+    for key, higher in TESTED:
+        t = compare(v["golfer"], v["attention_equal_time"], key, higher)
+        parts.append(
+            f"{key} {t['diff']:+.3f} against 2 SE {t['two_se']:.3f} "
+            f"({abs(t['diff']) / max(t['two_se'], 1e-12):.2f}x the line)"
+        )
+    return [
+        "",
+        "At equal wall time, MnM minus attention: " + "; ".join(parts) + ". A ratio near 1 "
+        "means a verdict that one more seed could move.",
     ]
 
 
