@@ -163,34 +163,37 @@ QUALITY_STEPS = 2000
 DataLoader worker at about 118 samples/s, docs/quality.md)."""
 
 
+# The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
+# - goal conditioning read per sample: the per-state reading shows a goal state in
+#   practically every training sample, a case inference never sees;
+# - means as offsets from the constant-velocity extrapolation, scales starting at 2 m and
+#   inputs scaled to order 1: a fresh network starts at the baseline with an NLL of a few
+#   nats instead of hundreds, and the loss no longer spikes after warm-up;
+# - 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2):
+#   1.5x the training samples/s at the same quality per step;
+# - the anchor moves at the mean velocity of the last 5 history steps: perception noise
+#   on the current velocity no longer steers every mode;
+# - Laplace likelihood: the NLL grows linearly with the error, so a sample far from every
+#   mode no longer spikes the loss late in training, and minADE improves (an L1 fit);
+# - 80% of the stationary samples (parked and waiting agents, two thirds of the vehicles
+#   of an --all-agents cache of SUMO data) left out: the evaluated targets move;
+# - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells);
+# - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
+#   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
+#   `wide_decoder_type_balance` row of docs/quality.md);
+# - both cores for the one training process and 2000 steps: with fused AdamW about 118
+#   samples/s beside a DataLoader worker, against about 104 for 1 thread, so the
+#   10-minute budget of a lone run holds 2000 steps instead of 1800 (the 2600-step row of
+#   docs/quality.md, 12 minutes a seed, shows what the budget leaves on the table); no
+#   worker at all: it takes CPU from the two compute threads, and the same batches built
+#   in the training process are 1.09x faster (bench/train_speed.py);
+# - no weight average (train.ema_decay 0): over 3 seeds an average with decay 0.998 was
+#   level on soft mAP and 0.08 +- 0.07 m behind on minADE against the optimizer's own
+#   weights of the same runs (the `ema_0998` row of docs/quality.md).
+# Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
+# the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md);
+# over 3 seeds at the ablation budget the two are not distinguishable (docs/ablations.md).
 def _demo() -> ExperimentConfig:
-    # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
-    # - goal conditioning read per sample: the per-state reading shows a goal state in
-    #   practically every training sample, a case inference never sees;
-    # - means as offsets from the constant-velocity extrapolation, scales starting at 2 m and
-    #   inputs scaled to order 1: a fresh network starts at the baseline with an NLL of a few
-    #   nats instead of hundreds, and the loss no longer spikes after warm-up;
-    # - 10 road points per polyline at stride 4 (the same 40 m of road as 20 at stride 2):
-    #   1.5x the training samples/s at the same quality per step;
-    # - the anchor moves at the mean velocity of the last 5 history steps: perception noise
-    #   on the current velocity no longer steers every mode;
-    # - Laplace likelihood: the NLL grows linearly with the error, so a sample far from every
-    #   mode no longer spikes the loss late in training, and minADE improves (an L1 fit);
-    # - 80% of the stationary samples (parked and waiting agents, two thirds of the vehicles
-    #   of an --all-agents cache of SUMO data) left out: the evaluated targets move;
-    # - lr 3e-3 (better than 2e-3 on both soft mAP and minADE in the exploration cells);
-    # - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
-    #   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
-    #   `wide_decoder_type_balance` row of docs/quality.md);
-    # - both cores for the one training process and 2000 steps: with fused AdamW about 118
-    #   samples/s beside the DataLoader worker, against about 104 for 1 thread, so the
-    #   10-minute budget of a lone run holds 2000 steps instead of 1800 (the 2600-step row of
-    #   docs/quality.md, 12 minutes a seed, shows what the budget leaves on the table);
-    # - no weight average (train.ema_decay 0): over 3 seeds an average with decay 0.998 was
-    #   level on soft mAP and 0.08 +- 0.07 m behind on minADE against the optimizer's own
-    #   weights of the same runs (the `ema_0998` row of docs/quality.md).
-    # Pre-norm Match: on the demo's validation split it gave minADE 1.91 m against 2.33 m for
-    # the paper's raw-token Match (both 600 steps, seed 0; `golfer demo`, docs/benchmarks.md).
     return ExperimentConfig(
         features=FeatureConfig(
             max_agents=16,
@@ -215,8 +218,6 @@ def _demo() -> ExperimentConfig:
             lr=3e-3,
             warmup_steps=50,
             max_steps=QUALITY_STEPS,
-            # On 2 cores a loader process takes CPU from the two compute threads: batches built
-            # in the training process are ~1.1x faster (bench/train_speed.py), the same batches.
             num_workers=0,
             cpu_threads=2,
             checkpoint_every=200,
