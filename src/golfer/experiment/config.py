@@ -160,7 +160,8 @@ class ExperimentConfig:
 QUALITY_STEPS = 2000
 """Training budget of the CPU recipe in steps (64,000 samples): the quality benchmark's
 ``golfer`` row (``bench/quality.py``); about 9.5 minutes on 2 unloaded cores (2 threads and a
-DataLoader worker at about 118 samples/s, docs/quality.md)."""
+DataLoader worker at about 118 samples/s, as the benchmark's cells ran; about 9% faster
+without the worker, docs/quality.md)."""
 
 
 # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
