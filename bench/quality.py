@@ -286,6 +286,20 @@ register(
 )
 register(
     Variant(
+        "steps_4000",
+        "the recipe for 4000 steps instead of 2000, on 1 thread (cells run two at a time)",
+        recipe(train={"max_steps": 4000, "cpu_threads": 1}),
+    )
+)
+register(
+    Variant(
+        "steps_4000_mirror",
+        "`steps_4000` with half the training samples mirrored (`train.mirror_prob: 0.5`)",
+        recipe(train={"max_steps": 4000, "cpu_threads": 1, "mirror_prob": 0.5}),
+    )
+)
+register(
+    Variant(
         "wide_decoder_type_balance",
         "decoder branches 256 wide and equal type shares (`train.type_balance: 1`): the recipe "
         "of b3e3cc2 (1800 steps on 1 thread)",
@@ -343,6 +357,24 @@ def _cpu_seconds() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
+def _host_cpu_ticks() -> tuple[int, int]:
+    """(steal, total) clock ticks of all CPUs since boot (``/proc/stat``; (0, 0) elsewhere)."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return 0, 0
+    ticks = [int(x) for x in fields[:8]]
+    return (ticks[7] if len(ticks) > 7 else 0), sum(ticks)
+
+
+def steal_fraction(before: tuple[int, int], after: tuple[int, int]) -> float:
+    """The share of the CPUs' time between two :func:`_host_cpu_ticks` readings that the
+    hypervisor gave to other guests (0 where unknown): a shared host's cores run our threads
+    only ``1 - steal`` of the wall time."""
+    total = after[1] - before[1]
+    return (after[0] - before[0]) / total if total > 0 else 0.0
+
+
 def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, dict[str, Any]]:
     from golfer.model import nll_floor
     from golfer.train import load_checkpoint, train
@@ -361,9 +393,10 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
     run = work / "run"
     if run.exists():
         shutil.rmtree(run)
-    t0, cpu0 = time.perf_counter(), _cpu_seconds()
+    t0, cpu0, ticks0 = time.perf_counter(), _cpu_seconds(), _host_cpu_ticks()
     summary = train(config, run, device="cpu", progress=False)
     wall, cpu = time.perf_counter() - t0, _cpu_seconds() - cpu0
+    steal = steal_fraction(ticks0, _host_cpu_ticks())
     records = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
     losses = [r["loss"] for r in records if r["split"] == "train"]
     mc = config.model
@@ -373,6 +406,9 @@ def _train_cell(config: Any, cache: Path, seed: int, work: Path) -> tuple[Any, d
         # CPU seconds of the training process (its threads; DataLoader workers not counted):
         # about the wall time of the same run on an unloaded machine with a core per process.
         "train_cpu_s": cpu,
+        # The host's CPU steal over the training (a shared virtual machine): the wall time a
+        # lone run would take on 2 dedicated cores is about train_wall_s * (1 - this).
+        "train_steal_fraction": steal,
         "train_samples_per_s": summary.step * tc.batch_size / max(wall, 1e-9),
         "train_cpu_threads": tc.cpu_threads,
         "train_steps": summary.step,

@@ -76,3 +76,4 @@ train:
   stationary_radius_m: 0.5
   type_balance: 0.0
   ema_decay: 0.0
+  mirror_prob: 0.0

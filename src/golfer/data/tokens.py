@@ -65,6 +65,12 @@ ROAD_POINT_DIM = 4
 ROAD_XY = [ROAD_X, ROAD_Y]
 ROAD_DIRECTION = [ROAD_DIR_X, ROAD_DIR_Y]
 
+# --- the mirror image across the frame's x axis (y -> -y): the channels whose sign flips ------
+MIRRORED_AGENT_CHANNELS = (AGENT_Y, AGENT_VY, AGENT_SIN_HEADING)
+"""Agent token channels that change sign when the scene is reflected across the x axis."""
+MIRRORED_ROAD_CHANNELS = (ROAD_Y, ROAD_DIR_Y)
+"""Road token channels that change sign when the scene is reflected across the x axis."""
+
 # --- road context vector -------------------------------------------------------------------------
 SPEED_LIMIT_SCALE_MPS = 30.0
 """Speed limits enter the road context divided by this."""

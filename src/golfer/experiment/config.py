@@ -68,6 +68,9 @@ class TrainConfig:
             average over the three types, while a SUMO cache holds several times more vehicle
             samples than cyclist ones; the rarer types' samples are repeated (a fixed pattern
             drawn with ``seed``), the common type's are kept once.
+        mirror_prob: the probability that a training sample is replaced by its mirror image
+            across its agent frame's x axis (:func:`golfer.data.augment.mirror_batch`; drawn
+            per sample and step with a generator seeded by ``seed``); 0 never mirrors.
         ema_decay: keep an exponential moving average of the weights with this decay per step
             (0: none); validation, ``best.pt`` and every prediction use the average, the
             optimizer continues from its own weights. A noisy small-batch run ends nearer the
@@ -100,6 +103,7 @@ class TrainConfig:
     stationary_radius_m: float = 0.5
     type_balance: float = 0.0
     ema_decay: float = 0.0
+    mirror_prob: float = 0.0
 
     def __post_init__(self) -> None:
         check(self.val_max_scenarios >= 0, "val_max_scenarios must be >= 0")
@@ -135,6 +139,7 @@ class TrainConfig:
         check(self.stationary_radius_m >= 0, "stationary_radius_m must be >= 0")
         check(0.0 <= self.type_balance <= 1.0, "type_balance must be in [0, 1]")
         check(0.0 <= self.ema_decay < 1.0, "ema_decay must be in [0, 1) (0: no average)")
+        check(0.0 <= self.mirror_prob <= 1.0, "mirror_prob must be in [0, 1]")
 
 
 def check_warmup(warmup_steps: int, total_steps: int) -> None:

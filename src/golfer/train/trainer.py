@@ -34,6 +34,7 @@ from torch.utils.data import DataLoader, Dataset
 from golfer.atomic import atomic_write_text, remove_stale_temporaries
 from golfer.config import changed_keys, dump_yaml, to_dict
 from golfer.data import Batch
+from golfer.data.augment import draw_mirror_flags, mirror_batch
 from golfer.errors import CheckpointError, ConfigError, DataError, GolferError
 from golfer.experiment.checkpoint import (
     BEST_NAME,
@@ -142,6 +143,10 @@ class _StopRequest:
 
 def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
+
+
+_MIRROR_SEED = 7919
+"""Offsets the seed of the mirror flags' generator from the goal masks' (independent draws)."""
 
 
 def _goal_generator(seed: int, step_index: int, rank: int) -> torch.Generator:
@@ -708,10 +713,20 @@ def _timed(run: _Run, batches: Iterator[Batch]) -> Iterator[Batch]:
         yield batch
 
 
+def _augment(run: _Run, batch: Batch) -> Batch:
+    """The training batch with its mirrored samples (``train.mirror_prob``) in place."""
+    tc = run.tc
+    if tc.mirror_prob == 0:
+        return batch
+    generator = _goal_generator(tc.seed + _MIRROR_SEED, run.step_index, run.ctx.rank)
+    return mirror_batch(batch, draw_mirror_flags(batch.batch_size, tc.mirror_prob, generator))
+
+
 def _optimizer_step(run: _Run, batch: Batch, epoch: int, stop: _StopRequest) -> _StepStats:
     """Forward, loss (mean over ranks, checked finite), backward, clip, update, schedule."""
     tc, ctx = run.tc, run.ctx
     batch = batch.to(ctx.device, non_blocking=True)
+    batch = _augment(run, batch)
     generator = _goal_generator(tc.seed, run.step_index, ctx.rank)
     with _autocast(tc, ctx.device):
         result = step(run.train_model, batch, training=True, generator=generator)
