@@ -102,6 +102,30 @@ def test_weight_average_is_the_ema_of_the_optimizer_weights_and_resumes_exactly(
         assert torch.equal(value, a["train_weights"][key]), key
 
 
+def test_mirror_prob_one_trains_on_the_mirror_image_of_every_batch(
+    tmp_path: Path, train_cache: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: list[torch.Tensor] = []
+    real_step = trainer_module.step
+
+    def recording_step(model: Any, batch: Any, **kwargs: Any) -> Any:
+        seen.append(batch.target_future_xy.clone())
+        return real_step(model, batch, **kwargs)
+
+    monkeypatch.setattr(trainer_module, "step", recording_step, raising=True)
+    futures = {}
+    for prob in (0.0, 1.0):
+        seen.clear()
+        config = tiny_experiment(f"train.train_cache={train_cache}", max_steps=2, mirror_prob=prob)
+        train(config, tmp_path / f"run-{prob}", device="cpu", progress=False)
+        futures[prob] = [x.clone() for x in seen]
+    assert len(futures[1.0]) == len(futures[0.0]) == 2
+    for plain, mirrored in zip(futures[0.0], futures[1.0]):
+        torch.testing.assert_close(mirrored[..., 0], plain[..., 0], rtol=0, atol=0)
+        torch.testing.assert_close(mirrored[..., 1], -plain[..., 1], rtol=0, atol=0)
+        assert plain[..., 1].abs().sum() > 0
+
+
 def test_an_existing_run_is_never_overwritten(
     tmp_path: Path, train_cache: Path, capsys: Any
 ) -> None:

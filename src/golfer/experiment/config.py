@@ -162,11 +162,12 @@ class ExperimentConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
-QUALITY_STEPS = 2000
-"""Training budget of the CPU recipe in steps (64,000 samples): the quality benchmark's
-``golfer`` row (``bench/quality.py``); about 9.5 minutes on 2 unloaded cores (2 threads and a
-DataLoader worker at about 118 samples/s, as the benchmark's cells ran; about 9% faster
-without the worker, docs/quality.md)."""
+QUALITY_STEPS = 4000
+"""Training budget of the CPU recipe in steps (128,000 samples, about 2.4 epochs of the quality
+benchmark's training cache): the quality benchmark's ``golfer`` row (``bench/quality.py``).
+2 threads, batches built in the training process: about 85 ms a step on an idle 2-core machine
+(``bench/train_speed.py``), so about 6 minutes, more where the host steals CPU time
+(docs/quality.md gives each cell's wall time and steal)."""
 
 
 # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
@@ -187,12 +188,14 @@ without the worker, docs/quality.md)."""
 # - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
 #   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
 #   `wide_decoder_type_balance` row of docs/quality.md);
-# - both cores for the one training process and 2000 steps: with fused AdamW about 118
-#   samples/s beside a DataLoader worker, against about 104 for 1 thread, so the
-#   10-minute budget of a lone run holds 2000 steps instead of 1800 (the 2600-step row of
-#   docs/quality.md, 12 minutes a seed, shows what the budget leaves on the table); no
-#   worker at all: it takes CPU from the two compute threads, and the same batches built
-#   in the training process are 1.09x faster (bench/train_speed.py);
+# - both cores for the one training process and 4000 steps: 2 threads take 85 ms a step
+#   against 113 for 1 (bench/train_speed.py, 2026-12-20), so a lone run does 4000 steps
+#   in the 10-minute budget; over 3 seeds 4000 steps gave soft mAP 0.271 and minADE
+#   1.53 m against 0.258 and 1.66 m for 2000 (the `steps_4000` row of docs/quality.md);
+#   no loader worker: it takes CPU from the two compute threads, and the same batches
+#   built in the training process are 1.09x faster (bench/train_speed.py);
+# - no mirror augmentation (train.mirror_prob 0): on right-hand SUMO traffic half the
+#   samples mirrored gave soft mAP 0.259 against 0.271 (the `steps_4000_mirror` row);
 # - no weight average (train.ema_decay 0): over 3 seeds an average with decay 0.998 was
 #   level on soft mAP and 0.08 +- 0.07 m behind on minADE against the optimizer's own
 #   weights of the same runs (the `ema_0998` row of docs/quality.md).
