@@ -293,6 +293,14 @@ register(
 )
 register(
     Variant(
+        "steps_4000_two_threads",
+        "the recipe of 766cadb: 4000 steps on 2 threads, one cell at a time (the `golfer` row "
+        "until the recipe moved to 6000 steps)",
+        recipe(train={"max_steps": 4000, "cpu_threads": 2}),
+    )
+)
+register(
+    Variant(
         "steps_4000_mirror",
         "`steps_4000` with half the training samples mirrored (`train.mirror_prob: 0.5`)",
         recipe(train={"max_steps": 4000, "cpu_threads": 1, "mirror_prob": 0.5}),

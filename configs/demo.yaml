@@ -60,7 +60,7 @@ train:
   warmup_steps: 50
   schedule: cosine
   min_lr_ratio: 0.01
-  max_steps: 4000
+  max_steps: 6000
   epochs: null
   grad_clip_norm: 1.0
   amp: 'off'

@@ -162,12 +162,13 @@ class ExperimentConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
-QUALITY_STEPS = 4000
-"""Training budget of the CPU recipe in steps (128,000 samples, about 2.4 epochs of the quality
+QUALITY_STEPS = 6000
+"""Training budget of the CPU recipe in steps (192,000 samples, about 3.5 epochs of the quality
 benchmark's training cache): the quality benchmark's ``golfer`` row (``bench/quality.py``).
-2 threads, batches built in the training process: about 85 ms a step on an idle 2-core machine
-(``bench/train_speed.py``), so about 6 minutes, more where the host steals CPU time
-(docs/quality.md gives each cell's wall time and steal)."""
+2 threads, batches built in the training process: about 70 ms a step on the idle 2-core
+machine of 2026-12-20 (4000 steps in 273-289 s), so about 7 minutes; machines of earlier
+sessions took 2-3 times longer a step (docs/quality.md gives each cell's wall time and the
+host's CPU steal)."""
 
 
 # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
@@ -188,14 +189,16 @@ benchmark's training cache): the quality benchmark's ``golfer`` row (``bench/qua
 # - the decoder 64 wide and the cache's mix of object types: 256-wide branches with equal
 #   type shares, chosen on single seeds, were behind on both means over 3 seeds (the
 #   `wide_decoder_type_balance` row of docs/quality.md);
-# - both cores for the one training process and 4000 steps: 2 threads take 85 ms a step
-#   against 113 for 1 (bench/train_speed.py, 2026-12-20), so a lone run does 4000 steps
-#   in the 10-minute budget; over 3 seeds 4000 steps gave soft mAP 0.271 and minADE
-#   1.53 m against 0.258 and 1.66 m for 2000 (the `steps_4000` row of docs/quality.md);
+# - both cores for the one training process and 6000 steps: 2 threads take 85 ms a step
+#   against 113 for 1 (bench/train_speed.py --quick, 2026-12-20), and a lone run of 4000
+#   steps took 273-289 s, so 6000 fit the 10-minute budget; more steps were the largest
+#   gain measured: 2000 -> 4000 steps took minADE from 1.66 to 1.56 m and soft mAP from
+#   0.258 to 0.267 (5 seeds; the `steps_4000_two_threads` row of docs/quality.md);
 #   no loader worker: it takes CPU from the two compute threads, and the same batches
 #   built in the training process are 1.09x faster (bench/train_speed.py);
 # - no mirror augmentation (train.mirror_prob 0): on right-hand SUMO traffic half the
-#   samples mirrored gave soft mAP 0.259 against 0.271 (the `steps_4000_mirror` row);
+#   samples mirrored gave soft mAP 0.259 against 0.271 at 4000 steps on 1 thread (the
+#   `steps_4000_mirror` row against `steps_4000`);
 # - no weight average (train.ema_decay 0): over 3 seeds an average with decay 0.998 was
 #   level on soft mAP and 0.08 +- 0.07 m behind on minADE against the optimizer's own
 #   weights of the same runs (the `ema_0998` row of docs/quality.md).

@@ -67,7 +67,7 @@ class DemoConfig:
     train_scenarios: int = 600
     val_scenarios: int = 100
     test_scenarios: int = 50
-    train_steps: int = 1000
+    train_steps: int = 1500
     train_windows_per_network: int = 25
     train_window_stride_steps: int = 30
     eval_windows_per_network: int | None = None
