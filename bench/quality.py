@@ -823,15 +823,18 @@ def render_doc(results: dict[str, Any]) -> str:
             "",
             f"`golfer` trains {steps} steps of {per[0].get('train_samples', 0) // max(steps, 1)} "
             f"samples ({per[0].get('train_samples', 0):,} samples) per seed on "
-            f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s) (`train.cpu_threads`), with one "
-            "DataLoader worker process beside it (the recipe of the cells' commit; see "
-            "`train.num_workers` below). Wall time per seed: "
+            f"{per[0].get('train_cpu_threads', 1)} intra-op thread(s) (`train.cpu_threads`), with "
+            "batches built in the training process (`train.num_workers: 0`). Wall time per "
+            "seed: "
             + ", ".join(f"{x['train_wall_s']:.0f}" for x in per)
             + " s, at load averages (1 min, start and end of each cell) "
             + ", ".join(f"{x['load_average_1m'][0]:.1f}/{x['load_average_1m'][1]:.1f}" for x in per)
+            + "; the host's CPU steal over the training (a shared virtual machine: the time "
+            "its CPUs were taken by other guests) "
+            + ", ".join(f"{100 * x.get('train_steal_fraction', math.nan):.1f}%" for x in per)
             + "; the training process used "
             + ", ".join(f"{x.get('train_cpu_s', math.nan):.0f}" for x in per)
-            + " CPU seconds (all its threads; the DataLoader worker's are not counted). The "
+            + " CPU seconds (all its threads). The "
             "budget is 10 minutes for a lone run on the 2-core machine; cells run two at a "
             "time (`--jobs 2`) share the cores with each other's workers and take longer.",
         ]
@@ -864,15 +867,22 @@ def render_doc(results: dict[str, Any]) -> str:
         "cyclists in equal shares of every epoch, chosen on single-seed cells on 2026-12-18, "
         "were behind on both means over 3 seeds (the `wide_decoder_type_balance` row, against "
         "`previous_recipe`), though ahead on cyclists;",
-        "- both cores for the training process (`train.cpu_threads: 2`) and AdamW's fused "
-        "kernel: a lone run does 2000 steps in 6-8 minutes (with one DataLoader worker, as the "
-        "cells above ran), where 1800 steps on one thread took about 9 (the `steps_2600` row "
-        "shows what 600 more steps give, at about 11-12 minutes a seed);",
+        "- 6000 steps on both cores (`train.max_steps: 6000`, `train.cpu_threads: 2`) and "
+        "AdamW's fused kernel: `bench/train_speed.py --quick` measured 85 ms a step on two "
+        "threads against 113 on one (2026-12-20); 4000 steps took 273-289 s a seed on that "
+        "day's machine (the `steps_4000_two_threads` row), so 6000 fit the 10 minutes with "
+        "room for a slower host (earlier machines of this project ran 2-3x slower a step). "
+        "Each doubling of the steps helped: 2000 steps gave soft mAP 0.258 and minADE 1.66 m "
+        "(the `ema_0998` row's paired table), 4000 steps 0.267 and 1.56 m;",
+        "- no mirror augmentation (`train.mirror_prob: 0`): mirroring half the training "
+        "samples across the agent frame's x axis was behind on both means at 4000 steps "
+        "(`steps_4000_mirror` against `steps_4000`: soft mAP 0.259 against 0.271, minADE "
+        "1.58 against 1.53 m), probably because SUMO drives on the right, so a mirrored "
+        "scene is one the validation data never shows;",
         "- batches built in the training process (`train.num_workers: 0`, since 2026-12-18 "
         "evening): on 2 cores a loader process takes CPU from the two compute threads, and "
         "`bench/train_speed.py --quick` measured 1.09x the samples/s without it, with the same "
-        "batches and so the same training (the same final loss); the `golfer` cells above ran "
-        "with one worker, so their wall times are about 9% above what the recipe now takes;",
+        "batches and so the same training (the same final loss);",
         "- no weight average (`train.ema_decay: 0`): with decay 0.998 the average was level "
         "with the optimizer's own weights on soft mAP and behind on minADE (the paired table "
         "above: cosine decay to 1% of the peak rate leaves little noise to average, and the "
@@ -889,7 +899,9 @@ def render_doc(results: dict[str, Any]) -> str:
         "These were chosen with single-seed cells of `bench/quality_explore.py` (listed at the "
         "end: the earlier ones on a small data set, the last ones on this benchmark's data at "
         "its budget); the tables above are what the choice gives. One seed is a weak guide: "
-        "the seeds of one recipe differ by up to 0.2 m in minADE here.",
+        "the seeds of one recipe differ by up to a third of a metre in minADE here (the "
+        "`steps_4000_two_threads` row: 1.39 to 1.72 m), and the same seed ends elsewhere on "
+        "one thread than on two (`steps_4000` against `steps_4000_two_threads`).",
         "",
         "Loss spikes: steps after warm-up whose loss, measured from its lower bound (the NLL "
         "of an exact mean at the smallest scale, `golfer.model.nll_floor`; the cross-entropy "
