@@ -834,7 +834,12 @@ def render_doc(results: dict[str, Any]) -> str:
             + ", ".join(f"{100 * x.get('train_steal_fraction', math.nan):.1f}%" for x in per)
             + "; the training process used "
             + ", ".join(f"{x.get('train_cpu_s', math.nan):.0f}" for x in per)
-            + " CPU seconds (all its threads). The "
+            + " CPU seconds (all its threads); the cells ran on "
+            + ", ".join(
+                str(results.get("cells", {}).get("golfer", {}).get(str(x), {}).get("date", "?"))
+                for x in g["seeds"]
+            )
+            + ". The "
             "budget is 10 minutes for a lone run on the 2-core machine; cells run two at a "
             "time (`--jobs 2`) share the cores with each other's workers and take longer.",
         ]
@@ -872,6 +877,11 @@ def render_doc(results: dict[str, Any]) -> str:
         "threads against 113 on one (2026-12-20); 4000 steps took 273-289 s a seed on that "
         "day's machine (the `steps_4000_two_threads` row), so 6000 fit the 10 minutes with "
         "room for a slower host (earlier machines of this project ran 2-3x slower a step). "
+        "The room was not enough on 2026-12-23: the same `--quick` run measured 156 ms a step "
+        "(1.8x), with the host's steal under 2%, and seeds 3 and 4 took 724 and 859 s, over "
+        "the 10 minutes; the CPU seconds of the same 6000 steps (833-973 s on 2026-12-20, "
+        "1375-1633 s then) say the cores themselves were slower. The budget is met on a "
+        "machine as fast as that of 2026-12-20, not on every 2-core machine. "
         "Each doubling of the steps helped: 2000 steps gave soft mAP 0.258 and minADE 1.66 m "
         "(the `ema_0998` row's paired table), 4000 steps 0.267 and 1.56 m;",
         "- no mirror augmentation (`train.mirror_prob: 0`): mirroring half the training "
