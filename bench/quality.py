@@ -816,6 +816,7 @@ def render_doc(results: dict[str, Any]) -> str:
     if "golfer" in variants:
         g = variants["golfer"]
         per = g["per_seed"]
+        golfer_cells = results.get("cells", {}).get("golfer", {})
         steps = per[0].get("train_steps", 0)
         lines += [
             "",
@@ -835,10 +836,7 @@ def render_doc(results: dict[str, Any]) -> str:
             + "; the training process used "
             + ", ".join(f"{x.get('train_cpu_s', math.nan):.0f}" for x in per)
             + " CPU seconds (all its threads); the cells ran on "
-            + ", ".join(
-                str(results.get("cells", {}).get("golfer", {}).get(str(x), {}).get("date", "?"))
-                for x in g["seeds"]
-            )
+            + ", ".join(str(golfer_cells.get(str(x), {}).get("date", "?")) for x in g["seeds"])
             + ". The "
             "budget is 10 minutes for a lone run on the 2-core machine; cells run two at a "
             "time (`--jobs 2`) share the cores with each other's workers and take longer.",
