@@ -12,7 +12,7 @@ from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
 
-def _road(link_tls: list[int], link_index: list[int]) -> RoadMap:
+def _road(link_tls: list[int], link_index: list[int], arrow: list[bool] | None = None) -> RoadMap:
     n = len(link_tls)
     return RoadMap(
         map=MapFeatures.empty(),
@@ -23,6 +23,7 @@ def _road(link_tls: list[int], link_index: list[int]) -> RoadMap:
         link_index=np.array(link_index, dtype=np.int64),
         link_lane_id=np.zeros(n, dtype=np.int64),
         link_stop_xyz=np.zeros((n, 3)),
+        link_arrow=np.array(arrow if arrow is not None else [False] * n, dtype=np.bool_),
         junction_types=(),
         vehicle_edges=(),
         bike_edges=(),
@@ -41,6 +42,20 @@ def test_sumo_link_characters_map_to_womd_states() -> None:
         SignalState.FLASHING_STOP,
         SignalState.UNKNOWN,
         SignalState.UNKNOWN,  # link index beyond the state string
+    ]
+    np.testing.assert_array_equal(states, expected)
+
+
+def test_left_turn_links_read_arrows() -> None:
+    road = _road([0] * 6, list(range(6)), arrow=[True] * 5 + [False])
+    states = signal_states(["rGgysG"], road)
+    expected = [
+        SignalState.ARROW_STOP,
+        SignalState.ARROW_GO,  # protected
+        SignalState.GO,  # permissive: the round green light
+        SignalState.ARROW_CAUTION,
+        SignalState.FLASHING_STOP,
+        SignalState.GO,  # straight on
     ]
     np.testing.assert_array_equal(states, expected)
 

@@ -7,6 +7,7 @@ import pytest
 
 from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
 from golfer.sim.network import SPEEDS_MPS, RoadMap, build_network, draw_spec, read_road_map
+from golfer.sim.pieces import PIECE_MEAN_M
 
 from .conftest import HAVE_SUMO, needs_sumo
 
@@ -109,3 +110,22 @@ def test_lane_boundaries_and_neighbours(road: RoadMap) -> None:
     assert len(m.neighbor_boundaries) == len(m.left_neighbors.values) + len(
         m.right_neighbors.values
     )
+
+
+@needs_sumo
+def test_polylines_are_cut_into_womd_length_pieces(road: RoadMap) -> None:
+    m = road.map
+    owner = m.points_xyz.row_index()
+    seg = np.linalg.norm(np.diff(m.points_xyz.values[:, :2], axis=0), axis=1)
+    length = np.bincount(
+        owner[1:][owner[1:] == owner[:-1]], seg[owner[1:] == owner[:-1]], len(m.ids)
+    )
+    for kind, mean in PIECE_MEAN_M.items():
+        # A feature's end cuts its last piece short, so pieces average under the drawn mean.
+        assert length[m.kinds == kind].mean() <= mean
+    lanes_cut = (m.kinds == MapFeatureKind.LANE).sum()
+    assert lanes_cut > 1.5 * len(set(road.lane_ids.values()))
+    # A SUMO lane maps to its first piece; the pieces after it enter from the one before.
+    lanes = np.array(sorted(set(road.lane_ids.values())))
+    nxt = [int(f) for f in lanes if m.exit_lane_ids[int(f)].tolist() == [int(f) + 1]]
+    assert nxt and all(m.entry_lane_ids[f + 1].tolist() == [f] for f in nxt)

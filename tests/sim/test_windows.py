@@ -86,6 +86,7 @@ def _empty_road() -> RoadMap:
         link_index=np.zeros(0, np.int64),
         link_lane_id=np.zeros(0, np.int64),
         link_stop_xyz=np.zeros((0, 3)),
+        link_arrow=np.zeros(0, np.bool_),
         junction_types=(),
         vehicle_edges=(),
         bike_edges=(),

@@ -33,13 +33,24 @@ for _char, _state in {
     "O": SignalState.UNKNOWN,
 }.items():
     _SIGNAL_LUT[ord(_char)] = _state
+# Left and U-turn links show arrows: red, yellow and protected green ("G") arrows; a permissive
+# green ("g", yield to oncoming traffic) is the round green light.
+_ARROW_LUT = _SIGNAL_LUT.copy()
+for _char, _state in {
+    "r": SignalState.ARROW_STOP,
+    "y": SignalState.ARROW_CAUTION,
+    "Y": SignalState.ARROW_CAUTION,
+    "u": SignalState.ARROW_CAUTION,
+    "G": SignalState.ARROW_GO,
+}.items():
+    _ARROW_LUT[ord(_char)] = _state
 
 
 def signal_states(state_strings: list[str], road: RoadMap) -> np.ndarray:
     """(L,) int8 SignalState of every link of ``road`` from each light's SUMO state string.
 
     ``state_strings`` holds one string per ``road.tls_ids``; a link whose index lies beyond its
-    light's string is ``UNKNOWN``.
+    light's string is ``UNKNOWN``; links with ``road.link_arrow`` read arrow states.
     """
     lengths = np.array([len(text) for text in state_strings], dtype=np.int64)
     codes = np.frombuffer("".join(state_strings).encode("ascii"), dtype=np.uint8)
@@ -48,7 +59,8 @@ def signal_states(state_strings: list[str], road: RoadMap) -> np.ndarray:
     ok = tls < len(lengths)
     ok[ok] = index[ok] < lengths[tls[ok]]
     out = np.full(len(tls), SignalState.UNKNOWN, dtype=np.int8)
-    out[ok] = _SIGNAL_LUT[codes[starts[tls[ok]] + index[ok]]]
+    char = codes[starts[tls[ok]] + index[ok]]
+    out[ok] = np.where(road.link_arrow[ok], _ARROW_LUT[char], _SIGNAL_LUT[char])
     return out
 
 

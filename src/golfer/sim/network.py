@@ -31,6 +31,7 @@ from golfer.csr import RaggedArray, offsets_from_counts
 from golfer.errors import GolferError
 from golfer.scenario import MapFeatures
 from golfer.sim import _sumo
+from golfer.sim.pieces import cut_map
 from golfer.sim.polyline import offset_left, parse_shape, resample
 
 LAYOUTS = ("grid", "spider", "rand")
@@ -199,14 +200,18 @@ class RoadMap:
     Legend: L signal links, F map features.
 
     Attributes:
-        map: the static map features (lanes, road lines, road edges, stop signs, crosswalks).
-        lane_ids: SUMO lane id -> WOMD lane feature id (vehicle and bike lanes only).
+        map: the static map features (lanes, road lines, road edges, stop signs, crosswalks),
+            polylines cut into WOMD-length pieces (:mod:`golfer.sim.pieces`).
+        lane_ids: SUMO lane id -> WOMD id of the first piece of its lane (vehicle and bike
+            lanes only).
         lane_edge: SUMO lane id -> index of its SUMO edge (for lane-change detection).
         tls_ids: traffic-light ids, in the order of ``link_tls``.
         link_tls: (L,) int64 index into ``tls_ids`` of each signal link.
         link_index: (L,) int64 position of the link in its light's state string.
-        link_lane_id: (L,) int64 WOMD lane id of the junction lane the link controls.
+        link_lane_id: (L,) int64 WOMD lane id of the junction lane the link controls (its
+            first piece).
         link_stop_xyz: (L, 3) float64 stop point (start of that lane = end of its approach).
+        link_arrow: (L,) bool the link turns left or back, so its light shows arrows.
         junction_types: SUMO type of every junction with 3+ roads.
         vehicle_edges: ids of normal edges that carry cars (origins/destinations of trips).
         bike_edges: ids of normal edges that allow bicycles.
@@ -227,6 +232,7 @@ class RoadMap:
     link_index: np.ndarray
     link_lane_id: np.ndarray
     link_stop_xyz: np.ndarray
+    link_arrow: np.ndarray
     junction_types: tuple[str, ...]
     vehicle_edges: tuple[str, ...]
     bike_edges: tuple[str, ...]
@@ -463,11 +469,12 @@ def _add_neighbours(edges: _Edges, out: _Boundaries) -> None:
 
 @dataclass(eq=False)
 class _Connections:
-    """Lane connectivity and signal links (light id, link index, junction lane, stop point)."""
+    """Lane connectivity and signal links (light id, link index, junction lane, stop point,
+    arrow)."""
 
     exits: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
     entries: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
-    links: list[tuple[str, int, int, np.ndarray]] = field(default_factory=list)
+    links: list[tuple[str, int, int, np.ndarray, bool]] = field(default_factory=list)
 
 
 def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
@@ -487,7 +494,9 @@ def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
         tls = conn.get("tl")
         if tls is not None and via:
             stop = sink.shapes[b][0]
-            out.links.append((tls, int(conn.get("linkIndex", "0")), b, stop))
+            # SUMO directions "l" (left) and "t" (turn around) get arrow heads, as in the US.
+            arrow = conn.get("dir", "") in ("l", "t")
+            out.links.append((tls, int(conn.get("linkIndex", "0")), b, stop, arrow))
         # SUMO's link states: "s" stop (priority_stop minor road), "w" all-way stop.
         if not src.startswith(":") and conn.get("state", "") in ("s", "w"):
             stop_lanes[src] = a
@@ -590,21 +599,24 @@ def read_road_map(net_path: Path) -> RoadMap:
     edges = _read_edges(root)
     bounds = _lane_boundaries(edges)
     conns = _read_connections(root, edges)
-    features = _pack_features(edges, bounds, conns)
+    # Lanes, road lines and road edges are cut into WOMD-length pieces; SUMO lanes name the
+    # first piece of theirs (lane changes are told apart by lane, so one id per SUMO lane).
+    pieces = cut_map(_pack_features(edges, bounds, conns))
     links = conns.links
-    tls_ids = tuple(sorted({tls for tls, _, _, _ in links}))
+    tls_ids = tuple(sorted({link[0] for link in links}))
     tls_pos = {t: i for i, t in enumerate(tls_ids)}
     return RoadMap(
-        map=features,
-        lane_ids=edges.lane_ids,
+        map=pieces.features,
+        lane_ids={lane: int(pieces.first[f]) for lane, f in edges.lane_ids.items()},
         lane_edge=edges.lane_edge,
         tls_ids=tls_ids,
-        link_tls=np.array([tls_pos[t] for t, _, _, _ in links], dtype=np.int64),
-        link_index=np.array([i for _, i, _, _ in links], dtype=np.int64),
-        link_lane_id=np.array([b for _, _, b, _ in links], dtype=np.int64),
-        link_stop_xyz=np.array([[p[0], p[1], 0.0] for *_, p in links], dtype=np.float64).reshape(
-            -1, 3
-        ),
+        link_tls=np.array([tls_pos[link[0]] for link in links], dtype=np.int64),
+        link_index=np.array([link[1] for link in links], dtype=np.int64),
+        link_lane_id=pieces.first[np.array([link[2] for link in links], dtype=np.int64)],
+        link_stop_xyz=np.array(
+            [[link[3][0], link[3][1], 0.0] for link in links], dtype=np.float64
+        ).reshape(-1, 3),
+        link_arrow=np.array([link[4] for link in links], dtype=np.bool_),
         junction_types=_junction_types(root, edges),
         vehicle_edges=tuple(edges.vehicle_edges),
         bike_edges=tuple(edges.bike_edges),

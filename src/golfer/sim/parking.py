@@ -29,16 +29,16 @@ LOT_SLOT_WIDTH_M = 2.8
 """Kerb length per space of a lot row (cars stand across it, nose in or out)."""
 LOT_SETBACK_M = (5.0, 8.0)
 """Distance of a lot row from the road edge beside it, drawn per network."""
-LOT_SHARE_RANGE = (0.1, 0.4)
+LOT_SHARE_RANGE = (0.2, 0.5)
 """Share of road-edge pieces with a lot row beside them, drawn per network."""
-LOT_OCCUPANCY_RANGE = (0.3, 0.9)
+LOT_OCCUPANCY_RANGE = (0.4, 0.95)
 LOT_PIECE_M = 30.0
 """Road edges are cut into pieces this long; each piece has a lot row or not."""
 LOT_LANE_CLEARANCE_M = 6.0
 """A lot space keeps this far from every lane centre line (roads, junctions)."""
 LOT_EDGE_CLEARANCE_M = 3.0
 """... and this far from every road edge and crosswalk point."""
-STANDING_PER_M_RANGE = (1.0 / 150.0, 1.0 / 55.0)
+STANDING_PER_M_RANGE = (1.0 / 110.0, 1.0 / 40.0)
 """Pedestrians standing on the sidewalks per metre of sidewalk, drawn per network."""
 
 
