@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
-from golfer.sim.network import SPEEDS_MPS, RoadMap, build_network, draw_spec, read_road_map
+from golfer.sim.network import (
+    BUMP_SPEED_MPS,
+    BUMP_SUFFIX,
+    SPEEDS_MPS,
+    RoadMap,
+    build_network,
+    draw_spec,
+    read_road_map,
+)
 from golfer.sim.pieces import PIECE_MEAN_M
 
 from .conftest import HAVE_SUMO, needs_sumo
@@ -49,7 +57,8 @@ def test_lanes_are_connected_and_typed(road: RoadMap) -> None:
     assert np.all(m.speed_limit_mph[lanes] > 0)
     road_lanes = lanes & ~m.interpolating & (m.types != LaneType.BIKE_LANE)
     mps = m.speed_limit_mph[road_lanes].astype(np.float64) * MPH_TO_MPS
-    assert np.all(np.min(np.abs(mps[:, None] - np.array(SPEEDS_MPS)[None]), axis=1) < 0.01)
+    limits = np.array([*SPEEDS_MPS, BUMP_SPEED_MPS])  # bumps sit on short slow edges
+    assert np.all(np.min(np.abs(mps[:, None] - limits[None]), axis=1) < 0.01)
 
 
 @needs_sumo
@@ -124,8 +133,28 @@ def test_polylines_are_cut_into_womd_length_pieces(road: RoadMap) -> None:
         # A feature's end cuts its last piece short, so pieces average under the drawn mean.
         assert length[m.kinds == kind].mean() <= mean
     lanes_cut = (m.kinds == MapFeatureKind.LANE).sum()
-    assert lanes_cut > 1.5 * len(set(road.lane_ids.values()))
+    assert lanes_cut > len(set(road.lane_ids.values()))  # some SUMO lanes became several
     # A SUMO lane maps to its first piece; the pieces after it enter from the one before.
     lanes = np.array(sorted(set(road.lane_ids.values())))
     nxt = [int(f) for f in lanes if m.exit_lane_ids[int(f)].tolist() == [int(f) + 1]]
     assert nxt and all(m.entry_lane_ids[f + 1].tolist() == [f] for f in nxt)
+
+
+@needs_sumo
+def test_speed_bumps_lie_across_slow_roads(road: RoadMap) -> None:
+    m = road.map
+    bumps = np.flatnonzero(m.kinds == MapFeatureKind.SPEED_BUMP)
+    assert bumps.size > 0 and np.all(m.points_xyz.lengths()[bumps] == 4)
+    lane_pts = m.points_xyz.values[
+        np.repeat(m.kinds == MapFeatureKind.LANE, m.points_xyz.lengths()), :2
+    ]
+    for b in bumps:
+        centre = m.points_xyz[int(b)][:, :2].mean(axis=0)
+        assert np.hypot(*(lane_pts - centre).T).min() < 2.0  # over a lane
+    # Drivers brake for the bump edge's limit; no trip starts or ends on it.
+    assert not any(e.endswith(BUMP_SUFFIX) for e in road.vehicle_edges + road.walk_edges)
+    bump_speeds = {
+        round(float(s) * MPH_TO_MPS, 2)
+        for s in m.speed_limit_mph[(m.kinds == MapFeatureKind.LANE) & ~m.interpolating]
+    }
+    assert round(BUMP_SPEED_MPS, 2) in bump_speeds

@@ -48,6 +48,16 @@ PARKING_VCLASS = "custom1"
 PARKING_LANE_WIDTH_M = 2.4
 PARKING_MAX_SPEED_MPS = 17.0
 """Roads at most this fast may have a parking lane along each kerb."""
+BUMP_SHARE_RANGE = (0.25, 0.6)
+"""Share of the slow roads (at most :data:`BUMP_MAX_ROAD_SPEED_MPS`) with a speed bump halfway
+along, drawn per network."""
+BUMP_MAX_ROAD_SPEED_MPS = 13.9
+BUMP_MIN_EDGE_M = 50.0
+BUMP_LENGTH_M = 4.0
+BUMP_SPEED_MPS = 4.17
+"""Speed limit over a bump (15 km/h): SUMO drivers brake for it as for any slower lane."""
+BUMP_SUFFIX = "-bump"
+"""Id suffix of the short edge a bump sits on (netconvert splits the road around it)."""
 
 
 class NetworkBuildError(GolferError):
@@ -147,6 +157,7 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         edge.attrib.pop("type", None)
         if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
             _add_parking_lane(edge, lanes)
+    _add_bumps(spec, nodes_tree.getroot(), edges, road_of)
     for node in nodes_tree.getroot().findall("node"):
         node.attrib.pop("tl", None)
         if len(neighbours[node.get("id", "")]) >= 3:
@@ -156,6 +167,46 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         node.set("type", kind)
     nodes_tree.write(f"{prefix}.nod.xml")
     edges_tree.write(f"{prefix}.edg.xml")
+
+
+def _add_bumps(
+    spec: NetworkSpec,
+    nodes: ET.Element,
+    edges: list[ET.Element],
+    road_of: dict[frozenset[str], tuple[int, float]],
+) -> None:
+    """Split a drawn share of the slow roads around a speed bump halfway along (both
+    directions): a short edge ``<id>-bump`` with the bump's speed limit."""
+    rng = np.random.default_rng([spec.seed, 0x9A3])
+    share = float(rng.uniform(*BUMP_SHARE_RANGE))
+    xy = {n.get("id", ""): (float(n.get("x", "0")), float(n.get("y", "0"))) for n in nodes}
+    bumped = {
+        key
+        for key, (_, speed) in sorted(road_of.items(), key=lambda kv: sorted(kv[0]))
+        if speed <= BUMP_MAX_ROAD_SPEED_MPS and rng.random() < share
+    }
+    for edge in edges:
+        a, b = edge.get("from", ""), edge.get("to", "")
+        if frozenset((a, b)) not in bumped or edge.get("shape"):
+            continue
+        length = float(np.hypot(xy[b][0] - xy[a][0], xy[b][1] - xy[a][1]))
+        if length < BUMP_MIN_EDGE_M:
+            continue
+        edge_id, speed = edge.get("id", ""), edge.get("speed", "13.89")
+        start = length / 2.0 - BUMP_LENGTH_M / 2.0
+        # Both directions split at the same two nodes, named by the road's sorted ends.
+        names = [f"{min(a, b)}.{max(a, b)}{BUMP_SUFFIX}{i}" for i in (0, 1)]
+        if a > b:
+            names.reverse()
+        for pos, node, after, limit in (
+            (start, names[0], edge_id + BUMP_SUFFIX, f"{BUMP_SPEED_MPS:.2f}"),
+            (start + BUMP_LENGTH_M, names[1], edge_id + "-after", speed),
+        ):
+            split = ET.SubElement(edge, "split")
+            split.set("pos", f"{pos:.2f}")
+            split.set("id", node)
+            split.set("speed", limit)
+            split.set("idAfter", after)
 
 
 def build_network(spec: NetworkSpec, workdir: Path) -> Path:
@@ -315,8 +366,12 @@ class _Edges:
     kerb_lanes: list[tuple[str, float]] = field(default_factory=list)
     sidewalks: list[np.ndarray] = field(default_factory=list)
 
-    def add_crossing(self, lanes: list[ET.Element]) -> None:
-        for lane in lanes:
+    def add_crossing(self, edge: ET.Element) -> None:
+        # netconvert guesses crossings at the nodes around a bump too; people still cross
+        # there, but the map, as WOMD's, shows the bump, not a crosswalk.
+        if BUMP_SUFFIX in edge.get("id", ""):
+            return
+        for lane in edge.findall("lane"):
             centre = parse_shape(lane.get("shape", ""))
             half = float(lane.get("width", "4")) / 2.0
             left = offset_left(centre[[0, -1]], half)
@@ -360,18 +415,39 @@ class _Edges:
             self.lane_edge[lane_id] = edge_number
             road_lanes.append(lane)
         if function == "":
-            self._add_normal(edge, lanes, road_lanes)
+            bump = edge.get("id", "").endswith(BUMP_SUFFIX)
+            if bump:
+                self._add_bump(road_lanes)
+            self._add_normal(edge, lanes, road_lanes, trips=not bump)
+
+    def _add_bump(self, road_lanes: list[ET.Element]) -> None:
+        """The speed-bump polygon over the lanes of a bump edge."""
+        if not road_lanes:
+            return
+        ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
+        outer = []
+        for lane, side in ((ordered[0], -1.0), (ordered[-1], 1.0)):
+            half = float(lane.get("width", DEFAULT_LANE_WIDTH_M)) / 2.0
+            outer.append(offset_left(parse_shape(lane.get("shape", ""))[[0, -1]], side * half))
+        right, left = outer
+        polygon = np.stack([right[0], right[1], left[1], left[0]])
+        self.sink.add(MapFeatureKind.SPEED_BUMP, 0, polygon)
 
     def _add_normal(
-        self, edge: ET.Element, lanes: list[ET.Element], road_lanes: list[ET.Element]
+        self,
+        edge: ET.Element,
+        lanes: list[ET.Element],
+        road_lanes: list[ET.Element],
+        *,
+        trips: bool = True,
     ) -> None:
-        """Trip origins and destinations and the kerb lane of a normal edge."""
+        """Trip origins and destinations (``trips``) and the kerb lane of a normal edge."""
         edge_id = edge.get("id", "")
-        if any(_allows(lane, "passenger") for lane in lanes):
+        if trips and any(_allows(lane, "passenger") for lane in lanes):
             self.vehicle_edges.append(edge_id)
-        if any(_allows(lane, "bicycle") for lane in lanes):
+        if trips and any(_allows(lane, "bicycle") for lane in lanes):
             self.bike_edges.append(edge_id)
-        if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
+        if trips and any(_lane_kind(lane) == "sidewalk" for lane in lanes):
             self.walk_edges.append(edge_id)
         if road_lanes:
             ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
@@ -386,7 +462,7 @@ def _read_edges(root: ET.Element) -> _Edges:
     for edge_number, edge in enumerate(root.iter("edge")):
         function = edge.get("function", "")
         if function == "crossing":
-            edges.add_crossing(edge.findall("lane"))
+            edges.add_crossing(edge)
         elif function in ("", "internal"):
             edges.add_lanes(edge, edge_number, edge.findall("lane"))
     return edges

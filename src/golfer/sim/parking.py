@@ -19,11 +19,11 @@ from golfer.constants import MapFeatureKind
 from golfer.scenario import MapFeatures
 from golfer.sim.traffic import KIND_INDEX
 
-SLOT_LENGTH_M = 6.5
+SLOT_LENGTH_M = 6.0
 """Kerb length per parking space."""
-END_CLEARANCE_M = 10.0
+END_CLEARANCE_M = 6.0
 """No parking this close to either end of a lane (junctions and crossings)."""
-OCCUPANCY_RANGE = (0.5, 0.95)
+OCCUPANCY_RANGE = (0.6, 1.0)
 """Share of spaces taken, drawn per network."""
 LOT_SLOT_WIDTH_M = 2.8
 """Kerb length per space of a lot row (cars stand across it, nose in or out)."""
@@ -38,7 +38,7 @@ LOT_LANE_CLEARANCE_M = 6.0
 """A lot space keeps this far from every lane centre line (roads, junctions)."""
 LOT_EDGE_CLEARANCE_M = 3.0
 """... and this far from every road edge and crosswalk point."""
-STANDING_PER_M_RANGE = (1.0 / 110.0, 1.0 / 40.0)
+STANDING_PER_M_RANGE = (1.0 / 80.0, 1.0 / 30.0)
 """Pedestrians standing on the sidewalks per metre of sidewalk, drawn per network."""
 
 

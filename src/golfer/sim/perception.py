@@ -15,9 +15,9 @@ from golfer.geometry import wrap_angle
 SENSOR_RANGE_M = {ObjectType.VEHICLE: 80.0, ObjectType.PEDESTRIAN: 75.0, ObjectType.CYCLIST: 75.0}
 """Farthest distance from the self-driving car at which an object of each type is tracked
 (the real files of ``../shared/womd`` track every type to 72-80 m)."""
-DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.003, 0.03
+DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.002, 0.02
 """Chance per step that a visible object drops out, right beside the car / at full range."""
-MEAN_DROPOUT_STEPS = 10.0
+MEAN_DROPOUT_STEPS = 25.0
 POSITION_NOISE_M = {ObjectType.VEHICLE: 0.03, ObjectType.PEDESTRIAN: 0.05, ObjectType.CYCLIST: 0.04}
 """Position noise of a moving object: a slow random drift (AR(1), :data:`POSITION_NOISE_RHO`
 per step), so positions stay smooth from step to step as in the real files."""

@@ -20,7 +20,7 @@ from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures
 
 PIECE_MEAN_M = {
-    MapFeatureKind.LANE: 35.0,
+    MapFeatureKind.LANE: 60.0,
     MapFeatureKind.ROAD_LINE: 110.0,
     MapFeatureKind.ROAD_EDGE: 17.0,
 }
