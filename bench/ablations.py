@@ -566,6 +566,19 @@ def _metrics_line(label: str, m: dict[str, Any]) -> str:
     return f"| {label} | " + " | ".join(f"{m[k]:.3f}" for k in keys) + " |"
 
 
+def _stale_data_lines(meta: dict[str, Any]) -> list[str]:
+    """A warning when the simulator has changed since the cells' data was simulated."""
+    now = quality.simulator_fingerprint()
+    if now in meta.get("data_description", now):
+        return []
+    return [
+        "",
+        f"**Earlier data.** The simulator has changed since (fingerprint {now} now; "
+        "docs/data.md): these cells measure the earlier data, not the benchmark's current one; "
+        "`python bench/ablations.py` reruns them on it.",
+    ]
+
+
 def render_doc(results: dict[str, Any]) -> str:
     meta = results.get("meta", {})
     found = verdicts(results)
@@ -587,6 +600,7 @@ def render_doc(results: dict[str, Any]) -> str:
         "Verdict rule: confirmed when the claim's side is ahead beyond 2 SE on soft mAP or "
         "minADE and not behind beyond 2 SE on the other, refuted when the other side is, "
         "else not distinguishable.",
+        *_stale_data_lines(meta),
         "",
         "Cost columns: parameters; training samples/s of the cells (one thread, beside another "
         "cell); FLOPs and the bytes of the tensors autograd saves in one training step of 32 "

@@ -51,6 +51,9 @@ REPO = Path(__file__).resolve().parents[1]
 DATA_DIR = REPO / "bench" / "data" / "quality"
 RESULTS = REPO / "bench" / "results" / "quality.json"
 EXPLORE_RESULTS = REPO / "bench" / "results" / "quality_explore.jsonl"
+EARLIER_RESULTS = REPO / "bench" / "results" / "quality_before_issue16_sim.json"
+"""The results of the benchmark's data before issue 16's second simulator round: the rows the
+recipe was chosen with, kept where the current data has not rerun them."""
 DOC = REPO / "docs" / "quality.md"
 DEFAULT_SEEDS = (0, 1, 2)
 QUICK_STEPS = 10
@@ -767,6 +770,41 @@ def average_lines(variants: dict[str, Any]) -> list[str]:
     return lines
 
 
+def earlier_rows_lines(variants: dict[str, Any], path: Path = EARLIER_RESULTS) -> list[str]:
+    """The rows of an earlier data's results file that the current results lack."""
+    if not path.exists():
+        return []
+    earlier = json.loads(path.read_text())
+    rows = {n: v for n, v in earlier["variants"].items() if n not in variants}
+    if not rows:
+        return []
+    shown = path.relative_to(REPO) if path.is_relative_to(REPO) else path
+    lines = [
+        "",
+        "## Rows measured on the earlier data",
+        "",
+        f"Not rerun on the current data; from `{shown}` (data: "
+        f"{earlier['meta']['data_description'].rstrip('.')}). The recipe below was chosen with them; "
+        "`golfer` and `constant_velocity` of the same data are there too, as the scale to "
+        "read them by.",
+        "",
+        "| variant | seeds | commit | soft mAP | minADE (m) | minFDE (m) | miss rate |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, v in earlier["variants"].items():
+        if name not in rows and name not in ("golfer", "constant_velocity"):
+            continue
+        m, sd = v["mean"], v["std"]
+        cells = earlier.get("cells", {}).get(name, {}).values()
+        commits = ", ".join(sorted({f"`{c['commit'][:7]}`" for c in cells})) or "-"
+        lines.append(
+            f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], sd['soft_map'])} | "
+            f"{_pm(m['min_ade'], sd['min_ade'])} | {_pm(m['min_fde'], sd['min_fde'])} | "
+            f"{_pm(m['miss_rate'], sd['miss_rate'])} |"
+        )
+    return lines
+
+
 def render_doc(results: dict[str, Any]) -> str:
     variants = results["variants"]
     stamp = results["meta"]
@@ -813,6 +851,7 @@ def render_doc(results: dict[str, Any]) -> str:
     if derived:
         lines += ["", "Cells evaluated from another row's runs:", "", *derived]
     lines += average_lines(variants)
+    lines += earlier_rows_lines(variants)
     if "golfer" in variants:
         g = variants["golfer"]
         per = g["per_seed"]
@@ -875,13 +914,15 @@ def render_doc(results: dict[str, Any]) -> str:
         "threads against 113 on one (2026-12-20); 4000 steps took 273-289 s a seed on that "
         "day's machine (the `steps_4000_two_threads` row), so 6000 fit the 10 minutes with "
         "room for a slower host (earlier machines of this project ran 2-3x slower a step). "
-        "The room was not enough on 2026-12-23: the same `--quick` run measured 156 ms a step "
-        "(1.8x), with the host's steal under 2%, and seeds 3 and 4 took 724 and 859 s, over "
-        "the 10 minutes; the CPU seconds of the same 6000 steps (833-973 s on 2026-12-20, "
-        "1375-1633 s then) say the cores themselves were slower. The budget is met on a "
-        "machine as fast as that of 2026-12-20, not on every 2-core machine. "
-        "Each doubling of the steps helped: 2000 steps gave soft mAP 0.258 and minADE 1.66 m "
-        "(the `ema_0998` row's paired table), 4000 steps 0.267 and 1.56 m;",
+        "The room was not enough on the slow machine of 2026-12-23 (the earlier data): the "
+        "same `--quick` run measured 156 ms a step (1.8x), with the host's steal under 2%, "
+        "and that data's `golfer` seeds 3 and 4 took 724 and 859 s, over the 10 minutes; "
+        "the CPU seconds of the same 6000 steps (833-973 s on 2026-12-20, 1375-1633 s then) "
+        "say the cores themselves were slower. The budget is met on a machine as fast as that "
+        "of 2026-12-20, not on every 2-core machine. "
+        "Each doubling of the steps helped on the earlier data: 2000 steps gave soft mAP 0.258 "
+        "and minADE 1.66 m (the `ema_0998` row's paired table, in docs/quality.md at commit "
+        "ea0efc6), 4000 steps 0.267 and 1.56 m;",
         "- no mirror augmentation (`train.mirror_prob: 0`): mirroring half the training "
         "samples across the agent frame's x axis was behind on both means at 4000 steps "
         "(`steps_4000_mirror` against `steps_4000`: soft mAP 0.259 against 0.271, minADE "

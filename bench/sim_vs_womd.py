@@ -4,15 +4,19 @@ Simulates scenarios with the simulator of this checkout (or measures existing fi
 --data), measures them and the real Scenario files of ../shared/womd with ``golfer stats``, and
 writes every distance (Wasserstein-1 for continuous statistics, Jensen-Shannon for categorical
 ones) to --out, stamped with commit, machine, load and command. With --baseline (an earlier
-result file of this script, e.g. the simulator before a change) it prints the before/after
-table that docs/data.md quotes, with each distance's ratio to the baseline. The side-by-side
-table of both datasets (as ``golfer stats`` prints it) comes first.
+result file of this script, e.g. the simulator before a change; repeat it for more columns) it
+prints the before/after table that docs/data.md quotes, with each distance's ratio to the first
+baseline. The side-by-side table of both datasets (as ``golfer stats`` prints it) comes first.
+--from-result reprints the tables and plots of a saved result without measuring.
 
     python bench/sim_vs_womd.py                     # 1,000 scenarios, 2 workers
     python bench/sim_vs_womd.py --quick             # 100 scenarios
     python bench/sim_vs_womd.py --data 'DIR/*' --data-from "84342bd: golfer simulate ..." \
         --out bench/results/sim_vs_womd_before.json
     python bench/sim_vs_womd.py --baseline bench/results/sim_vs_womd_before.json --plots docs/data
+    python bench/sim_vs_womd.py --from-result bench/results/sim_vs_womd.json \
+        --baseline before=bench/results/sim_vs_womd_before.json \
+        --baseline 9bb0328=bench/results/sim_vs_womd_9bb0328.json
 
 The last line printed is one JSON object with the headline figures.
 """
@@ -29,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from golfer.atomic import atomic_write_text
-from golfer.stats import STATS, Dataset, collect, dataset_paths, distances
+from golfer.stats import STATS, Dataset, DatasetStats, collect, dataset_paths, distances
 from golfer.stats.plots import write_plots
 from golfer.stats.report import format_table
 
@@ -57,24 +61,38 @@ def _simulate(out: Path, n: int, workers: int, seed: int) -> tuple[dict[str, Any
     return behaviour, summary.seconds
 
 
-def _table(result: dict[str, Any], baseline: dict[str, Any] | None) -> str:
+def _table(result: dict[str, Any], baselines: list[tuple[str, dict[str, Any]]]) -> str:
+    """Markdown distance table; with baselines, one column each, the first is "before"."""
     after = result["distances"]
-    rows = [
-        "| statistic | distance | before | after | after / before |"
-        if baseline
-        else "| statistic | distance | value |",
-        "|---|---|---|---|---|" if baseline else "|---|---|---|",
-    ]
+    if not baselines:
+        rows = ["| statistic | distance | value |", "|---|---|---|"]
+    else:
+        names = " | ".join(label for label, _ in baselines)
+        rows = [
+            f"| statistic | distance | {names} | after | after / {baselines[0][0]} |",
+            "|---|---|" + "---|" * (len(baselines) + 2),
+        ]
     for spec in STATS:
         kind = "W1 " + spec.unit if spec.kind.value == "continuous" else "JS"
         a = after.get(spec.name)
-        if baseline is None:
+        if not baselines:
             rows.append(f"| `{spec.name}` | {kind} | {_fmt(a)} |")
             continue
-        b = baseline["distances"].get(spec.name)
+        earlier = [b["distances"].get(spec.name) for _, b in baselines]
+        b = earlier[0]
         ratio = a / b if a is not None and b not in (None, 0) else None
-        rows.append(f"| `{spec.name}` | {kind} | {_fmt(b)} | {_fmt(a)} | {_fmt(ratio)} |")
+        cols = " | ".join(_fmt(x) for x in earlier)
+        rows.append(f"| `{spec.name}` | {kind} | {cols} | {_fmt(a)} | {_fmt(ratio)} |")
     return "\n".join(rows)
+
+
+def _baseline(spec: str) -> tuple[str, dict[str, Any]]:
+    """``LABEL=PATH`` or ``PATH`` (labelled by the commit that measured it)."""
+    label, sep, path = spec.partition("=")
+    if not sep:
+        label, path = "", spec
+    data = json.loads(Path(path).read_text())
+    return label or str(data.get("commit", path)).removesuffix("+dirty"), data
 
 
 def _fmt(value: float | None) -> str:
@@ -83,7 +101,7 @@ def _fmt(value: float | None) -> str:
     return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.3g}"
 
 
-def main() -> None:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100 scenarios (< 1 minute idle)")
     parser.add_argument("--scenarios", type=int, default=1000)
@@ -94,10 +112,25 @@ def main() -> None:
         "--data-from", help="with --data: the commit and command that simulated it (recorded)"
     )
     parser.add_argument("--womd", default=str(REPO.parent / "shared" / "womd"))
-    parser.add_argument("--baseline", help="earlier result JSON of this script (before)")
+    parser.add_argument(
+        "--baseline",
+        action="append",
+        default=[],
+        metavar="[LABEL=]JSON",
+        help="earlier result JSON of this script; repeat for more columns, the first is the "
+        "'before' that ratios are taken to (label: the commit that measured it, unless given)",
+    )
     parser.add_argument("--out", default=str(REPO / "bench" / "results" / "sim_vs_womd.json"))
     parser.add_argument("--plots", help="write the real-vs-simulated overlay PNGs here")
-    args = parser.parse_args()
+    parser.add_argument(
+        "--from-result",
+        metavar="JSON",
+        help="measure nothing: print the tables (and --plots) of this earlier result file",
+    )
+    return parser
+
+
+def _measure(args: argparse.Namespace) -> dict[str, Any]:
     n = 100 if args.quick else args.scenarios
     start = time.perf_counter()
     real_paths = [Path(args.womd) / name for name in REAL_FILES]
@@ -115,7 +148,7 @@ def main() -> None:
     dist = distances(datasets[0], datasets[1])
     tracks_real = real.histograms["tracks_per_scenario"].mean
     tracks_sim = sim.histograms["tracks_per_scenario"].mean
-    result: dict[str, Any] = {
+    return {
         "bench": "sim_vs_womd",
         **stamp("bench/sim_vs_womd.py"),
         "data": args.data or f"simulated here: {n} scenarios, seed {args.seed}",
@@ -129,16 +162,16 @@ def main() -> None:
         "distances": {k: (v if math.isfinite(v) else None) for k, v in dist.items()},
         "stats": {"womd": real.to_json(), "sim": sim.to_json()},
     }
-    baseline = json.loads(Path(args.baseline).read_text()) if args.baseline else None
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out, json.dumps(result) + "\n")  # one line: the histograms are long
-    if args.plots:
-        for path in write_plots(datasets, args.plots):
-            print(path, file=sys.stderr)
-    print(format_table(datasets))  # side by side, as `golfer stats` prints it
-    print()
-    print(_table(result, baseline))
+
+
+def _datasets(result: dict[str, Any]) -> list[Dataset]:
+    return [
+        Dataset(name, (), DatasetStats.from_json(result["stats"][name], where=name))
+        for name in ("womd", "sim")
+    ]
+
+
+def _headline(result: dict[str, Any], baseline: dict[str, Any] | None) -> dict[str, Any]:
     headline = {k: v for k, v in result.items() if k not in ("distances", "stats")}
     if baseline is not None:
         ratios = [
@@ -149,7 +182,27 @@ def main() -> None:
         ]
         headline["statistics_at_most_half_of_before"] = sum(r <= 0.5 for r in ratios)
         headline["statistics_compared"] = len(ratios)
-    print(json.dumps(headline))
+    return headline
+
+
+def main() -> None:
+    args = _parser().parse_args()
+    baselines = [_baseline(spec) for spec in args.baseline]
+    if args.from_result:
+        result = json.loads(Path(args.from_result).read_text())
+    else:
+        result = _measure(args)
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out, json.dumps(result) + "\n")  # one line: the histograms are long
+    datasets = _datasets(result)
+    if args.plots:
+        for path in write_plots(datasets, args.plots):
+            print(path, file=sys.stderr)
+    print(format_table(datasets))  # side by side, as `golfer stats` prints it
+    print()
+    print(_table(result, baselines))
+    print(json.dumps(_headline(result, baselines[0][1] if baselines else None)))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -38,3 +39,37 @@ def test_a_loss_five_times_the_running_median_above_the_floor_is_a_spike() -> No
 def test_spikes_during_warm_up_are_not_counted() -> None:
     losses = [0.0] * 3 + [100.0] + [0.0] * 10
     assert quality.count_loss_spikes(losses, warmup_steps=5, floor=-1.0) == 0
+
+
+def _variant(soft_map: float) -> dict[str, object]:
+    metrics = {"soft_map": soft_map, "min_ade": 1.5, "min_fde": 4.0, "miss_rate": 0.5}
+    return {"seeds": [0, 1], "mean": metrics, "std": {k: 0.0 for k in metrics}}
+
+
+def test_rows_of_the_earlier_data_that_the_current_lack_are_listed(tmp_path: Path) -> None:
+    earlier = {
+        "meta": {"data_description": "old simulator"},
+        "cells": {"steps_4000": {"0": {"commit": "abcdef0123"}}},
+        "variants": {
+            "constant_velocity": _variant(0.2),
+            "steps_4000": _variant(0.27),
+            "golfer": _variant(0.28),
+        },
+    }
+    path = tmp_path / "earlier.json"
+    path.write_text(json.dumps(earlier))
+    lines = quality.earlier_rows_lines({"golfer": {}, "constant_velocity": {}}, path)
+    rows = [line for line in lines if line.startswith("| ") and "---" not in line]
+    assert [r.split(" | ")[0] for r in rows[1:]] == [
+        "| constant_velocity",
+        "| steps_4000",
+        "| golfer",
+    ]
+    assert "| steps_4000 | 2 | `abcdef0` | 0.270 ± 0.000 |" in rows[2]
+    assert any("old simulator" in line for line in lines)
+    # Nothing to say once every earlier row is in the current results.
+    assert quality.earlier_rows_lines(dict.fromkeys(earlier["variants"]), path) == []
+
+
+def test_without_an_earlier_results_file_nothing_is_listed(tmp_path: Path) -> None:
+    assert quality.earlier_rows_lines({}, tmp_path / "absent.json") == []

@@ -1,0 +1,66 @@
+"""The simulated-against-real report (bench/sim_vs_womd.py): its tables and saved-result replay."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+
+import sim_vs_womd
+
+from golfer.stats import STATS, DatasetStats
+
+
+def _result(distance: float) -> dict[str, Any]:
+    stats = DatasetStats().to_json()
+    return {
+        "commit": "abc1234+dirty",
+        "distances": {s.name: distance for s in STATS},
+        "stats": {"womd": stats, "sim": stats},
+    }
+
+
+def test_the_table_has_a_column_per_baseline_and_ratios_to_the_first() -> None:
+    after, before, middle = _result(1.0), _result(4.0), _result(2.0)
+    table = sim_vs_womd._table(after, [("before", before), ("mid", middle)])
+    lines = table.splitlines()
+    assert lines[0] == "| statistic | distance | before | mid | after | after / before |"
+    first = STATS[0]
+    assert f"| `{first.name}` | W1 {first.unit} | 4 | 2 | 1 | 0.25 |" in lines
+
+
+def test_the_headline_counts_the_distances_at_most_half_of_before() -> None:
+    after, before = _result(1.0), _result(2.0)
+    after["distances"][STATS[0].name] = 1.5
+    headline = sim_vs_womd._headline(after, before)
+    assert headline["statistics_compared"] == len(STATS)
+    assert headline["statistics_at_most_half_of_before"] == len(STATS) - 1
+    assert "stats" not in headline and "distances" not in headline
+
+
+def test_a_baseline_is_labelled_by_its_commit_unless_named(tmp_path: Path) -> None:
+    path = tmp_path / "before.json"
+    path.write_text(json.dumps(_result(1.0)))
+    assert sim_vs_womd._baseline(str(path))[0] == "abc1234"
+    assert sim_vs_womd._baseline(f"old={path}")[0] == "old"
+
+
+def test_from_result_replays_a_saved_result_without_measuring(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    saved = tmp_path / "result.json"
+    saved.write_text(json.dumps(_result(1.0)))
+    before = tmp_path / "before.json"
+    before.write_text(json.dumps(_result(2.0)))
+    argv = ["sim_vs_womd.py", "--from-result", str(saved), "--baseline", f"b={before}"]
+    monkeypatch.setattr(sys, "argv", argv)
+    sim_vs_womd.main()
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[-1].startswith("{")
+    assert json.loads(printed[-1])["statistics_at_most_half_of_before"] == len(STATS)
+    assert any(line.startswith("| statistic | distance | b | after |") for line in printed)
