@@ -32,6 +32,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from golfer.atomic import atomic_write_text
 from golfer.stats import STATS, Dataset, DatasetStats, collect, dataset_paths, distances
 from golfer.stats.plots import write_plots
@@ -171,6 +173,30 @@ def _datasets(result: dict[str, Any]) -> list[Dataset]:
     ]
 
 
+def _moving_table(result: dict[str, Any]) -> str:
+    """Speed of the moving samples (above the first bin, 0.5 m/s) per type, from the
+    histograms: where the speed distance comes from (still share, or how fast the rest move)."""
+    rows = [
+        "| type | still share womd | still share sim | moving median womd | moving median sim "
+        "| moving p90 womd | moving p90 sim |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for kind in ("vehicle", "pedestrian", "cyclist"):
+        cols: dict[str, list[str]] = {"still": [], "median": [], "p90": []}
+        for side in ("womd", "sim"):
+            entry = result["stats"][side]["stats"][f"speed_mps.{kind}"]
+            counts = np.asarray(entry["counts"], dtype=float)
+            edges = np.asarray(entry["edges"], dtype=float)
+            centres = (edges[:-1] + edges[1:]) / 2
+            moving = counts[1:]
+            cols["still"].append(f"{counts[0] / counts.sum():.1%}" if counts.sum() else "-")
+            for key, q in (("median", 0.5), ("p90", 0.9)):
+                at = np.searchsorted(np.cumsum(moving), q * moving.sum())
+                cols[key].append(f"{centres[1:][at]:.2f} m/s" if moving.sum() else "-")
+        rows.append(f"| {kind} | " + " | ".join(" | ".join(v) for v in cols.values()) + " |")
+    return "\n".join(rows)
+
+
 def _headline(result: dict[str, Any], baseline: dict[str, Any] | None) -> dict[str, Any]:
     headline = {k: v for k, v in result.items() if k not in ("distances", "stats")}
     if baseline is not None:
@@ -202,6 +228,8 @@ def main() -> None:
     print(format_table(datasets))  # side by side, as `golfer stats` prints it
     print()
     print(_table(result, baselines))
+    print()
+    print(_moving_table(result))
     print(json.dumps(_headline(result, baselines[0][1] if baselines else None)))
 
 

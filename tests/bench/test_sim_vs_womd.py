@@ -64,3 +64,16 @@ def test_from_result_replays_a_saved_result_without_measuring(
     assert printed[-1].startswith("{")
     assert json.loads(printed[-1])["statistics_at_most_half_of_before"] == len(STATS)
     assert any(line.startswith("| statistic | distance | b | after |") for line in printed)
+
+
+def test_the_moving_speed_table_reads_the_speed_histograms() -> None:
+    result = _result(1.0)
+    entry = result["stats"]["sim"]["stats"]["speed_mps.vehicle"]
+    counts = [0] * len(entry["counts"])
+    counts[0], counts[3], counts[5] = 6, 3, 1  # 60% still; of the moving, 3 in bin 3, 1 in bin 5
+    result["stats"]["sim"] = json.loads(json.dumps(result["stats"]["sim"]))
+    result["stats"]["sim"]["stats"]["speed_mps.vehicle"]["counts"] = counts
+    edges = entry["edges"]
+    centre = lambda i: (edges[i] + edges[i + 1]) / 2  # noqa: E731
+    row = sim_vs_womd._moving_table(result).splitlines()[2]
+    assert row == (f"| vehicle | - | 60.0% | - | {centre(3):.2f} m/s | - | {centre(5):.2f} m/s |")
