@@ -13,11 +13,13 @@ Simulate traffic with Eclipse SUMO and write it as WOMD Scenario TFRecords, read
 golfer command (and by WOMD's own tools) exactly like the real dataset.
 
 Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes per direction;
-several speed limits; traffic lights, priority rules, stop signs and all-way stops; sidewalks,
-crossings, sometimes bike lanes or kerbside parking lanes) and simulated once with cars,
-trucks, buses, cyclists and pedestrians on random trips, every vehicle kind a mix of driver
-profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); parked
-cars line the parking lanes and stand in lots beside the roads, people stand on the sidewalks.
+several speed limits; traffic lights with arrows for left turns and U-turns, priority rules,
+stop signs and all-way stops; speed bumps on slow roads; sidewalks, crossings, sometimes bike
+lanes or kerbside parking lanes; lanes and road lines cut into WOMD-length pieces) and
+simulated once with cars, trucks, buses, cyclists and pedestrians on random trips, every
+vehicle kind a mix of driver profiles (speed factor, imperfection, headway, lane-change
+assertiveness, impatience); parked cars line the parking lanes and stand in lots beside the
+roads, people stand on the sidewalks.
 --windows-per-network 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run,
 starting every --window-stride steps, each with its own self-driving car and 1-8 targets to
 predict (the most interesting first: lane changes, turns, stops), and seen as its perception
