@@ -770,6 +770,12 @@ def average_lines(variants: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _cell_commits(results: dict[str, Any], name: str) -> str:
+    """The short commits a variant's cells ran at, for a table cell ("-" when none)."""
+    cells = results.get("cells", {}).get(name, {}).values()
+    return ", ".join(sorted({f"`{c['commit'][:7]}`" for c in cells})) or "-"
+
+
 def earlier_rows_lines(variants: dict[str, Any], path: Path = EARLIER_RESULTS) -> list[str]:
     """The rows of an earlier data's results file that the current results lack."""
     if not path.exists():
@@ -795,8 +801,7 @@ def earlier_rows_lines(variants: dict[str, Any], path: Path = EARLIER_RESULTS) -
         if name not in rows and name not in ("golfer", "constant_velocity"):
             continue
         m, sd = v["mean"], v["std"]
-        cells = earlier.get("cells", {}).get(name, {}).values()
-        commits = ", ".join(sorted({f"`{c['commit'][:7]}`" for c in cells})) or "-"
+        commits = _cell_commits(earlier, name)
         lines.append(
             f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], sd['soft_map'])} | "
             f"{_pm(m['min_ade'], sd['min_ade'])} | {_pm(m['min_fde'], sd['min_fde'])} | "
@@ -832,8 +837,7 @@ def render_doc(results: dict[str, Any]) -> str:
     ]
     for name, v in variants.items():
         m, s = v["mean"], v["std"]
-        cells = results.get("cells", {}).get(name, {}).values()
-        commits = ", ".join(sorted({f"`{c['commit'][:7]}`" for c in cells})) or "-"
+        commits = _cell_commits(results, name)
         lines.append(
             f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], s['soft_map'])} | "
             f"{_pm(m['map'], s['map'])} | {_pm(m['min_ade'], s['min_ade'])} | "

@@ -165,10 +165,11 @@ class ExperimentConfig:
 QUALITY_STEPS = 6000
 """Training budget of the CPU recipe in steps (192,000 samples, about 3.5 epochs of the quality
 benchmark's training cache): the quality benchmark's ``golfer`` row (``bench/quality.py``).
-2 threads, batches built in the training process: 6000 steps took 423-494 s on the idle 2-core
-machine of 2026-12-20 and 724-859 s on the slower one of 2026-12-23 (5 seeds: soft mAP 1.33x
-and minADE 0.42x constant velocity's); machines of earlier sessions took 2-3 times longer a
-step (docs/quality.md gives each cell's wall time and the host's CPU steal)."""
+2 threads, batches built in the training process: 6000 steps took 545-591 s a seed on the idle
+2-core machine of 2026-12-23 evening (5 seeds on simulator 8a0a089's data: soft mAP 1.46x and
+minADE 0.43x constant velocity's), 423-494 s on that of 2026-12-20 and 724-859 s on a slower
+one; machines of earlier sessions took 2-3 times longer a step (docs/quality.md gives each
+cell's wall time and the host's CPU steal)."""
 
 
 # The CPU recipe (issue 11; docs/quality.md has the measurements behind each choice):
