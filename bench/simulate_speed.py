@@ -2,7 +2,8 @@
 
 Baseline: one fresh network and SUMO run per scenario (warm-up plus one 9.1 s window), which is
 what a straightforward generator does. golfer: one network and one long run per
-``golfer simulate``'s default windows per network (10, non-overlapping).
+``golfer simulate``'s default scenarios per network (10: 5 non-overlapping windows of steps,
+2 cars in each).
 Both use the same workers. Target: 1,000 scenarios in under 2 minutes on 2 cores.
 
     python bench/simulate_speed.py            # 1,000 scenarios, 20 baseline scenarios
@@ -60,13 +61,21 @@ def main() -> None:
         "--windows-per-network", type=int, help="golfer's option (default: simulate's default)"
     )
     parser.add_argument("--window-stride", type=int, help="golfer's option (steps)")
+    parser.add_argument("--cars-per-window", type=int, help="golfer's option")
     args = parser.parse_args()
     n = 100 if args.quick else args.scenarios
     n_base = 6 if args.quick else args.baseline_scenarios
     with tempfile.TemporaryDirectory(prefix="golfer-bench-sim-") as tmp:
         out = Path(tmp)
         start, cpu0 = time.perf_counter(), _cpu_s()
-        jobs = runner._plan(out / "base", n_base, "training", args.seed, windows_per_network=1)
+        jobs = runner._plan(
+            out / "base",
+            n_base,
+            "training",
+            args.seed,
+            windows_per_network=1,
+            cars_per_window=1,
+        )
         (out / "base").mkdir()
         done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
         base_s, cpu1 = time.perf_counter() - start, _cpu_s()
@@ -79,6 +88,7 @@ def main() -> None:
             progress=False,
             windows_per_network=args.windows_per_network,
             window_stride_steps=args.window_stride,
+            cars_per_window=args.cars_per_window,
         )
         cpu2 = _cpu_s()
         size = sum(p.stat().st_size for p in summary.paths)
@@ -103,6 +113,7 @@ def main() -> None:
         "load_average_1min_at_end": round(os.getloadavg()[0], 2),
         "windows_per_network": args.windows_per_network or runner.WINDOWS_PER_NETWORK,
         "window_stride_steps": args.window_stride or runner.WINDOW_STRIDE_STEPS,
+        "cars_per_window": args.cars_per_window or runner.CARS_PER_WINDOW,
         "baseline": "fresh network + SUMO run per scenario",
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),

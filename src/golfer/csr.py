@@ -94,9 +94,11 @@ class RaggedArray:
 
     def __getitem__(self, row: int) -> np.ndarray:
         """(L, ...) the values of ``row`` (a view, not a copy)."""
-        if not -self.num_rows <= row < self.num_rows:
-            raise IndexError(f"row {row} of a ragged array of {self.num_rows} rows")
-        row %= self.num_rows
+        num_rows = len(self.offsets) - 1
+        if row < 0:
+            row += num_rows
+        if not 0 <= row < num_rows:
+            raise IndexError(f"row {row} of a ragged array of {num_rows} rows")
         return self.values[self.offsets[row] : self.offsets[row + 1]]
 
     def __iter__(self) -> Iterator[np.ndarray]:

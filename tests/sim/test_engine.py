@@ -7,7 +7,7 @@ import numpy as np
 
 from golfer.constants import SignalState
 from golfer.scenario import MapFeatures
-from golfer.sim.engine import _record, signal_states
+from golfer.sim.engine import SUMO_STEP_S, Recording, _record, midpoints, signal_states, truncate
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
@@ -98,3 +98,64 @@ def test_record_moves_cars_from_front_bumper_to_centre() -> None:
     np.testing.assert_allclose(rec.heading[:2], [0.0, np.pi / 2], atol=1e-6)
     assert rec.lane[:2].tolist() == [7, -1] and rec.edge[:2].tolist() == [3, -1]
     assert rec.kind.tolist() == [KIND_INDEX["car"], KIND_INDEX["ped"]]
+
+
+def _two_step_recording() -> Recording:
+    """Object 0 at both steps (moving 2 m east, turning from 170 to -170 degrees); object 1
+    only at the first."""
+    return Recording(
+        step_offsets=np.array([0, 2, 3], dtype=np.int64),
+        obj=np.array([1, 0, 0], dtype=np.int64),
+        x=np.array([5.0, 0.0, 2.0]),
+        y=np.array([5.0, 1.0, 1.0]),
+        heading=np.radians([0.0, 170.0, -170.0]).astype(np.float32),
+        speed=np.array([0.0, 4.0, 6.0], dtype=np.float32),
+        lane=np.array([-1, 7, 8], dtype=np.int64),
+        edge=np.array([-1, 3, 3], dtype=np.int64),
+        kind=np.array([KIND_INDEX["car"], KIND_INDEX["ped"]], dtype=np.int64),
+        signals=np.array([[SignalState.GO], [SignalState.STOP]], dtype=np.int8),
+    )
+
+
+def test_midpoints_interpolate_objects_present_at_both_steps() -> None:
+    rec = midpoints(_two_step_recording())
+    assert rec.num_steps == 3 and rec.step_offsets.tolist() == [0, 2, 3, 4]
+    # The step between holds object 0 only, halfway, heading through 180 degrees (not 0).
+    assert rec.obj[2] == 0
+    assert (rec.x[2], rec.y[2], rec.speed[2]) == (1.0, 1.0, 5.0)
+    assert abs(abs(float(rec.heading[2])) - np.pi) < 1e-6
+    assert (rec.lane[2], rec.edge[2]) == (7, 3)  # the earlier step's
+    assert rec.signals[:, 0].tolist() == [SignalState.GO, SignalState.GO, SignalState.STOP]
+    # The SUMO steps themselves are unchanged.
+    assert rec.obj[rec.step_offsets[0] : rec.step_offsets[1]].tolist() == [1, 0]
+    assert rec.x[3] == 2.0 and rec.kind.tolist() == _two_step_recording().kind.tolist()
+
+
+def test_truncate_keeps_the_first_steps() -> None:
+    rec = truncate(midpoints(_two_step_recording()), 2)
+    assert rec.num_steps == 2 and rec.step_offsets.tolist() == [0, 2, 3]
+    assert len(rec.x) == 3 and rec.signals.shape == (2, 1)
+
+
+class _WarmLib(_FakeLib):
+    """``_FakeLib`` whose car and pedestrian are already out there when the warm-up ends."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.subscribed: list[tuple[str, int]] = []
+        self.vehicle.getIDList = lambda: ["c"]
+        self.person.getIDList = lambda: ["p"]
+        self.vehicle.subscribe = lambda vid, _: self.subscribed.append((vid, self.steps))
+        self.person.subscribe = lambda pid, _: self.subscribed.append((pid, self.steps))
+        self.simulation.getDepartedIDList = lambda: []
+        self.simulation.getDepartedPersonIDList = lambda: []
+
+
+def test_nobody_is_subscribed_before_the_warmup_ends() -> None:
+    road = dataclasses.replace(_road([], []), tls_ids=(), lane_ids={"e_0": 7}, lane_edge={"e_0": 3})
+    lib = _WarmLib()
+    warm_steps = round(1.0 / SUMO_STEP_S)
+    rec = _record(lib, road, warmup_s=1.0, record_s=0.4)  # type: ignore[arg-type]
+    # Both are subscribed at the last warm-up step, then recorded at every 10 Hz step.
+    assert lib.subscribed == [("c", warm_steps), ("p", warm_steps)]
+    assert rec.num_steps == 4 and np.diff(rec.step_offsets).tolist() == [2, 2, 2, 2]

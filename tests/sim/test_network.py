@@ -10,7 +10,11 @@ from golfer.sim.network import (
     BUMP_SPEED_MPS,
     BUMP_SUFFIX,
     SPEEDS_MPS,
+    TRIP_MAX_M,
+    WALK_MAX_M,
     RoadMap,
+    _reach,
+    _walk_reach,
     build_network,
     draw_spec,
     read_road_map,
@@ -30,7 +34,7 @@ def test_draw_spec_is_deterministic_and_varies() -> None:
 def road(tmp_path_factory: pytest.TempPathFactory) -> RoadMap:
     if not HAVE_SUMO:
         pytest.skip("eclipse-sumo/libsumo not installed")
-    spec = draw_spec(2)
+    spec = draw_spec(7)  # a network with every junction type, parking and bumps
     net = build_network(spec, Path(tmp_path_factory.mktemp("net")))
     return read_road_map(net)
 
@@ -158,3 +162,29 @@ def test_speed_bumps_lie_across_slow_roads(road: RoadMap) -> None:
         for s in m.speed_limit_mph[(m.kinds == MapFeatureKind.LANE) & ~m.interpolating]
     }
     assert round(BUMP_SPEED_MPS, 2) in bump_speeds
+
+
+def test_trips_reach_only_what_a_short_route_reaches() -> None:
+    # a -> b -> c -> far, and d -> a; nothing leads back to d, and far ends beyond the limit.
+    edge_next = {"a": {"b"}, "b": {"c"}, "c": {"far"}, "d": {"a"}}
+    length = {"a": 100.0, "b": 200.0, "c": 100.0, "d": 50.0, "far": TRIP_MAX_M}
+    reach = _reach(edge_next, length, ["a", "b", "c", "d", "far"])
+    assert reach["a"] == ("b", "c")  # c ends 400 m from a's start; far beyond TRIP_MAX_M
+    assert reach["d"] == ("a", "b", "c")
+    assert reach["far"] == ()  # a dead end: no trip starts there
+
+
+def test_walks_join_sidewalks_within_reach() -> None:
+    middles = {"a": (0.0, 0.0), "b": (WALK_MAX_M - 1.0, 0.0), "c": (WALK_MAX_M + 1.0, 0.0)}
+    reach = _walk_reach(middles, ["c", "b", "a"])
+    assert reach == {"a": ("b",), "b": ("a", "c"), "c": ("b",)}
+
+
+@needs_sumo
+def test_every_trip_of_the_network_has_a_route(road: RoadMap) -> None:
+    assert road.vehicle_reach.keys() == set(road.vehicle_edges)
+    starts = [e for e, ends in road.vehicle_reach.items() if ends]
+    assert len(starts) > len(road.vehicle_edges) // 2
+    # Roads into a dead end (the outer roads) start no trip: there is no turning round.
+    assert len(starts) < len(road.vehicle_edges)
+    assert set(road.walk_reach) == set(road.walk_edges)

@@ -14,6 +14,9 @@ from golfer.sim.perception import (
     SENSOR_RANGE_M,
     SIGNAL_RANGE_M,
     STILL_NOISE_SHARE,
+    STILL_VELOCITY_NOISE_SHARE,
+    VELOCITY_JUMP_SCALE,
+    VELOCITY_JUMP_SHARE,
     VELOCITY_NOISE_MPS,
     add_noise,
     observed,
@@ -65,19 +68,35 @@ def test_noise_has_its_sigma_and_spares_exact_rows() -> None:
     # The position error drifts: from one step to the next it changes by sqrt(2 (1 - rho)) sigma.
     step = np.diff(noisy["x"][1:], axis=1).std()
     assert abs(step / (sigma * np.sqrt(2 * (1 - POSITION_NOISE_RHO))) - 1.0) < 0.1
+    # Velocity noise: sigma, and sigma times the jump scale on the jump share of the steps.
     vel = VELOCITY_NOISE_MPS[ObjectType.PEDESTRIAN]
-    assert abs(noisy["velocity_y"][1:].std() / vel - 1.0) < 0.05
+    share, scale = (
+        VELOCITY_JUMP_SHARE[ObjectType.PEDESTRIAN],
+        VELOCITY_JUMP_SCALE[ObjectType.PEDESTRIAN],
+    )
+    error = noisy["velocity_y"][1:]
+    expected = vel * np.sqrt(1.0 - share + share * scale**2)
+    assert abs(error.std() / expected - 1.0) < 0.1
+    # The median is that of the common steps (sigma * 0.674), barely moved by the rare jumps.
+    assert abs(np.median(np.abs(error)) / (0.6745 * vel) - 1.0) < 0.05
     assert np.all(np.abs(noisy["heading"]) <= np.pi)
 
 
-def test_objects_at_rest_keep_only_a_small_share_of_the_noise() -> None:
+def test_vehicles_at_rest_read_still_and_people_at_rest_jitter() -> None:
     a, t = 400, 91
     zeros = np.zeros((a, t))
     values = {k: zeros for k in ("x", "y", "heading", "velocity_x", "velocity_y")}
     types = np.full(a, ObjectType.VEHICLE, np.int8)
+    types[a // 2 :] = ObjectType.PEDESTRIAN
     noisy = add_noise(values, types, np.zeros(a, bool), np.random.default_rng(3))
-    vel = VELOCITY_NOISE_MPS[ObjectType.VEHICLE] * STILL_NOISE_SHARE
-    assert abs(noisy["velocity_x"].std() / vel - 1.0) < 0.05
+    assert STILL_VELOCITY_NOISE_SHARE[ObjectType.VEHICLE] == 0.0
+    assert not noisy["velocity_x"][: a // 2].any()
+    # Pedestrians keep the full velocity noise at rest (the median ignores the rare jumps).
+    ped = np.median(np.abs(noisy["velocity_x"][a // 2 :]))
+    assert abs(ped / (0.6745 * VELOCITY_NOISE_MPS[ObjectType.PEDESTRIAN]) - 1.0) < 0.05
+    # Positions keep a small share of their noise (parked cars barely move).
+    pos = POSITION_NOISE_M[ObjectType.VEHICLE] * STILL_NOISE_SHARE
+    assert abs(noisy["x"][: a // 2].std() / pos - 1.0) < 0.1
 
 
 def test_far_signals_read_unknown() -> None:

@@ -11,6 +11,7 @@ from golfer.constants import CURRENT_TIME_INDEX, NUM_STEPS, MapFeatureKind, Obje
 from golfer.errors import ConfigError, DataError, MissingDependencyError
 from golfer.scenario import Scenario
 from golfer.sim import SimulationError, SimulationSummary, runner, simulate
+from golfer.sim.network import RoadMap
 
 from .conftest import needs_sumo
 
@@ -119,11 +120,12 @@ def test_unusable_windows_draw_another_network(
     import golfer.sim.windows as windows
 
     real = windows.cut_window
-    calls = {"n": 0}
+    recordings: list[object] = []
 
-    def first_network_fails(*args: object, **kwargs: object) -> object:
-        calls["n"] += 1
-        return None if calls["n"] <= 6 else real(*args, **kwargs)  # type: ignore[arg-type]
+    def first_network_fails(rec: object, *args: object, **kwargs: object) -> object:
+        if not recordings:
+            recordings.append(rec)
+        return None if rec is recordings[0] else real(rec, *args, **kwargs)  # type: ignore[arg-type]
 
     monkeypatch.setattr(windows, "cut_window", first_network_fails)
     summary = simulate(tmp_path, 3, seed=0, progress=False)
@@ -220,10 +222,37 @@ def test_windows_start_every_stride_steps(tmp_path: Path, monkeypatch: pytest.Mo
 
     monkeypatch.setattr(windows, "cut_window", record)
     summary = simulate(
-        tmp_path, 3, seed=3, windows_per_network=3, window_stride_steps=15, progress=False
+        tmp_path,
+        3,
+        seed=3,
+        windows_per_network=3,
+        window_stride_steps=15,
+        cars_per_window=1,
+        progress=False,
     )
     assert summary.num_scenarios == 3
-    assert starts == [0, 15, 30, 45]
+    assert starts[:4] == [0, 15, 30, 45]  # (another network follows if one more is unusable)
+
+
+@needs_sumo
+def test_cars_of_one_window_share_no_track(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import golfer.sim.windows as windows
+
+    real = windows.cut_window
+    cut: dict[int, list[set[int]]] = {}
+
+    def record(rec: object, road: object, start: int, *args: object, **kwargs: object) -> object:
+        out = real(rec, road, start, *args, **kwargs)  # type: ignore[arg-type]
+        if out is not None:
+            cut.setdefault(start, []).append(set(out[0].tracks.ids.tolist()))
+        return out
+
+    monkeypatch.setattr(windows, "cut_window", record)
+    summary = simulate(tmp_path, 6, seed=0, windows_per_network=6, progress=False)
+    assert summary.num_scenarios == 6
+    assert any(len(ids) == 2 for ids in cut.values())  # two cars in one window of steps
+    for ids in cut.values():
+        assert all(a.isdisjoint(b) for k, a in enumerate(ids) for b in ids[k + 1 :])
 
 
 def test_simulate_help_documents_the_window_options(capsys: pytest.CaptureFixture[str]) -> None:
@@ -231,4 +260,27 @@ def test_simulate_help_documents_the_window_options(capsys: pytest.CaptureFixtur
         main(["simulate", "--help"])
     text = capsys.readouterr().out
     assert "--windows-per-network" in text and "--window-stride" in text
+    assert "--cars-per-window" in text
     assert "non-overlapping" in text
+
+
+def test_small_networks_get_one_car_per_window(tmp_path: Path) -> None:
+    from golfer_testing.maps import unconnected_map
+    from golfer_testing.roads import bare_road
+
+    def road(span_m: float) -> RoadMap:
+        points = np.array([[0.0, 0.0, 0.0], [span_m, 0.0, 0.0]])
+        return bare_road(
+            unconnected_map(ids=[0], kinds=[MapFeatureKind.LANE], types=[2], points=[points])
+        )
+
+    job = runner._plan(tmp_path, 10, "training", 0)[0]
+    assert job.cars_per_window == runner.CARS_PER_WINDOW == 2
+    big, small = (
+        runner.SHARED_WINDOW_MIN_DIAGONAL_M + 1.0,
+        runner.SHARED_WINDOW_MIN_DIAGONAL_M - 1.0,
+    )
+    assert runner._cars_per_window(job, road(big)) == 2
+    assert runner._cars_per_window(job, road(small)) == 1
+    with pytest.raises(DataError, match="cars per window"):
+        simulate(tmp_path, 5, cars_per_window=0, progress=False)

@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 from golfer_testing.maps import unconnected_map
+from golfer_testing.roads import bare_road
 
 from golfer.constants import (
     MAX_PREDICTION_AGENTS,
@@ -15,7 +16,6 @@ from golfer.constants import (
 from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures, Scenario
 from golfer.sim.engine import Recording
-from golfer.sim.network import RoadMap
 from golfer.sim.parking import StaticObjects
 from golfer.sim.perception import VELOCITY_NOISE_MPS
 from golfer.sim.traffic import KIND_INDEX
@@ -76,29 +76,11 @@ def _recording(steps: int) -> Recording:
     )
 
 
-def _empty_road() -> RoadMap:
-    return RoadMap(
-        map=MapFeatures.empty(),
-        lane_ids={},
-        lane_edge={},
-        tls_ids=(),
-        link_tls=np.zeros(0, np.int64),
-        link_index=np.zeros(0, np.int64),
-        link_lane_id=np.zeros(0, np.int64),
-        link_stop_xyz=np.zeros((0, 3)),
-        link_arrow=np.zeros(0, np.bool_),
-        junction_types=(),
-        vehicle_edges=(),
-        bike_edges=(),
-        walk_edges=(),
-    )
-
-
 def _cut(
     rec: Recording, start: int = 0, *, history_only: bool = False
 ) -> tuple[Scenario, WindowStats] | None:
     rng = np.random.default_rng(0)
-    return cut_window(rec, _empty_road(), start, rng, scenario_id="s", history_only=history_only)
+    return cut_window(rec, bare_road(), start, rng, scenario_id="s", history_only=history_only)
 
 
 def test_cut_window_picks_sdc_and_turning_target() -> None:
@@ -111,12 +93,16 @@ def test_cut_window_picks_sdc_and_turning_target() -> None:
     assert scenario.tracks_to_predict_difficulty.tolist() == [Difficulty.LEVEL_2]
     assert scenario.tracks.object_types.tolist() == [ObjectType.VEHICLE, ObjectType.CYCLIST]
     assert stats.targets_turning == 1 and stats.targets == 1
-    # Velocity follows the heading: north-bound at the end of the turn (up to perception noise,
-    # 5 sigma); the SDC's own track is exact.
+    # Velocity follows the heading, turning north from 2 s to 6 s (up to perception noise,
+    # 5 sigma; at the last perceived step, as the track may drop out); the SDC's own track is
+    # exact.
     i = scenario.track_index(1)
+    last = int(np.flatnonzero(scenario.tracks.valid[i])[-1])
+    assert last >= 40
+    theta = np.clip((last * 0.1 - 2.0) / 4.0, 0.0, 1.0) * (np.pi / 2)
     atol = 5 * VELOCITY_NOISE_MPS[ObjectType.CYCLIST]
-    np.testing.assert_allclose(scenario.tracks.velocity_y[i, -1], 10.0, atol=atol)
-    np.testing.assert_allclose(scenario.tracks.velocity_x[i, -1], 0.0, atol=atol)
+    np.testing.assert_allclose(scenario.tracks.velocity_y[i, last], 10.0 * np.sin(theta), atol=atol)
+    np.testing.assert_allclose(scenario.tracks.velocity_x[i, last], 10.0 * np.cos(theta), atol=atol)
     sdc = scenario.sdc_track_index
     np.testing.assert_allclose(scenario.tracks.velocity_x[sdc], 10.0, atol=1e-5)
     np.testing.assert_allclose(scenario.tracks.y[sdc], 0.0, atol=1e-9)
@@ -131,7 +117,7 @@ def test_parked_cars_join_the_window_but_are_never_targets() -> None:
     )
     rec = _recording(NUM_STEPS)
     rng = np.random.default_rng(0)
-    cut = cut_window(rec, _empty_road(), 0, rng, scenario_id="s", history_only=False, parked=parked)
+    cut = cut_window(rec, bare_road(), 0, rng, scenario_id="s", history_only=False, parked=parked)
     assert cut is not None
     scenario, stats = cut
     assert scenario.tracks.num_tracks == 4 and stats.tracks_by_type["VEHICLE"] == 3
@@ -180,7 +166,7 @@ def test_targets_per_window_are_drawn_around_the_mean() -> None:
     counts = []
     for seed in range(200):
         cut = cut_window(
-            rec, _empty_road(), 0, np.random.default_rng(seed), scenario_id="s", history_only=False
+            rec, bare_road(), 0, np.random.default_rng(seed), scenario_id="s", history_only=False
         )
         assert cut is not None
         counts.append(len(cut[0].tracks_to_predict))
@@ -188,3 +174,39 @@ def test_targets_per_window_are_drawn_around_the_mean() -> None:
     mean = 1 + (MAX_PREDICTION_AGENTS - 1) * TARGET_DRAW_P
     assert abs(np.mean(counts) - mean) < 0.3
     assert len(set(counts)) >= 4
+
+
+def _two_places(steps: int) -> Recording:
+    """Two cars driving east 500 m apart, each with a cyclist beside it."""
+    t = np.arange(steps) * 0.1
+    y = [0.0, 3.0, 500.0, 503.0]
+    n = len(y)
+    return Recording(
+        step_offsets=np.arange(0, n * steps + 1, n, dtype=np.int64),
+        obj=np.tile(np.arange(n), steps).astype(np.int64),
+        x=np.repeat(10.0 * t, n),
+        y=np.tile(y, steps),
+        heading=np.zeros(n * steps, np.float32),
+        speed=np.full(n * steps, 10.0, np.float32),
+        lane=np.full(n * steps, -1, np.int64),
+        edge=np.full(n * steps, -1, np.int64),
+        kind=np.array([KIND_INDEX[k] for k in ("car", "bike", "car", "bike")], dtype=np.int64),
+        signals=np.zeros((steps, 0), np.int8),
+    )
+
+
+def test_scenes_of_one_window_share_no_track() -> None:
+    rec, rng = _two_places(NUM_STEPS), np.random.default_rng(0)
+
+    def cut(taken: np.ndarray) -> Scenario | None:
+        out = cut_window(rec, bare_road(), 0, rng, scenario_id="s", history_only=False, taken=taken)
+        return None if out is None else out[0]
+
+    first = cut(np.zeros(0, np.int64))
+    assert first is not None
+    second = cut(first.tracks.ids)
+    assert second is not None
+    assert set(first.tracks.ids.tolist()).isdisjoint(second.tracks.ids.tolist())
+    assert {first.sdc_track_id, second.sdc_track_id} == {0, 2}
+    # With both places taken, no car sees nothing taken.
+    assert cut(np.concatenate([first.tracks.ids, second.tracks.ids])) is None

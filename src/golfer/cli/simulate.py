@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 
 from golfer.constants import SPLITS
-from golfer.sim.runner import WINDOW_STRIDE_STEPS, WINDOWS_PER_NETWORK
+from golfer.sim.runner import (
+    CARS_PER_WINDOW,
+    SHARED_WINDOW_MIN_DIAGONAL_M,
+    WINDOW_STRIDE_STEPS,
+    WINDOWS_PER_NETWORK,
+)
 
 HELP = "simulate WOMD-format scenario TFRecords with Eclipse SUMO"
 DESCRIPTION = """\
@@ -16,22 +21,26 @@ Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes pe
 several speed limits; traffic lights with arrows for left turns and U-turns, priority rules,
 stop signs and all-way stops; speed bumps on slow roads; sidewalks, crossings, sometimes bike
 lanes or kerbside parking lanes; lanes and road lines cut into WOMD-length pieces) and
-simulated once with cars, trucks, buses, cyclists and pedestrians on random trips, every
-vehicle kind a mix of driver profiles (speed factor, imperfection, headway, lane-change
-assertiveness, impatience); parked cars line the parking lanes and stand in lots beside the
-roads, people stand on the sidewalks.
---windows-per-network 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run,
-starting every --window-stride steps, each with its own self-driving car and 1-8 targets to
-predict (the most interesting first: lane changes, turns, stops), and seen as its perception
-would see them: tracks start and end at the edge of sensor range (80 m), drop out for a few
-steps now and then, and carry measurement noise that grows with speed (objects at rest read
-almost still; the self-driving car's own track is exact).
+simulated once (SUMO steps of 0.2 s, the states halfway interpolated) with cars, trucks, buses,
+cyclists and pedestrians on random trips of up to 700 m (walks: 300 m) that a route joins, the
+trips of the minute before the start already on their way; every vehicle kind is a mix of
+driver profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience);
+parked cars line the parking lanes and stand in lots beside the roads, people stand on the
+sidewalks.
+9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run, starting every
+--window-stride steps; from each window --cars-per-window scenarios, each around its own
+self-driving car in another part of the network (no track appears in two of them), with 1-8
+targets to predict (the most interesting first: lane changes, turns, stops), and seen as its
+perception would see them: tracks start and end at the edge of sensor range (80 m), drop out
+for a few steps now and then, and carry heavy-tailed measurement noise (vehicles at rest read
+exactly still, standing people jitter as walking ones do; the self-driving car's own track is
+exact). --windows-per-network scenarios come from one network in all.
 
-The defaults (10 windows per network, stride 91 = one window) keep windows from overlapping, so
-no scenario repeats another's agents shifted in time, and a split of N scenarios spans N/10
-distinct networks: a validation split then measures generalisation to new roads, not to new
-minutes of the same two networks. A shorter stride or more windows per network simulate faster
-per scenario but give less diverse data.
+The defaults (10 scenarios per network, 2 cars per window, stride 91 = one window) keep windows
+from overlapping, so no scenario repeats another's agents shifted in time, and a split of N
+scenarios spans N/10 distinct networks: a validation split then measures generalisation to new
+roads, not to new minutes of the same two networks. A shorter stride or more scenarios per
+network simulate faster per scenario but give less diverse data.
 
 Output: DIR/<split>.tfrecord-00000-of-000NN, one shard per network, each written atomically.
 The same --seed, --split and --scenarios give identical files for any --workers.
@@ -82,6 +91,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"scenarios cut from one simulated network (default: {WINDOWS_PER_NETWORK})",
     )
     parser.add_argument(
+        "--cars-per-window",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="scenarios cut from one window of steps, around self-driving cars that share no "
+        f"track; networks spanning under {SHARED_WINDOW_MIN_DIAGONAL_M:.0f} m get 1 "
+        f"(default: {CARS_PER_WINDOW})",
+    )
+    parser.add_argument(
         "--window-stride",
         type=_positive_int,
         default=None,
@@ -108,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         windows_per_network=args.windows_per_network,
         window_stride_steps=args.window_stride,
+        cars_per_window=args.cars_per_window,
     )
     print(summary.format())
     for path in summary.paths:

@@ -15,35 +15,51 @@ from typing import Any
 import numpy as np
 
 from golfer.constants import STEP_S, SignalState
+from golfer.geometry import wrap_angle
 from golfer.sim import _sumo
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX, kind_of_type
 
+SUMO_STEP_S = 2 * STEP_S
+"""SUMO's step: twice WOMD's, and the states halfway are interpolated (:func:`midpoints`).
+SUMO moves a vehicle at its new speed through a whole step, so the halfway position is exact;
+the step costs the same at either length, so this halves the simulation time."""
+
+
+def _state_table(states: dict[str, SignalState], base: np.ndarray | None = None) -> np.ndarray:
+    """(256,) int8 lookup from a SUMO link-state character to its WOMD state."""
+    table = np.full(256, SignalState.UNKNOWN, dtype=np.int8) if base is None else base.copy()
+    for char, state in states.items():
+        table[ord(char)] = state
+    return table
+
+
 # SUMO link-state characters -> WOMD signal states (docs: TraCI "Traffic Lights Value Retrieval").
-_SIGNAL_LUT = np.full(256, SignalState.UNKNOWN, dtype=np.int8)
-for _char, _state in {
-    "r": SignalState.STOP,
-    "y": SignalState.CAUTION,
-    "Y": SignalState.CAUTION,
-    "u": SignalState.CAUTION,
-    "g": SignalState.GO,
-    "G": SignalState.GO,
-    "s": SignalState.FLASHING_STOP,
-    "o": SignalState.FLASHING_CAUTION,
-    "O": SignalState.UNKNOWN,
-}.items():
-    _SIGNAL_LUT[ord(_char)] = _state
+_SIGNAL_LUT = _state_table(
+    {
+        "r": SignalState.STOP,
+        "y": SignalState.CAUTION,
+        "Y": SignalState.CAUTION,
+        "u": SignalState.CAUTION,
+        "g": SignalState.GO,
+        "G": SignalState.GO,
+        "s": SignalState.FLASHING_STOP,
+        "o": SignalState.FLASHING_CAUTION,
+        "O": SignalState.UNKNOWN,
+    }
+)
 # Left and U-turn links show arrows: red, yellow and protected green ("G") arrows; a permissive
 # green ("g", yield to oncoming traffic) is the round green light.
-_ARROW_LUT = _SIGNAL_LUT.copy()
-for _char, _state in {
-    "r": SignalState.ARROW_STOP,
-    "y": SignalState.ARROW_CAUTION,
-    "Y": SignalState.ARROW_CAUTION,
-    "u": SignalState.ARROW_CAUTION,
-    "G": SignalState.ARROW_GO,
-}.items():
-    _ARROW_LUT[ord(_char)] = _state
+_ARROW_LUT = _state_table(
+    {
+        "r": SignalState.ARROW_STOP,
+        "y": SignalState.ARROW_CAUTION,
+        "Y": SignalState.ARROW_CAUTION,
+        "u": SignalState.ARROW_CAUTION,
+        "G": SignalState.ARROW_GO,
+    },
+    base=_SIGNAL_LUT,
+)
 
 
 def signal_states(state_strings: list[str], road: RoadMap) -> np.ndarray:
@@ -115,7 +131,7 @@ def simulate_network(
             "-r",
             str(routes_path),
             "--step-length",
-            f"{STEP_S}",
+            f"{SUMO_STEP_S}",
             "--seed",
             str(seed % 2**31),
             "--lanechange.duration",
@@ -228,27 +244,99 @@ class _Signals:
         self.states[row] = self.last_states
 
 
-def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
-    """Step SUMO through ``warmup_s`` then ``record_s``, recording every object and light."""
-    veh, per, sim = lib.vehicle, lib.person, lib.simulation
+def _subscribe(lib: ModuleType, rows: _Rows, vehicles: list[str], people: list[str]) -> None:
+    """Subscribe to the states of newly seen ``vehicles`` and ``people`` and register them."""
     veh_vars = [lib.VAR_POSITION, lib.VAR_ANGLE, lib.VAR_SPEED, lib.VAR_LANE_ID]
     per_vars = [lib.VAR_POSITION, lib.VAR_ANGLE, lib.VAR_SPEED]
-    warm_steps = round(warmup_s / STEP_S)
-    rec_steps = round(record_s / STEP_S)
+    for vid in vehicles:
+        lib.vehicle.subscribe(vid, veh_vars)
+        rows.register(vid, lib.vehicle.getTypeID(vid))
+    for pid in people:
+        lib.person.subscribe(pid, per_vars)
+        rows.register(pid, "ped")
+
+
+def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
+    """Step SUMO through ``warmup_s`` then ``record_s``, recording every object and light at
+    :data:`SUMO_STEP_S` and returning them at ``STEP_S`` (:func:`midpoints`)."""
+    sim = lib.simulation
+    warm_steps = round(warmup_s / SUMO_STEP_S)
+    out_steps = round(record_s / STEP_S)
+    rec_steps = out_steps // 2 + 1
     rows = _Rows(road)
     signals = _Signals(road, np.zeros((rec_steps, len(road.link_tls)), dtype=np.int8))
     for step in range(warm_steps + rec_steps):
         sim.step()
-        for vid in sim.getDepartedIDList():
-            veh.subscribe(vid, veh_vars)
-            rows.register(vid, veh.getTypeID(vid))
-        for pid in sim.getDepartedPersonIDList():
-            per.subscribe(pid, per_vars)
-            rows.register(pid, "ped")
-        if step < warm_steps:
+        if step < warm_steps - 1:
+            # Nobody is subscribed during the warm-up (subscriptions cost at every step);
+            # whoever is out there when it ends is subscribed at once.
             continue
-        rows.add(veh.getAllSubscriptionResults(), lib, on_lanes=True)
-        rows.add(per.getAllSubscriptionResults(), lib, on_lanes=False)
+        if step == warm_steps - 1:
+            _subscribe(lib, rows, list(lib.vehicle.getIDList()), list(lib.person.getIDList()))
+            continue
+        _subscribe(lib, rows, sim.getDepartedIDList(), sim.getDepartedPersonIDList())
+        rows.add(lib.vehicle.getAllSubscriptionResults(), lib, on_lanes=True)
+        rows.add(lib.person.getAllSubscriptionResults(), lib, on_lanes=False)
         rows.step_offsets.append(len(rows.obj))
         signals.record(lib, step - warm_steps)
-    return rows.recording(signals.states)
+    return truncate(midpoints(rows.recording(signals.states)), out_steps)
+
+
+def midpoints(rec: Recording) -> Recording:
+    """``rec`` at twice its rate: S steps become 2S - 1.
+
+    Between steps s and s + 1 come the objects present at both, halfway: box centre and speed
+    averaged, heading turned half the shorter way round; lane, edge and signals of step s.
+    """
+    s = rec.num_steps
+    if s < 2:
+        return rec
+    step = np.repeat(np.arange(s, dtype=np.int64), np.diff(rec.step_offsets))
+    num_objects = int(rec.obj.max()) + 1 if len(rec.obj) else 1
+    key = step * num_objects + rec.obj
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    # Each row's own object at the next step, if there.
+    at = np.minimum(np.searchsorted(sorted_key, key + num_objects), len(key) - 1)
+    has_next = sorted_key[at] == key + num_objects
+    a, b = np.nonzero(has_next)[0], order[at[has_next]]
+    out_step = np.concatenate([2 * step, 2 * step[a] + 1])
+    rows = np.argsort(out_step, kind="stable")
+
+    def both(values: np.ndarray, mid: np.ndarray) -> np.ndarray:
+        return np.concatenate([values, mid.astype(values.dtype)])[rows]
+
+    heading = rec.heading.astype(np.float64)
+    return Recording(
+        step_offsets=np.concatenate(
+            [[0], np.cumsum(np.bincount(out_step, minlength=2 * s - 1))]
+        ).astype(np.int64),
+        obj=both(rec.obj, rec.obj[a]),
+        x=both(rec.x, (rec.x[a] + rec.x[b]) / 2.0),
+        y=both(rec.y, (rec.y[a] + rec.y[b]) / 2.0),
+        heading=both(rec.heading, wrap_angle(heading[a] + wrap_angle(heading[b] - heading[a]) / 2)),
+        speed=both(rec.speed, (rec.speed[a] + rec.speed[b]) / 2.0),
+        lane=both(rec.lane, rec.lane[a]),
+        edge=both(rec.edge, rec.edge[a]),
+        kind=rec.kind,
+        signals=np.repeat(rec.signals, 2, axis=0)[: 2 * s - 1],
+    )
+
+
+def truncate(rec: Recording, num_steps: int) -> Recording:
+    """The first ``num_steps`` steps of ``rec`` (all of it if shorter)."""
+    if num_steps >= rec.num_steps:
+        return rec
+    end = int(rec.step_offsets[num_steps])
+    return Recording(
+        step_offsets=rec.step_offsets[: num_steps + 1],
+        obj=rec.obj[:end],
+        x=rec.x[:end],
+        y=rec.y[:end],
+        heading=rec.heading[:end],
+        speed=rec.speed[:end],
+        lane=rec.lane[:end],
+        edge=rec.edge[:end],
+        kind=rec.kind,
+        signals=rec.signals[:num_steps],
+    )

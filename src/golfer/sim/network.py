@@ -10,12 +10,14 @@ plus the tables the simulation needs to fill tracks and dynamic signal states.
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import subprocess
 import xml.etree.ElementTree as ET
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,10 +38,10 @@ from golfer.sim.polyline import offset_left, parse_shape, resample
 
 LAYOUTS = ("grid", "spider", "rand")
 JUNCTION_TYPES = ("traffic_light", "priority", "priority_stop", "allway_stop")
-JUNCTION_WEIGHTS = (0.4, 0.2, 0.2, 0.2)
+JUNCTION_WEIGHTS = (0.55, 0.25, 0.12, 0.08)
 SPEEDS_MPS = (8.33, 11.11, 13.89, 16.67, 19.44, 25.0)
 """Edge speed limits drawn per road (30, 40, 50, 60, 70 and 90 km/h)."""
-SPEED_WEIGHTS = (0.15, 0.2, 0.3, 0.15, 0.1, 0.1)
+SPEED_WEIGHTS = (0.05, 0.15, 0.3, 0.2, 0.15, 0.15)
 FREEWAY_MIN_SPEED_MPS = 22.0
 """Lanes at least this fast are ``FREEWAY`` lanes, slower ones ``SURFACE_STREET``."""
 DEFAULT_LANE_WIDTH_M = 3.2
@@ -48,7 +50,7 @@ PARKING_VCLASS = "custom1"
 PARKING_LANE_WIDTH_M = 2.4
 PARKING_MAX_SPEED_MPS = 17.0
 """Roads at most this fast may have a parking lane along each kerb."""
-BUMP_SHARE_RANGE = (0.25, 0.6)
+BUMP_SHARE_RANGE = (0.5, 0.9)
 """Share of the slow roads (at most :data:`BUMP_MAX_ROAD_SPEED_MPS`) with a speed bump halfway
 along, drawn per network."""
 BUMP_MAX_ROAD_SPEED_MPS = 13.9
@@ -58,6 +60,14 @@ BUMP_SPEED_MPS = 4.17
 """Speed limit over a bump (15 km/h): SUMO drivers brake for it as for any slower lane."""
 BUMP_SUFFIX = "-bump"
 """Id suffix of the short edge a bump sits on (netconvert splits the road around it)."""
+
+
+WALK_MAX_M = 300.0
+"""Farthest a walk goes, between the middles of its first and last edges (straight line)."""
+TRIP_MAX_M = 700.0
+"""Longest trip, from the start of its first edge to the end of its last: trips across a whole
+network take minutes, so traffic would still be building up when the recording starts, while
+short ones reach a steady density within the warm-up."""
 
 
 class NetworkBuildError(GolferError):
@@ -83,17 +93,17 @@ def draw_spec(seed: int) -> NetworkSpec:
             "--grid",
             f"--grid.x-number={rng.integers(3, 5)}",
             f"--grid.y-number={rng.integers(2, 4)}",
-            f"--grid.x-length={rng.uniform(90, 150):.1f}",
-            f"--grid.y-length={rng.uniform(90, 150):.1f}",
-            f"--grid.attach-length={rng.uniform(60, 90):.1f}",
+            f"--grid.x-length={rng.uniform(125, 210):.1f}",
+            f"--grid.y-length={rng.uniform(125, 210):.1f}",
+            f"--grid.attach-length={rng.uniform(85, 125):.1f}",
         ]
     elif layout == "spider":
         args = [
             "--spider",
             f"--spider.arm-number={rng.integers(3, 6)}",
             f"--spider.circle-number={rng.integers(1, 3)}",
-            f"--spider.space-radius={rng.uniform(80, 130):.1f}",
-            f"--spider.attach-length={rng.uniform(60, 90):.1f}",
+            f"--spider.space-radius={rng.uniform(110, 180):.1f}",
+            f"--spider.attach-length={rng.uniform(85, 125):.1f}",
         ]
         if rng.random() < 0.3:
             args.append("--spider.omit-center")
@@ -101,8 +111,8 @@ def draw_spec(seed: int) -> NetworkSpec:
         args = [
             "--rand",
             f"--rand.iterations={rng.integers(12, 25)}",
-            "--rand.min-distance=80",
-            "--rand.max-distance=160",
+            "--rand.min-distance=110",
+            "--rand.max-distance=225",
             "--rand.min-angle=50",
         ]
         if rng.random() < 0.4:
@@ -147,7 +157,7 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         neighbours[b].add(a)
         key = frozenset((a, b))
         if key not in road_of:
-            lanes = int(rng.choice(3, p=[0.25, 0.45, 0.3])) + 1
+            lanes = int(rng.choice(3, p=[0.2, 0.4, 0.4])) + 1
             speed = float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))])
             road_of[key] = (lanes, speed)
             parking_of[key] = bool(parking_rng.random() < parking_share)
@@ -266,6 +276,12 @@ class RoadMap:
         junction_types: SUMO type of every junction with 3+ roads.
         vehicle_edges: ids of normal edges that carry cars (origins/destinations of trips).
         bike_edges: ids of normal edges that allow bicycles.
+        vehicle_reach: each of ``vehicle_edges`` -> the others a car can drive to from it
+            within :data:`TRIP_MAX_M` (sorted); a trip to any other is too long or has no
+            route (e.g. from the road into a dead end towards the inbound road out of it,
+            with no turning round).
+        bike_reach: the same for ``bike_edges`` and bicycles.
+        walk_reach: each of ``walk_edges`` -> the others within :data:`WALK_MAX_M`.
         walk_edges: ids of normal edges with a sidewalk.
         parking_lanes: centre lines (V, 2) of the kerbside parking lanes (no map features: in
             WOMD, parked cars stand between the outer driving lane and the road edge).
@@ -288,6 +304,9 @@ class RoadMap:
     vehicle_edges: tuple[str, ...]
     bike_edges: tuple[str, ...]
     walk_edges: tuple[str, ...]
+    vehicle_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    bike_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    walk_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
     parking_lanes: tuple[np.ndarray, ...] = ()
     kerb_lanes: tuple[tuple[str, float], ...] = ()
     sidewalks: tuple[np.ndarray, ...] = ()
@@ -359,6 +378,14 @@ class _Edges:
     vehicle_edges: list[str] = field(default_factory=list)
     bike_edges: list[str] = field(default_factory=list)
     walk_edges: list[str] = field(default_factory=list)
+    class_lanes: dict[str, set[str]] = field(
+        default_factory=lambda: {"passenger": set(), "bicycle": set()}
+    )
+    """Ids of the road lanes (normal and internal) each trip vehicle class may drive on."""
+    edge_length_m: dict[str, float] = field(default_factory=dict)
+    """Normal edge id -> its length (its first lane's)."""
+    edge_middle_xy: dict[str, tuple[float, float]] = field(default_factory=dict)
+    """Normal edge id -> the middle point of its first lane."""
     edge_lanes: list[tuple[ET.Element, list[ET.Element]]] = field(default_factory=list)
     """Normal (and internal) edges with their road lanes in index order (kerb first)."""
     parking_lanes: list[np.ndarray] = field(default_factory=list)
@@ -413,8 +440,16 @@ class _Edges:
                 interpolating=function == "internal",
             )
             self.lane_edge[lane_id] = edge_number
+            for vclass, ids in self.class_lanes.items():
+                if _allows(lane, vclass):
+                    ids.add(lane_id)
             road_lanes.append(lane)
         if function == "":
+            if lanes:
+                first = parse_shape(lanes[0].get("shape", ""))
+                self.edge_length_m[edge.get("id", "")] = float(lanes[0].get("length", "0"))
+                middle = first[len(first) // 2] if len(first) else (0.0, 0.0)
+                self.edge_middle_xy[edge.get("id", "")] = (float(middle[0]), float(middle[1]))
             bump = edge.get("id", "").endswith(BUMP_SUFFIX)
             if bump:
                 self._add_bump(road_lanes)
@@ -443,12 +478,13 @@ class _Edges:
     ) -> None:
         """Trip origins and destinations (``trips``) and the kerb lane of a normal edge."""
         edge_id = edge.get("id", "")
-        if trips and any(_allows(lane, "passenger") for lane in lanes):
-            self.vehicle_edges.append(edge_id)
-        if trips and any(_allows(lane, "bicycle") for lane in lanes):
-            self.bike_edges.append(edge_id)
-        if trips and any(_lane_kind(lane) == "sidewalk" for lane in lanes):
-            self.walk_edges.append(edge_id)
+        if trips:
+            if any(_allows(lane, "passenger") for lane in lanes):
+                self.vehicle_edges.append(edge_id)
+            if any(_allows(lane, "bicycle") for lane in lanes):
+                self.bike_edges.append(edge_id)
+            if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
+                self.walk_edges.append(edge_id)
         if road_lanes:
             ordered = sorted(road_lanes, key=lambda e: int(e.get("index", "0")))
             self.edge_lanes.append((edge, ordered))
@@ -543,14 +579,29 @@ def _add_neighbours(edges: _Edges, out: _Boundaries) -> None:
             out.right_nb[hi].append((lo, between, between_type))
 
 
+class _Link(NamedTuple):
+    """One signal link: a junction lane a traffic light controls."""
+
+    tls: str
+    position: int
+    """Index in the light's state string."""
+    feature: int
+    """Feature index of the junction lane."""
+    stop_xy: np.ndarray
+    arrow: bool
+
+
 @dataclass(eq=False)
 class _Connections:
-    """Lane connectivity and signal links (light id, link index, junction lane, stop point,
-    arrow)."""
+    """Lane connectivity, signal links and which normal edge leads to which."""
 
     exits: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
     entries: dict[int, set[int]] = field(default_factory=lambda: defaultdict(set))
-    links: list[tuple[str, int, int, np.ndarray, bool]] = field(default_factory=list)
+    links: list[_Link] = field(default_factory=list)
+    edge_next: dict[str, dict[str, set[str]]] = field(
+        default_factory=lambda: defaultdict(lambda: defaultdict(set))
+    )
+    """Vehicle class -> normal edge -> the normal edges one junction on for that class."""
 
 
 def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
@@ -561,9 +612,14 @@ def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
     for conn in root.iter("connection"):
         src = f"{conn.get('from')}_{conn.get('fromLane')}"
         via = conn.get("via")
-        dst = via if via else f"{conn.get('to')}_{conn.get('toLane')}"
+        to_lane = f"{conn.get('to')}_{conn.get('toLane')}"
+        dst = via if via else to_lane
         if src not in lane_ids or dst not in lane_ids:
             continue
+        if not src.startswith(":") and not to_lane.startswith(":"):
+            for vclass, ids in edges.class_lanes.items():
+                if src in ids and to_lane in ids:
+                    out.edge_next[vclass][conn.get("from", "")].add(conn.get("to", ""))
         a, b = lane_ids[src], lane_ids[dst]
         out.exits[a].add(b)
         out.entries[b].add(a)
@@ -572,15 +628,52 @@ def _read_connections(root: ET.Element, edges: _Edges) -> _Connections:
             stop = sink.shapes[b][0]
             # SUMO directions "l" (left) and "t" (turn around) get arrow heads, as in the US.
             arrow = conn.get("dir", "") in ("l", "t")
-            out.links.append((tls, int(conn.get("linkIndex", "0")), b, stop, arrow))
+            out.links.append(_Link(tls, int(conn.get("linkIndex", "0")), b, stop, arrow))
         # SUMO's link states: "s" stop (priority_stop minor road), "w" all-way stop.
         if not src.startswith(":") and conn.get("state", "") in ("s", "w"):
             stop_lanes[src] = a
     for _, feature in sorted(stop_lanes.items()):
         end = sink.shapes[feature][-1:]
         sink.add(MapFeatureKind.STOP_SIGN, 0, end, stop_lanes=(feature,))
-    out.links.sort(key=lambda item: (item[0], item[1]))
+    out.links.sort(key=lambda link: (link.tls, link.position))
     return out
+
+
+def _reach(
+    edge_next: dict[str, set[str]], length_m: dict[str, float], trip_edges: list[str]
+) -> dict[str, tuple[str, ...]]:
+    """Each trip edge -> the other trip edges whose end a route from its start reaches within
+    :data:`TRIP_MAX_M` (sorted)."""
+    trips = set(trip_edges)
+    out: dict[str, tuple[str, ...]] = {}
+    for origin in trip_edges:
+        # Dijkstra over edges; an edge's distance is where it ends, from the origin's start.
+        best = {origin: length_m.get(origin, 0.0)}
+        heap = [(best[origin], origin)]
+        while heap:
+            at, edge = heapq.heappop(heap)
+            if at > best[edge]:
+                continue
+            for nxt in edge_next.get(edge, ()):
+                end = at + length_m.get(nxt, 0.0)
+                if end <= TRIP_MAX_M and end < best.get(nxt, np.inf):
+                    best[nxt] = end
+                    heapq.heappush(heap, (end, nxt))
+        out[origin] = tuple(sorted((best.keys() & trips) - {origin}))
+    return out
+
+
+def _walk_reach(
+    middle_xy: dict[str, tuple[float, float]], walk_edges: list[str]
+) -> dict[str, tuple[str, ...]]:
+    """Each walk edge -> the other walk edges within :data:`WALK_MAX_M` of it (sorted)."""
+    ordered = sorted(walk_edges)
+    if not ordered:
+        return {}
+    xy = np.array([middle_xy.get(e, (0.0, 0.0)) for e in ordered])
+    near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) <= WALK_MAX_M
+    np.fill_diagonal(near, False)
+    return {e: tuple(ordered[k] for k in np.flatnonzero(near[i])) for i, e in enumerate(ordered)}
 
 
 def _resampled_points(sink: _FeatureSink) -> tuple[np.ndarray, np.ndarray]:
@@ -679,24 +772,29 @@ def read_road_map(net_path: Path) -> RoadMap:
     # first piece of theirs (lane changes are told apart by lane, so one id per SUMO lane).
     pieces = cut_map(_pack_features(edges, bounds, conns))
     links = conns.links
-    tls_ids = tuple(sorted({link[0] for link in links}))
+    tls_ids = tuple(sorted({link.tls for link in links}))
     tls_pos = {t: i for i, t in enumerate(tls_ids)}
     return RoadMap(
         map=pieces.features,
         lane_ids={lane: int(pieces.first[f]) for lane, f in edges.lane_ids.items()},
         lane_edge=edges.lane_edge,
         tls_ids=tls_ids,
-        link_tls=np.array([tls_pos[link[0]] for link in links], dtype=np.int64),
-        link_index=np.array([link[1] for link in links], dtype=np.int64),
-        link_lane_id=pieces.first[np.array([link[2] for link in links], dtype=np.int64)],
+        link_tls=np.array([tls_pos[link.tls] for link in links], dtype=np.int64),
+        link_index=np.array([link.position for link in links], dtype=np.int64),
+        link_lane_id=pieces.first[np.array([link.feature for link in links], dtype=np.int64)],
         link_stop_xyz=np.array(
-            [[link[3][0], link[3][1], 0.0] for link in links], dtype=np.float64
+            [[link.stop_xy[0], link.stop_xy[1], 0.0] for link in links], dtype=np.float64
         ).reshape(-1, 3),
-        link_arrow=np.array([link[4] for link in links], dtype=np.bool_),
+        link_arrow=np.array([link.arrow for link in links], dtype=np.bool_),
         junction_types=_junction_types(root, edges),
         vehicle_edges=tuple(edges.vehicle_edges),
         bike_edges=tuple(edges.bike_edges),
         walk_edges=tuple(edges.walk_edges),
+        vehicle_reach=_reach(
+            conns.edge_next["passenger"], edges.edge_length_m, edges.vehicle_edges
+        ),
+        bike_reach=_reach(conns.edge_next["bicycle"], edges.edge_length_m, edges.bike_edges),
+        walk_reach=_walk_reach(edges.edge_middle_xy, edges.walk_edges),
         parking_lanes=tuple(edges.parking_lanes),
         kerb_lanes=tuple(edges.kerb_lanes),
         sidewalks=tuple(edges.sidewalks),

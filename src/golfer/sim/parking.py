@@ -38,7 +38,7 @@ LOT_LANE_CLEARANCE_M = 6.0
 """A lot space keeps this far from every lane centre line (roads, junctions)."""
 LOT_EDGE_CLEARANCE_M = 3.0
 """... and this far from every road edge and crosswalk point."""
-STANDING_PER_M_RANGE = (1.0 / 80.0, 1.0 / 30.0)
+STANDING_PER_M_RANGE = (1.0 / 90.0, 1.0 / 40.0)
 """Pedestrians standing on the sidewalks per metre of sidewalk, drawn per network."""
 
 

@@ -15,7 +15,7 @@ from golfer.geometry import wrap_angle
 SENSOR_RANGE_M = {ObjectType.VEHICLE: 80.0, ObjectType.PEDESTRIAN: 75.0, ObjectType.CYCLIST: 75.0}
 """Farthest distance from the self-driving car at which an object of each type is tracked
 (the real files of ``../shared/womd`` track every type to 72-80 m)."""
-DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.002, 0.02
+DROPOUT_START_NEAR, DROPOUT_START_FAR = 0.003, 0.03
 """Chance per step that a visible object drops out, right beside the car / at full range."""
 MEAN_DROPOUT_STEPS = 25.0
 POSITION_NOISE_M = {ObjectType.VEHICLE: 0.03, ObjectType.PEDESTRIAN: 0.05, ObjectType.CYCLIST: 0.04}
@@ -23,23 +23,35 @@ POSITION_NOISE_M = {ObjectType.VEHICLE: 0.03, ObjectType.PEDESTRIAN: 0.05, Objec
 per step), so positions stay smooth from step to step as in the real files."""
 POSITION_NOISE_RHO = 0.95
 VELOCITY_NOISE_MPS = {
-    ObjectType.VEHICLE: 0.15,
-    ObjectType.PEDESTRIAN: 0.15,
-    ObjectType.CYCLIST: 0.3,
+    ObjectType.VEHICLE: 0.30,
+    ObjectType.PEDESTRIAN: 0.13,
+    ObjectType.CYCLIST: 0.9,
 }
-"""White velocity noise of a moving object (real moving tracks jitter from step to step: their
-acceleration and jerk histograms have wide tails)."""
+"""White velocity noise (per component) of a moving object: real moving tracks jitter from step
+to step (fitted by the Wasserstein distance of acceleration and jerk to the real files)."""
+VELOCITY_JUMP_SHARE = {ObjectType.VEHICLE: 0.02, ObjectType.PEDESTRIAN: 0.02}
+VELOCITY_JUMP_SCALE = {ObjectType.VEHICLE: 10.0, ObjectType.PEDESTRIAN: 14.0}
+"""On a share of the steps the velocity noise is this many times larger: the real errors are
+heavy-tailed (their acceleration has a kurtosis of 100-300)."""
 HEADING_NOISE_RAD = {
-    ObjectType.VEHICLE: 0.004,
+    ObjectType.VEHICLE: 0.002,
     ObjectType.PEDESTRIAN: 0.02,
-    ObjectType.CYCLIST: 0.012,
+    ObjectType.CYCLIST: 0.02,
 }
 """White heading noise of a moving object."""
 FULL_NOISE_SPEED_MPS = 3.0
-"""Noise grows linearly with speed up to its full sigma at this speed: parked and waiting
-objects are reported almost exactly still (most real samples have zero acceleration)."""
+"""Noise grows linearly with speed up to its full sigma at this speed."""
 STILL_NOISE_SHARE = 0.03
-"""Share of the full noise an object at rest keeps."""
+"""Share of the full position and heading noise an object at rest keeps."""
+STILL_VELOCITY_NOISE_SHARE = {
+    ObjectType.VEHICLE: 0.0,
+    ObjectType.PEDESTRIAN: 1.0,
+    ObjectType.CYCLIST: 0.03,
+}
+"""Share of the full velocity noise an object at rest keeps: parked and waiting vehicles are
+reported exactly still (most real vehicle samples have zero acceleration), while pedestrians
+standing jitter as much as walking ones (under 2% of their real samples at rest have zero
+acceleration)."""
 SIGNAL_RANGE_M = 60.0
 """Signals whose stop point is farther than this from the self-driving car read UNKNOWN."""
 
@@ -95,6 +107,12 @@ def _drift(shape: tuple[int, int], rho: float, rng: np.random.Generator) -> np.n
     return out
 
 
+def _speed_ramp(speed: np.ndarray, still_share: np.ndarray) -> np.ndarray:
+    """(A, T) share of the full noise at each speed: ``still_share`` (A, 1) at rest, rising
+    linearly to 1 at :data:`FULL_NOISE_SPEED_MPS`."""
+    return still_share + (1.0 - still_share) * np.clip(speed / FULL_NOISE_SPEED_MPS, 0.0, 1.0)
+
+
 def add_noise(
     values: dict[str, np.ndarray],
     object_types: np.ndarray,
@@ -102,19 +120,24 @@ def add_noise(
     rng: np.random.Generator,
 ) -> dict[str, np.ndarray]:
     """``values`` (``x``, ``y``, ``heading``, ``velocity_x``, ``velocity_y``, each (A, T)) with
-    measurement noise by object type, scaled by speed (:data:`FULL_NOISE_SPEED_MPS`); rows
-    where (A,) ``exact`` is true stay exact."""
+    measurement noise by object type, scaled by speed (:func:`_speed_ramp`); rows where (A,)
+    ``exact`` is true stay exact."""
     shape = values["x"].shape
     speed = np.hypot(values["velocity_x"], values["velocity_y"])
-    scale = STILL_NOISE_SHARE + (1.0 - STILL_NOISE_SHARE) * np.clip(
-        speed / FULL_NOISE_SPEED_MPS, 0.0, 1.0
+    noisy = ~exact[:, None]
+
+    def per_type(table: dict[ObjectType, float]) -> np.ndarray:
+        return _per_type(table, object_types)[:, None]
+
+    pose_scale = _speed_ramp(speed, np.full((len(speed), 1), STILL_NOISE_SHARE)) * noisy
+    jumps = rng.random(shape) < per_type(VELOCITY_JUMP_SHARE)
+    vel = (
+        per_type(VELOCITY_NOISE_MPS)
+        * _speed_ramp(speed, per_type(STILL_VELOCITY_NOISE_SHARE))
+        * np.where(jumps, per_type(VELOCITY_JUMP_SCALE), 1.0)
+        * noisy
     )
-    scale *= ~exact[:, None]
-
-    def sigma(table: dict[ObjectType, float]) -> np.ndarray:
-        return _per_type(table, object_types)[:, None] * scale
-
-    pos, vel, yaw = sigma(POSITION_NOISE_M), sigma(VELOCITY_NOISE_MPS), sigma(HEADING_NOISE_RAD)
+    pos, yaw = per_type(POSITION_NOISE_M) * pose_scale, per_type(HEADING_NOISE_RAD) * pose_scale
     return {
         "x": values["x"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),
         "y": values["y"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),

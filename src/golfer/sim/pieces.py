@@ -20,7 +20,7 @@ from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures
 
 PIECE_MEAN_M = {
-    MapFeatureKind.LANE: 60.0,
+    MapFeatureKind.LANE: 42.0,
     MapFeatureKind.ROAD_LINE: 110.0,
     MapFeatureKind.ROAD_EDGE: 17.0,
 }
@@ -116,6 +116,8 @@ class _Layout:
     owner: np.ndarray
     starts: np.ndarray
     ends: np.ndarray
+    xy: list[np.ndarray]
+    """(V, 2) points of every old feature (looked up per piece, so listed once)."""
 
     @classmethod
     def of(cls, features: MapFeatures, mean_m: dict[MapFeatureKind, float], rng: _Draw) -> _Layout:
@@ -143,6 +145,7 @@ class _Layout:
             owner=np.repeat(np.arange(len(cuts)), counts),
             starts=np.concatenate([c[:-1] for c in cuts]) if cuts else np.zeros(0, np.int64),
             ends=np.concatenate([c[1:] for c in cuts]) if cuts else np.zeros(0, np.int64),
+            xy=[p[:, :2] for p in pts],
         )
 
     def piece_at(self, feature: int, point: int) -> int:
@@ -153,7 +156,7 @@ class _Layout:
 
 def _nearest_piece(features: MapFeatures, layout: _Layout, feature: int, xy: np.ndarray) -> int:
     """The piece of old ``feature`` nearest to the point ``xy`` (2,)."""
-    pts = features.points_xyz[feature][:, :2]
+    pts = layout.xy[feature]
     return layout.piece_at(feature, int(np.argmin(((pts - xy) ** 2).sum(axis=1))))
 
 
@@ -171,7 +174,7 @@ def _matching_piece(
 def _mid(features: MapFeatures, layout: _Layout, piece: int) -> np.ndarray:
     """(2,) the middle point of a piece."""
     f, a, b = layout.owner[piece], layout.starts[piece], layout.ends[piece]
-    return np.asarray(features.points_xyz[f][(a + b) // 2, :2])
+    return np.asarray(layout.xy[f][(a + b) // 2])
 
 
 def _segments(
@@ -179,6 +182,8 @@ def _segments(
 ) -> list[tuple[int, ...]]:
     """Boundary rows ``(start, end, feature, type)`` (M, 4) of an old feature, restricted to
     ``piece`` and pointing at the nearest piece of each boundary feature."""
+    if len(rows) == 0:
+        return []
     a, b = int(layout.starts[piece]), int(layout.ends[piece])
     mid = _mid(features, layout, piece)
     out: list[tuple[int, ...]] = []

@@ -1,10 +1,11 @@
 """``golfer simulate``: networks, simulations and windows, in parallel, into sharded TFRecords.
 
 The unit of work is a *network job*: draw and build one network, simulate it once for long
-enough, cut up to ``windows_per_network`` scenarios from the recording and write them as
-one shard. Job ``j`` depends only on ``(seed, split, j)`` (and the window options), so the bytes written do not depend on
-the number of workers. A job whose simulation gives too few usable windows draws another
-network (a new attempt), never a short shard.
+enough, cut up to ``windows_per_network`` scenarios from the recording (``cars_per_window`` of
+them from each window of steps, around cars that share no track) and write them as one shard.
+Job ``j`` depends only on ``(seed, split, j)`` and the window options, so the bytes written do
+not depend on the number of workers. A job whose simulation gives too few usable scenarios
+draws another network (a new attempt), never a short shard.
 """
 
 from __future__ import annotations
@@ -43,14 +44,22 @@ WINDOW_STRIDE_STEPS = NUM_STEPS
 """Default steps between the starts of consecutive windows of one recording: one window length
 (9.1 s), so windows do not overlap and no agent appears in two scenarios of a shard at the same
 time."""
-WARMUP_S = 50.0
-"""Simulated time before the first window, so the network is filled with traffic."""
-SPARE_WINDOWS = 0.1
-"""Extra window starts simulated per job in case some windows are unusable."""
+CARS_PER_WINDOW = 2
+"""Default scenarios cut from one window of steps, each around its own self-driving car and
+sharing no track with the others (their cars drive in other parts of the network): one SUMO
+run then serves twice the scenarios without any agent appearing in two of them at once."""
+SHARED_WINDOW_MIN_DIAGONAL_M = 600.0
+"""Networks whose map spans less (bounding-box diagonal) get one car per window: two scenes of
+:data:`golfer.sim.windows.SCENE_RADIUS_M` that share no track rarely fit in them."""
+WARMUP_S = 25.0
+"""Simulated time before the first window: the trips departing at once at the start
+(:data:`golfer.sim.traffic.PREFILL_S`) spread out and the lights leave their first phase."""
+SPARE_WINDOWS = 1
+"""Extra windows of steps simulated per job in case some scenarios are unusable."""
 MAX_ATTEMPTS = 8
-VEHICLES_PER_S_PER_KM = 0.35
+VEHICLES_PER_S_PER_KM = 0.15
 """Vehicle trips per second per km of lane (cars, trucks, buses, bicycles)."""
-PEDESTRIANS_PER_S_PER_KM = 0.22
+PEDESTRIANS_PER_S_PER_KM = 0.2
 
 
 class SimulationError(GolferError):
@@ -135,6 +144,7 @@ class _Job:
     num_windows: int
     path: Path
     stride_steps: int = WINDOW_STRIDE_STEPS
+    cars_per_window: int = CARS_PER_WINDOW
 
 
 @dataclass
@@ -178,13 +188,14 @@ def scenario_id(seed: int, split: str, job: int, window: int) -> str:
 def _demand_rates(total_lane_m: float) -> tuple[float, float]:
     """(vehicle, pedestrian) trips per second for a network with this much lane length.
 
-    Tuned with ``golfer stats`` against the real WOMD files (tracks per scenario by type) with
-    traffic still flowing (denser demand jams all-way stops); the clips keep tiny and large
-    networks in range.
+    Tuned with ``golfer stats`` against the real WOMD files (tracks per scenario by type, the
+    moving vehicles' speed) with traffic still flowing: denser demand outgrows the junctions,
+    queues grow through the recording and the moving vehicles crawl. The clips keep tiny and
+    large networks in range.
     """
     km = total_lane_m / 1000.0
-    return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.7, 3.5)), float(
-        np.clip(PEDESTRIANS_PER_S_PER_KM * km, 0.3, 2.2)
+    return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.7, 5.0)), float(
+        np.clip(PEDESTRIANS_PER_S_PER_KM * km, 0.3, 4.0)
     )
 
 
@@ -206,9 +217,21 @@ class _Simulated:
     road: RoadMap
     rec: Recording
     attempt: int
+    cars_per_window: int
+    windows: int
+    """Windows of steps recorded (window starts ``0, stride, 2 stride, ...``)."""
 
 
-def _simulate_attempt(job: _Job, attempt: int, record_s: float) -> _Simulated:
+def _cars_per_window(job: _Job, road: RoadMap) -> int:
+    """``job.cars_per_window``, or 1 on a network too small for scenes that share no track."""
+    points = road.map.points_xyz.values[:, :2]
+    if len(points) == 0:
+        return 1
+    diagonal = float(np.hypot(*(points.max(axis=0) - points.min(axis=0))))
+    return job.cars_per_window if diagonal >= SHARED_WINDOW_MIN_DIAGONAL_M else 1
+
+
+def _simulate_attempt(job: _Job, attempt: int) -> _Simulated:
     """Draw, build and simulate network ``attempt`` of ``job`` (raises if SUMO fails)."""
     from golfer.constants import MapFeatureKind
     from golfer.sim.engine import simulate_network
@@ -221,6 +244,9 @@ def _simulate_attempt(job: _Job, attempt: int, record_s: float) -> _Simulated:
         workdir = Path(tmp)
         net = build_network(spec, workdir)
         road = read_road_map(net)
+        cars = _cars_per_window(job, road)
+        windows = -(-job.num_windows // cars) + SPARE_WINDOWS
+        record_s = (NUM_STEPS + (windows - 1) * job.stride_steps) / STEPS_PER_SECOND
         m = road.map
         lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
         veh_rate, ped_rate = _demand_rates(
@@ -231,9 +257,9 @@ def _simulate_attempt(job: _Job, attempt: int, record_s: float) -> _Simulated:
             routes,
             seed=net_seed,
             duration_s=WARMUP_S + record_s,
-            vehicle_edges=road.vehicle_edges,
-            bike_edges=road.bike_edges,
-            walk_edges=road.walk_edges,
+            vehicle_reach=road.vehicle_reach,
+            bike_reach=road.bike_reach,
+            walk_reach=road.walk_reach,
             vehicles_per_s=veh_rate,
             pedestrians_per_s=ped_rate,
             kerb_lanes=road.kerb_lanes,
@@ -241,7 +267,15 @@ def _simulate_attempt(job: _Job, attempt: int, record_s: float) -> _Simulated:
         rec = simulate_network(
             net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
         )
-    return _Simulated(net_seed=net_seed, spec=spec, road=road, rec=rec, attempt=attempt)
+    return _Simulated(
+        net_seed=net_seed,
+        spec=spec,
+        road=road,
+        rec=rec,
+        attempt=attempt,
+        cars_per_window=cars,
+        windows=windows,
+    )
 
 
 def _static_objects(road: RoadMap, net_seed: int) -> StaticObjects:
@@ -259,9 +293,11 @@ def _static_objects(road: RoadMap, net_seed: int) -> StaticObjects:
     )
 
 
-def _write_shard(job: _Job, sim: _Simulated, starts_needed: int) -> _JobResult | None:
-    """Cut ``job.num_windows`` windows of ``sim`` into the job's shard; None if too few were
-    usable (the shard is then not written)."""
+def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
+    """Cut ``job.num_windows`` scenarios of ``sim`` into the job's shard, up to
+    ``sim.cars_per_window`` from each window of steps (the next car of a window must share no
+    track with the window's earlier ones; the first unusable one ends the window); None if too
+    few were usable (the shard is then not written)."""
     from golfer.io import TFRecordWriter, scenario_to_bytes
     from golfer.sim.windows import cut_window
 
@@ -279,25 +315,29 @@ def _write_shard(job: _Job, sim: _Simulated, starts_needed: int) -> _JobResult |
     # Windows are written as they are cut (a shard's scenarios never sit in memory together);
     # a short shard is aborted, so the file only ever appears complete.
     with TFRecordWriter(job.path) as writer:
-        for k in range(starts_needed):
-            if result.num_scenarios == job.num_windows:
-                break
-            cut = cut_window(
-                sim.rec,
-                sim.road,
-                k * job.stride_steps,
-                rng,
-                scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
-                history_only=job.split == "testing",
-                parked=parked,
-            )
-            if cut is None:
-                continue
-            scenario, stats = cut
-            scenario.metadata["network_seed"] = str(sim.net_seed)
-            scenario.metadata["network_layout"] = sim.spec.layout
-            writer.write(scenario_to_bytes(scenario))
-            result.add_window(stats)
+        for k in range(sim.windows):
+            taken = np.zeros(0, dtype=np.int64)
+            for _ in range(sim.cars_per_window):
+                if result.num_scenarios == job.num_windows:
+                    break
+                cut = cut_window(
+                    sim.rec,
+                    sim.road,
+                    k * job.stride_steps,
+                    rng,
+                    scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),
+                    history_only=job.split == "testing",
+                    parked=parked,
+                    taken=taken,
+                )
+                if cut is None:
+                    break
+                scenario, stats = cut
+                taken = np.concatenate([taken, scenario.tracks.ids])
+                scenario.metadata["network_seed"] = str(sim.net_seed)
+                scenario.metadata["network_layout"] = sim.spec.layout
+                writer.write(scenario_to_bytes(scenario))
+                result.add_window(stats)
         if result.num_scenarios < job.num_windows:
             writer.abort()
             return None
@@ -308,18 +348,16 @@ def _run_job(job: _Job) -> _JobResult:
     """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
     from golfer.sim.network import NetworkBuildError
 
-    starts_needed = int(np.ceil(job.num_windows * (1.0 + SPARE_WINDOWS))) + 2
-    record_s = (NUM_STEPS + (starts_needed - 1) * job.stride_steps) / STEPS_PER_SECOND
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
         try:
-            sim = _simulate_attempt(job, attempt, record_s)
+            sim = _simulate_attempt(job, attempt)
         except (NetworkBuildError, DataError, RuntimeError) as exc:
             # libsumo's TraCIException is a RuntimeError; either way draw another network.
             log.debug("network %d of job %d failed: %s", attempt, job.index, exc)
             last_error = exc
             continue
-        result = _write_shard(job, sim, starts_needed)
+        result = _write_shard(job, sim)
         if result is not None:
             return result
     raise SimulationError(
@@ -341,10 +379,12 @@ def _plan(
     seed: int,
     windows_per_network: int | None = None,
     window_stride_steps: int | None = None,
+    cars_per_window: int | None = None,
 ) -> list[_Job]:
     if windows_per_network is None:
         windows_per_network = WINDOWS_PER_NETWORK
     stride = WINDOW_STRIDE_STEPS if window_stride_steps is None else window_stride_steps
+    cars = CARS_PER_WINDOW if cars_per_window is None else cars_per_window
     num_jobs = -(-num_scenarios // windows_per_network)
     paths = shard_paths(out_dir, split, num_jobs)
     return [
@@ -355,6 +395,7 @@ def _plan(
             num_windows=min(windows_per_network, num_scenarios - j * windows_per_network),
             path=paths[j],
             stride_steps=stride,
+            cars_per_window=cars,
         )
         for j in range(num_jobs)
     ]
@@ -370,14 +411,15 @@ def _check_args(
     num_scenarios: int,
     split: str,
     workers: int,
-    windows_per_network: int | None,
-    window_stride_steps: int | None,
+    options: tuple[int | None, int | None, int | None],
 ) -> None:
+    """Raise a DataError for bad arguments; ``options``: windows per network, window stride,
+    cars per window (None: the default)."""
     _positive("number of scenarios", num_scenarios)
-    if windows_per_network is not None:
-        _positive("windows per network", windows_per_network)
-    if window_stride_steps is not None:
-        _positive("window stride (steps)", window_stride_steps)
+    names = ("windows per network", "window stride (steps)", "cars per window")
+    for name, value in zip(names, options):
+        if value is not None:
+            _positive(name, value)
     check_split(split)
     if workers < 1:
         raise DataError(f"workers must be at least 1, got {workers}")
@@ -460,6 +502,7 @@ def simulate(
     progress: bool = True,
     windows_per_network: int | None = None,
     window_stride_steps: int | None = None,
+    cars_per_window: int | None = None,
     keep_existing: bool = False,
 ) -> SimulationSummary:
     """Simulate ``num_scenarios`` WOMD-format scenarios with SUMO into sharded TFRecords.
@@ -479,6 +522,8 @@ def simulate(
         window_stride_steps: steps between consecutive window starts (None:
             :data:`WINDOW_STRIDE_STEPS`, non-overlapping); below 91 consecutive scenarios share
             agents shifted in time.
+        cars_per_window: scenarios of one window of steps, around cars that share no track
+            (None: :data:`CARS_PER_WINDOW`; see :data:`SHARED_WINDOW_MIN_DIAGONAL_M`).
         keep_existing: shards already in ``out_dir`` under their planned names are kept and
             not simulated again (shards are written atomically, so one that exists is whole);
             the caller vouches that they come from the same arguments. Their scenarios are
@@ -493,10 +538,11 @@ def simulate(
         SimulationError: no usable network could be drawn.
     """
     out = Path(out_dir)
-    _check_args(out, num_scenarios, split, workers, windows_per_network, window_stride_steps)
+    options = (windows_per_network, window_stride_steps, cars_per_window)
+    _check_args(out, num_scenarios, split, workers, options)
     _sumo.require_sumo()
     start = time.perf_counter()
-    jobs = _plan(out, num_scenarios, split, seed, windows_per_network, window_stride_steps)
+    jobs = _plan(out, num_scenarios, split, seed, *options)
     _warn_of_other_runs(out, split, jobs)
     summary = SimulationSummary(paths=[job.path for job in jobs])
     if keep_existing:

@@ -1,6 +1,7 @@
 """Random traffic demand: cars, trucks, buses, cyclists and pedestrians on random trips.
 
-Like SUMO's ``randomTrips.py``, each trip joins two random edges; SUMO routes it at insertion
+Like SUMO's ``randomTrips.py``, each trip joins two random edges, here ones a short route joins
+(:attr:`golfer.sim.network.RoadMap.vehicle_reach`, ``walk_reach``); SUMO routes it at insertion
 (``<trip>`` for vehicles, ``<person><walk>`` for pedestrians), so a vehicle approaching a junction
 may turn any way its destination asks for: the future at a junction is genuinely uncertain.
 
@@ -11,6 +12,7 @@ gap, lane-change assertiveness, impatience), and each vehicle also draws its own
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -51,6 +53,9 @@ KERB_STOP_SHARE = 0.12
 KERB_STOP_S = (8.0, 40.0)
 KERB_STOP_MARGIN_M = 15.0
 """Stops keep this far from either end of their lane (junctions)."""
+PREFILL_S = 60.0
+"""Trips drawn for the minute before the simulation starts depart at its start, at random
+places along their first edges: the network starts near its steady density instead of empty."""
 TYPE_SEPARATOR = "@"
 """A variant's vType id is ``<kind><TYPE_SEPARATOR><n>`` (the kind name is what SUMO reports)."""
 
@@ -62,7 +67,7 @@ def kind_of_type(type_id: str) -> int:
 
 def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
     """SUMO vType attributes of one driver profile of ``kind`` (Krauss car following)."""
-    mean_speed = rng.uniform(0.85, 1.15) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
+    mean_speed = rng.uniform(0.95, 1.25) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
     return (
         f'speedFactor="normc({mean_speed:.3f},0.08,0.5,1.6)" '
         f'sigma="{rng.uniform(0.2, 0.9):.2f}" tau="{rng.uniform(0.6, 1.6):.2f}" '
@@ -99,12 +104,17 @@ class _Demand:
     """Where and how many trips start: the arguments of :func:`write_demand`."""
 
     duration_s: float
-    vehicle_edges: tuple[str, ...]
-    bike_edges: tuple[str, ...]
-    walk_edges: tuple[str, ...]
+    vehicle_reach: Mapping[str, tuple[str, ...]]
+    bike_reach: Mapping[str, tuple[str, ...]]
+    walk_reach: Mapping[str, tuple[str, ...]]
     vehicles_per_s: float
     pedestrians_per_s: float
     kerb_lanes: tuple[tuple[str, float], ...]
+
+
+def _origins(reach: Mapping[str, tuple[str, ...]]) -> list[str]:
+    """The edges of ``reach`` that some trip can end away from, sorted."""
+    return [edge for edge, ends in sorted(reach.items()) if ends]
 
 
 def _kerb_stop(kind: AgentKind, demand: _Demand, rng: np.random.Generator) -> str:
@@ -123,25 +133,42 @@ def _kerb_stop(kind: AgentKind, demand: _Demand, rng: np.random.Generator) -> st
     )
 
 
+def _departures(rate_per_s: float, duration_s: float, rng: np.random.Generator) -> np.ndarray:
+    """Sorted departure times of a Poisson stream over ``duration_s``, with the trips of the
+    :data:`PREFILL_S` before it departing at 0 (they would be on their way by then)."""
+    n = int(rng.poisson(rate_per_s * (duration_s + PREFILL_S)))
+    return np.sort(np.maximum(rng.uniform(-PREFILL_S, duration_s, size=n), 0.0))
+
+
+def _trip(
+    reach: Mapping[str, tuple[str, ...]], starts: list[str], rng: np.random.Generator
+) -> tuple[str, str]:
+    """A random (first edge, last edge) of ``reach``, from one of ``starts``."""
+    start = starts[int(rng.integers(len(starts)))]
+    ends = reach[start]
+    return start, ends[int(rng.integers(len(ends)))]
+
+
 def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
     """(departure, ``<trip>`` line) of every vehicle trip, in departure order."""
     rows: list[tuple[float, str]] = []
-    n_veh = int(rng.poisson(demand.vehicles_per_s * demand.duration_s))
+    departs = _departures(demand.vehicles_per_s, demand.duration_s, rng)
     shares = np.array([k.share for k in KINDS])
-    kinds = rng.choice(len(KINDS), size=n_veh, p=shares / shares.sum())
-    departs = np.sort(rng.uniform(0.0, demand.duration_s, size=n_veh))
+    kinds = rng.choice(len(KINDS), size=len(departs), p=shares / shares.sum())
+    car_starts, bike_starts = (_origins(demand.vehicle_reach), _origins(demand.bike_reach))
     for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
         kind = KINDS[int(kind_i)]
-        edges = demand.bike_edges if kind.vclass == "bicycle" else demand.vehicle_edges
-        if len(edges) < 2:
+        bike = kind.vclass == "bicycle"
+        starts = bike_starts if bike else car_starts
+        if not starts:
             continue
-        a, b = rng.choice(len(edges), size=2, replace=False)
+        start, end = _trip(demand.bike_reach if bike else demand.vehicle_reach, starts, rng)
         stop = _kerb_stop(kind, demand, rng)
         rows.append(
             (
                 float(depart),
                 f'    <trip id="v{i}" type="{kind.name}" depart="{depart:.1f}" '
-                f"from={quoteattr(edges[a])} to={quoteattr(edges[b])} "
+                f"from={quoteattr(start)} to={quoteattr(end)} "
                 'departLane="best" departSpeed="max" departPos="random"'
                 + (f">{stop}</trip>" if stop else "/>"),
             )
@@ -151,19 +178,17 @@ def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[floa
 
 def _pedestrian_walks(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
     """(departure, ``<person>`` element) of every pedestrian, in departure order."""
-    edges = demand.walk_edges
-    if len(edges) < 2:
+    starts = _origins(demand.walk_reach)
+    if not starts:
         return []
     rows: list[tuple[float, str]] = []
-    n_ped = int(rng.poisson(demand.pedestrians_per_s * demand.duration_s))
-    departs = np.sort(rng.uniform(0.0, demand.duration_s, size=n_ped))
-    for i, depart in enumerate(departs):
-        a, b = rng.choice(len(edges), size=2, replace=False)
+    for i, depart in enumerate(_departures(demand.pedestrians_per_s, demand.duration_s, rng)):
+        start, end = _trip(demand.walk_reach, starts, rng)
         rows.append(
             (
                 float(depart),
                 f'    <person id="p{i}" type="ped" depart="{depart:.1f}" departPos="random">'
-                f"<walk from={quoteattr(edges[a])} to={quoteattr(edges[b])}/>"
+                f"<walk from={quoteattr(start)} to={quoteattr(end)}/>"
                 "</person>",
             )
         )
@@ -175,23 +200,29 @@ def write_demand(
     *,
     seed: int,
     duration_s: float,
-    vehicle_edges: tuple[str, ...],
-    bike_edges: tuple[str, ...],
-    walk_edges: tuple[str, ...],
+    vehicle_reach: Mapping[str, tuple[str, ...]],
+    bike_reach: Mapping[str, tuple[str, ...]],
+    walk_reach: Mapping[str, tuple[str, ...]],
     vehicles_per_s: float,
     pedestrians_per_s: float,
     kerb_lanes: tuple[tuple[str, float], ...] = (),
 ) -> int:
     """Write a SUMO route file of random trips departing over ``duration_s``; returns the count.
 
+    A vehicle trip starts on an edge of ``vehicle_reach`` (bicycles: ``bike_reach``) and ends
+    on one of the edges reachable from it (:attr:`golfer.sim.network.RoadMap.vehicle_reach`):
+    SUMO would insert an unroutable trip anyway and leave it standing at the end of its first
+    edge, a queue behind it, until it teleports. Walks join edges of ``walk_reach``. Trips of
+    the :data:`PREFILL_S` before the start depart at 0.
+
     A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on one of
     ``kerb_lanes`` (SUMO lane id, length) on the way, blocking that lane meanwhile.
     """
     demand = _Demand(
         duration_s=duration_s,
-        vehicle_edges=vehicle_edges,
-        bike_edges=bike_edges,
-        walk_edges=walk_edges,
+        vehicle_reach=vehicle_reach,
+        bike_reach=bike_reach,
+        walk_reach=walk_reach,
         vehicles_per_s=vehicles_per_s,
         pedestrians_per_s=pedestrians_per_s,
         kerb_lanes=kerb_lanes,

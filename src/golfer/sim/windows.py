@@ -2,7 +2,8 @@
 
 Legend: A tracks, T steps (91), R rows of the recording, L signal links, K targets.
 Every window picks its own self-driving car and its own targets, so windows that overlap in time
-still differ in what is asked; all work per window is vectorised over tracks and steps.
+still differ in what is asked; windows of the same steps may be asked to share no track with
+each other (their cars drive elsewhere); all work per window is vectorised over tracks and steps.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ MAP_RADIUS_M = 90.0
 MAX_TRACKS = 256
 MAX_STEP_DISPLACEMENT_M = 6.0
 """A larger jump between two steps is a SUMO teleport; such tracks are dropped from the window."""
+SDC_TRIES = 8
+"""Self-driving cars tried per window before it counts as unusable (a window that must share
+no track with others of its span may find the first candidates too close to them)."""
+FAR_CHECK_STRIDE = 5
 TURN_MIN_RAD = np.deg2rad(35.0)
 MIN_FUTURE_VALID_STEPS = 40
 TARGET_DRAW_P = 0.4
@@ -168,14 +173,29 @@ class _Window:
         return _KIND_TYPE[self.kind]
 
 
+def _far_from(d: _Dense, candidates: np.ndarray, taken: np.ndarray) -> np.ndarray:
+    """The ``candidates`` (rows) that come within :data:`SCENE_RADIUS_M` of no ``taken`` object
+    at every :data:`FAR_CHECK_STRIDE`-th step (as a self-driving car they would see it; the
+    caller checks the scene that results in full)."""
+    rows = np.flatnonzero(np.isin(d.objs, taken))
+    if rows.size == 0:
+        return candidates
+    c, s = candidates[:, None], slice(None, None, FAR_CHECK_STRIDE)
+    gap = np.hypot(d.x[c, s] - d.x[None, rows, s], d.y[c, s] - d.y[None, rows, s])
+    near = d.valid[c, s] & d.valid[None, rows, s] & (gap <= SCENE_RADIUS_M)
+    return candidates[~near.any(axis=(1, 2))]
+
+
 def _perceive(
     rec: Recording,
     start: int,
     rng: np.random.Generator,
     history_only: bool,
     parked: StaticObjects | None,
+    taken: np.ndarray,
 ) -> _Window | None:
-    """Pick the window's SDC and perceive the other tracks from it; None without an SDC."""
+    """Pick the window's SDC and perceive the other tracks from it; None without an SDC whose
+    scene shares no track with ``taken`` (the objects of this span's other scenarios)."""
     d = _densify(rec, start)
     kind = rec.kind[d.objs]
     if parked is not None:
@@ -185,20 +205,29 @@ def _perceive(
     jumped = np.any((step_dx > MAX_STEP_DISPLACEMENT_M) & d.valid[:, 1:] & d.valid[:, :-1], axis=1)
     sdc_ok = (kind == _CAR) & d.valid.all(axis=1) & ~jumped & (d.speed.max(axis=1) > 2.0)
     sdc_candidates = np.flatnonzero(sdc_ok)
-    if sdc_candidates.size == 0:
-        return None
-    sdc = int(rng.choice(sdc_candidates))
-    gap = np.hypot(d.x - d.x[sdc], d.y - d.y[sdc])
-    d = replace(d, valid=observed(d.valid, gap, _KIND_TYPE[kind], sdc, rng))
-    closest = np.where(d.valid, gap, np.inf).min(axis=1)
-    keep = (closest <= SCENE_RADIUS_M) & ~jumped
-    if history_only:
-        keep &= d.valid[:, :NUM_HISTORY_STEPS].any(axis=1)
-    keep_idx = np.flatnonzero(keep)
-    keep_idx = keep_idx[np.argsort(closest[keep_idx], kind="stable")][:MAX_TRACKS]
-    keep_idx.sort()
-    simulated = d.objs < len(rec.kind)
-    return _Window(d=d, kind=kind, sdc=sdc, simulated=simulated, closest=closest, keep=keep_idx)
+    if taken.size:
+        sdc_candidates = _far_from(d, sdc_candidates, taken)
+    for sdc in rng.permutation(sdc_candidates)[:SDC_TRIES]:
+        gap = np.hypot(d.x - d.x[sdc], d.y - d.y[sdc])
+        valid = observed(d.valid, gap, _KIND_TYPE[kind], int(sdc), rng)
+        closest = np.where(valid, gap, np.inf).min(axis=1)
+        keep = (closest <= SCENE_RADIUS_M) & ~jumped
+        if history_only:
+            keep &= valid[:, :NUM_HISTORY_STEPS].any(axis=1)
+        keep_idx = np.flatnonzero(keep)
+        keep_idx = keep_idx[np.argsort(closest[keep_idx], kind="stable")][:MAX_TRACKS]
+        keep_idx.sort()
+        if np.isin(d.objs[keep_idx], taken).any():
+            continue
+        return _Window(
+            d=replace(d, valid=valid),
+            kind=kind,
+            sdc=int(sdc),
+            simulated=d.objs < len(rec.kind),
+            closest=closest,
+            keep=keep_idx,
+        )
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -321,16 +350,21 @@ def cut_window(
     scenario_id: str,
     history_only: bool,
     parked: StaticObjects | None = None,
+    taken: np.ndarray | None = None,
 ) -> tuple[Scenario, WindowStats] | None:
     """The scenario of steps ``start .. start + 90``, or ``None`` if the window is unusable.
 
     A window is unusable without a car valid at all 91 steps (the SDC) or without any object
     that is valid at the current step and has a future. ``parked`` (static) objects join every
     window; every track but the SDC's is then seen through :func:`golfer.sim.perception.observed`.
+    ``taken``: object ids (``Tracks.ids``) of other scenarios of the same steps, of which this
+    one may hold none (its SDC drives elsewhere in the network).
     """
     if start + NUM_STEPS > rec.num_steps:
         return None
-    w = _perceive(rec, start, rng, history_only, parked)
+    w = _perceive(
+        rec, start, rng, history_only, parked, np.zeros(0, np.int64) if taken is None else taken
+    )
     if w is None:
         return None
     chosen = _choose_targets(w, rng)
