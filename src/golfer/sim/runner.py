@@ -51,9 +51,10 @@ run then serves twice the scenarios without any agent appearing in two of them a
 SHARED_WINDOW_MIN_DIAGONAL_M = 600.0
 """Networks whose map spans less (bounding-box diagonal) get one car per window: two scenes of
 :data:`golfer.sim.windows.SCENE_RADIUS_M` that share no track rarely fit in them."""
-WARMUP_S = 25.0
+WARMUP_S = 15.0
 """Simulated time before the first window: the trips departing at once at the start
-(:data:`golfer.sim.traffic.PREFILL_S`) spread out and the lights leave their first phase."""
+(:data:`golfer.sim.traffic.PREFILL_S`, already spread along their roads) get under way and
+queue at the lights."""
 SPARE_WINDOWS = 1
 """Extra windows of steps simulated per job in case some scenarios are unusable."""
 MAX_ATTEMPTS = 8
