@@ -677,6 +677,11 @@ def _pm(mean: float, std: float, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
+def _pm_cells(variant: dict[str, Any], keys: tuple[str, ...]) -> str:
+    """The ``mean ± std`` table cells of ``variant``'s metrics ``keys``, joined by `` | ``."""
+    return " | ".join(_pm(variant["mean"][k], variant["std"][k]) for k in keys)
+
+
 def exploration_lines(path: Path, baselines: dict[str, dict[str, Any]] | None = None) -> list[str]:
     """The doc's section on the exploration cells of ``bench/quality_explore.py`` (one table per
     data set; ratios against that data's constant-velocity row, or against ``baselines[key]``,
@@ -800,13 +805,8 @@ def earlier_rows_lines(variants: dict[str, Any], path: Path = EARLIER_RESULTS) -
     for name, v in earlier["variants"].items():
         if name not in rows and name not in ("golfer", "constant_velocity"):
             continue
-        m, sd = v["mean"], v["std"]
-        commits = _cell_commits(earlier, name)
-        lines.append(
-            f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], sd['soft_map'])} | "
-            f"{_pm(m['min_ade'], sd['min_ade'])} | {_pm(m['min_fde'], sd['min_fde'])} | "
-            f"{_pm(m['miss_rate'], sd['miss_rate'])} |"
-        )
+        metrics = _pm_cells(v, ("soft_map", "min_ade", "min_fde", "miss_rate"))
+        lines.append(f"| {name} | {len(v['seeds'])} | {_cell_commits(earlier, name)} | {metrics} |")
     return lines
 
 
@@ -836,14 +836,13 @@ def render_doc(results: dict[str, Any]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, v in variants.items():
-        m, s = v["mean"], v["std"]
-        commits = _cell_commits(results, name)
+        m = v["mean"]
+        metrics = _pm_cells(
+            v, ("soft_map", "map", "min_ade", "min_fde", "miss_rate", "overlap_rate")
+        )
         lines.append(
-            f"| {name} | {len(v['seeds'])} | {commits} | {_pm(m['soft_map'], s['soft_map'])} | "
-            f"{_pm(m['map'], s['map'])} | {_pm(m['min_ade'], s['min_ade'])} | "
-            f"{_pm(m['min_fde'], s['min_fde'])} | {_pm(m['miss_rate'], s['miss_rate'])} | "
-            f"{_pm(m['overlap_rate'], s['overlap_rate'])} | {m['train_wall_s']:.0f} | "
-            f"{m['train_samples_per_s']:.0f} | "
+            f"| {name} | {len(v['seeds'])} | {_cell_commits(results, name)} | {metrics} | "
+            f"{m['train_wall_s']:.0f} | {m['train_samples_per_s']:.0f} | "
             f"{sum(int(x['loss_spikes']) for x in v['per_seed'])} |"
         )
     derived = [
