@@ -1,5 +1,8 @@
 from __future__ import annotations
 
+import dataclasses
+import xml.etree.ElementTree as ET
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +12,7 @@ from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
 from golfer.sim.network import (
     BUMP_SPEED_MPS,
     BUMP_SUFFIX,
+    JUNCTION_TYPES,
     SPEEDS_MPS,
     TRIP_MAX_M,
     WALK_MAX_M,
@@ -17,6 +21,7 @@ from golfer.sim.network import (
     _walk_reach,
     build_network,
     draw_spec,
+    junction_kinds,
     read_road_map,
 )
 from golfer.sim.pieces import PIECE_MEAN_M
@@ -28,6 +33,51 @@ def test_draw_spec_is_deterministic_and_varies() -> None:
     assert draw_spec(3) == draw_spec(3)
     layouts = {draw_spec(s).layout for s in range(30)}
     assert layouts == {"grid", "spider", "rand"}
+    assert {draw_spec(s).signal_layout for s in range(30)} == {"incoming", "opposites"}
+
+
+def test_junction_kinds_are_quotas_of_the_weights() -> None:
+    rng = np.random.default_rng(0)
+    # (0.30, 0.10, 0.45, 0.15) of 20 junctions are whole numbers: exactly 6, 2, 9 and 3.
+    assert Counter(junction_kinds(20, rng)) == dict(zip(JUNCTION_TYPES, (6, 2, 9, 3), strict=True))
+    # Of 10: 3, 1, 4 and 1, and the last one priority_stop or allway_stop (both 0.5 over).
+    for _ in range(20):
+        got = Counter(junction_kinds(10, rng))
+        assert (got["traffic_light"], got["priority"]) == (3, 1)
+        assert sorted((got["priority_stop"], got["allway_stop"])) in ([1, 5], [2, 4])
+        assert got["priority_stop"] + got["allway_stop"] == 6
+    assert junction_kinds(0, rng) == []
+    orders = {tuple(junction_kinds(6, np.random.default_rng(s))) for s in range(10)}
+    assert len(orders) > 1  # shuffled, not in type order
+
+
+def _red_share_of_left_turns(net: Path) -> list[float]:
+    """Share of its light's cycle that each signalised left-turn link is red."""
+    root = ET.parse(net).getroot()
+    phases = {
+        t.get("id"): [(float(p.get("duration", "0")), p.get("state", "")) for p in t.iter("phase")]
+        for t in root.iter("tlLogic")
+    }
+    out = []
+    for conn in root.iter("connection"):
+        if conn.get("tl") and conn.get("via") and conn.get("dir") == "l":
+            cycle = phases[conn.get("tl")]
+            i = int(conn.get("linkIndex", "0"))
+            red = sum(d for d, state in cycle if state[i] == "r")
+            out.append(red / sum(d for d, _ in cycle))
+    return out
+
+
+@needs_sumo
+def test_incoming_layout_gives_each_approach_its_own_phase(tmp_path: Path) -> None:
+    shares = {}
+    for layout in ("incoming", "opposites"):
+        spec = dataclasses.replace(draw_spec(7), signal_layout=layout)
+        shares[layout] = _red_share_of_left_turns(build_network(spec, tmp_path / layout))
+    # Four approaches, one phase each: a left turn waits through the other three (red arrow).
+    assert len(shares["incoming"]) > 0 and min(shares["incoming"]) >= 0.6
+    # Paired with the opposite approach, it goes (or yields) for about half of the cycle.
+    assert np.mean(shares["opposites"]) < np.mean(shares["incoming"]) - 0.1
 
 
 @pytest.fixture(scope="module")

@@ -18,8 +18,10 @@ Simulate traffic with Eclipse SUMO and write it as WOMD Scenario TFRecords, read
 golfer command (and by WOMD's own tools) exactly like the real dataset.
 
 Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes per direction;
-several speed limits; traffic lights with arrows for left turns and U-turns, priority rules,
-stop signs and all-way stops; speed bumps on slow roads; sidewalks, crossings, sometimes bike
+several speed limits; traffic lights with arrows for left turns and U-turns, in most networks
+one phase per approach (protected turns), else opposite approaches together; stop signs on the
+minor roads of most other junctions, all-way stops; speed bumps on slow roads; sidewalks,
+crossings, sometimes bike
 lanes or kerbside parking lanes; lanes and road lines cut into WOMD-length pieces) and
 simulated once (SUMO steps of 0.2 s, the states halfway interpolated) with cars, trucks, buses,
 cyclists and pedestrians on random trips of up to 700 m (walks: 300 m) that a route joins, the

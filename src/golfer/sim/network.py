@@ -38,7 +38,14 @@ from golfer.sim.polyline import offset_left, parse_shape, resample
 
 LAYOUTS = ("grid", "spider", "rand")
 JUNCTION_TYPES = ("traffic_light", "priority", "priority_stop", "allway_stop")
-JUNCTION_WEIGHTS = (0.55, 0.25, 0.12, 0.08)
+JUNCTION_WEIGHTS = (0.30, 0.10, 0.45, 0.15)
+"""Shares of the junction types among a network's junctions of 3+ roads (quotas, see
+:func:`junction_kinds`): as in US towns, most unsignalised junctions have stop signs."""
+PROTECTED_SHARE = 0.75
+"""Share of the networks whose signals give each approach its own phase (netconvert's
+``incoming`` layout): turns meet no oncoming traffic (they still yield to people on the
+crosswalk), and a left-turn arrow is red through the other approaches' phases. The other
+networks pair opposite approaches, left turns yielding to oncoming traffic on the round green."""
 SPEEDS_MPS = (8.33, 11.11, 13.89, 16.67, 19.44, 25.0)
 """Edge speed limits drawn per road (30, 40, 50, 60, 70 and 90 km/h)."""
 SPEED_WEIGHTS = (0.05, 0.15, 0.3, 0.2, 0.15, 0.15)
@@ -82,6 +89,7 @@ class NetworkSpec:
     layout: str
     bike_lanes: bool
     args: tuple[str, ...]
+    signal_layout: str = "opposites"
 
 
 def draw_spec(seed: int) -> NetworkSpec:
@@ -117,9 +125,29 @@ def draw_spec(seed: int) -> NetworkSpec:
         ]
         if rng.random() < 0.4:
             args.append("--rand.grid")
+    bike_lanes = bool(rng.random() < 0.4)
+    signal_layout = "incoming" if rng.random() < PROTECTED_SHARE else "opposites"
     return NetworkSpec(
-        seed=seed, layout=layout, bike_lanes=bool(rng.random() < 0.4), args=tuple(args)
+        seed=seed,
+        layout=layout,
+        bike_lanes=bike_lanes,
+        args=tuple(args),
+        signal_layout=signal_layout,
     )
+
+
+def junction_kinds(count: int, rng: np.random.Generator) -> list[str]:
+    """SUMO types of ``count`` junctions in random order, :data:`JUNCTION_WEIGHTS` as quotas
+    (the remainders drawn): independent draws left a third of the scenes without a stop sign."""
+    exact = np.asarray(JUNCTION_WEIGHTS) * count
+    quota = np.floor(exact).astype(np.int64)
+    rest = int(count - quota.sum())
+    if rest:
+        extra = exact - quota
+        quota[rng.choice(len(quota), size=rest, replace=False, p=extra / extra.sum())] += 1
+    kinds = np.repeat(np.arange(len(quota)), quota)
+    rng.shuffle(kinds)
+    return [JUNCTION_TYPES[k] for k in kinds]
 
 
 def _run(cmd: list[str], cwd: Path) -> None:
@@ -168,13 +196,12 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
             _add_parking_lane(edge, lanes)
     _add_bumps(spec, nodes_tree.getroot(), edges, road_of)
-    for node in nodes_tree.getroot().findall("node"):
+    nodes = nodes_tree.getroot().findall("node")
+    junctions = [n for n in nodes if len(neighbours[n.get("id", "")]) >= 3]
+    kinds = dict(zip(map(id, junctions), junction_kinds(len(junctions), rng), strict=True))
+    for node in nodes:
         node.attrib.pop("tl", None)
-        if len(neighbours[node.get("id", "")]) >= 3:
-            kind = JUNCTION_TYPES[int(rng.choice(len(JUNCTION_TYPES), p=JUNCTION_WEIGHTS))]
-        else:
-            kind = "priority"
-        node.set("type", kind)
+        node.set("type", kinds.get(id(node), "priority"))
     nodes_tree.write(f"{prefix}.nod.xml")
     edges_tree.write(f"{prefix}.edg.xml")
 
@@ -245,6 +272,7 @@ def build_network(spec: NetworkSpec, workdir: Path) -> Path:
         "--crossings.guess",
         "--junctions.corner-detail=5",
         "--tls.default-type=static",
+        f"--tls.layout={spec.signal_layout}",
         f"--output-file={net}",
         *common,
     ]
@@ -410,9 +438,9 @@ class _Edges:
         """Lane features of a normal or internal edge; parking lanes and sidewalks aside."""
         function = edge.get("function", "")
         road_lanes = []
-        for lane in lanes:
+        shapes = [parse_shape(lane.get("shape", "")) for lane in lanes]
+        for lane, shape in zip(lanes, shapes, strict=True):
             kind = _lane_kind(lane)
-            shape = parse_shape(lane.get("shape", ""))
             if kind == "sidewalk":
                 if function == "":
                     self.sidewalks.append(shape)
@@ -446,7 +474,7 @@ class _Edges:
             road_lanes.append(lane)
         if function == "":
             if lanes:
-                first = parse_shape(lanes[0].get("shape", ""))
+                first = shapes[0]
                 self.edge_length_m[edge.get("id", "")] = float(lanes[0].get("length", "0"))
                 middle = first[len(first) // 2] if len(first) else (0.0, 0.0)
                 self.edge_middle_xy[edge.get("id", "")] = (float(middle[0]), float(middle[1]))
@@ -671,7 +699,7 @@ def _walk_reach(
     if not ordered:
         return {}
     xy = np.array([middle_xy.get(e, (0.0, 0.0)) for e in ordered])
-    near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) <= WALK_MAX_M
+    near = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2) <= WALK_MAX_M
     np.fill_diagonal(near, False)
     return {e: tuple(ordered[k] for k in np.flatnonzero(near[i])) for i, e in enumerate(ordered)}
 

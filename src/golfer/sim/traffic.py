@@ -155,14 +155,16 @@ def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[floa
     departs = _departures(demand.vehicles_per_s, demand.duration_s, rng)
     shares = np.array([k.share for k in KINDS])
     kinds = rng.choice(len(KINDS), size=len(departs), p=shares / shares.sum())
-    car_starts, bike_starts = (_origins(demand.vehicle_reach), _origins(demand.bike_reach))
+    by_class = {
+        bike: (reach, _origins(reach))
+        for bike, reach in ((False, demand.vehicle_reach), (True, demand.bike_reach))
+    }
     for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
         kind = KINDS[int(kind_i)]
-        bike = kind.vclass == "bicycle"
-        starts = bike_starts if bike else car_starts
+        reach, starts = by_class[kind.vclass == "bicycle"]
         if not starts:
             continue
-        start, end = _trip(demand.bike_reach if bike else demand.vehicle_reach, starts, rng)
+        start, end = _trip(reach, starts, rng)
         stop = _kerb_stop(kind, demand, rng)
         rows.append(
             (

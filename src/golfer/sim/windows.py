@@ -42,6 +42,7 @@ SDC_TRIES = 8
 """Self-driving cars tried per window before it counts as unusable (a window that must share
 no track with others of its span may find the first candidates too close to them)."""
 FAR_CHECK_STRIDE = 5
+"""Steps between the positions :func:`_far_from` compares (a cheap prefilter of candidates)."""
 TURN_MIN_RAD = np.deg2rad(35.0)
 MIN_FUTURE_VALID_STEPS = 40
 TARGET_DRAW_P = 0.4
@@ -205,8 +206,7 @@ def _perceive(
     jumped = np.any((step_dx > MAX_STEP_DISPLACEMENT_M) & d.valid[:, 1:] & d.valid[:, :-1], axis=1)
     sdc_ok = (kind == _CAR) & d.valid.all(axis=1) & ~jumped & (d.speed.max(axis=1) > 2.0)
     sdc_candidates = np.flatnonzero(sdc_ok)
-    if taken.size:
-        sdc_candidates = _far_from(d, sdc_candidates, taken)
+    sdc_candidates = _far_from(d, sdc_candidates, taken)
     for sdc in rng.permutation(sdc_candidates)[:SDC_TRIES]:
         gap = np.hypot(d.x - d.x[sdc], d.y - d.y[sdc])
         valid = observed(d.valid, gap, _KIND_TYPE[kind], int(sdc), rng)
