@@ -12,6 +12,7 @@ from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
 from golfer.sim.network import (
     BUMP_SPEED_MPS,
     BUMP_SUFFIX,
+    INCOMING_GREEN_S,
     JUNCTION_TYPES,
     SPEEDS_MPS,
     TRIP_MAX_M,
@@ -51,33 +52,57 @@ def test_junction_kinds_are_quotas_of_the_weights() -> None:
     assert len(orders) > 1  # shuffled, not in type order
 
 
-def _red_share_of_left_turns(net: Path) -> list[float]:
-    """Share of its light's cycle that each signalised left-turn link is red."""
+def _approaches_per_green_phase(net: Path) -> list[int]:
+    """For every phase of every light: how many incoming roads have a green (or yielding) link."""
     root = ET.parse(net).getroot()
-    phases = {
-        t.get("id"): [(float(p.get("duration", "0")), p.get("state", "")) for p in t.iter("phase")]
-        for t in root.iter("tlLogic")
+    road_of_link = {
+        (c.get("tl"), int(c.get("linkIndex", "0"))): c.get("from", "")
+        for c in root.iter("connection")
+        if c.get("tl") and not c.get("from", "").startswith(":")  # not the crosswalks
     }
     out = []
-    for conn in root.iter("connection"):
-        if conn.get("tl") and conn.get("via") and conn.get("dir") == "l":
-            cycle = phases[conn.get("tl")]
-            i = int(conn.get("linkIndex", "0"))
-            red = sum(d for d, state in cycle if state[i] == "r")
-            out.append(red / sum(d for d, _ in cycle))
+    for light in root.iter("tlLogic"):
+        for phase in light.iter("phase"):
+            state = phase.get("state", "")
+            roads = {
+                road_of_link[light.get("id"), i]
+                for i, char in enumerate(state)
+                if char in "Gg" and (light.get("id"), i) in road_of_link
+            }
+            out.append(len(roads))
     return out
 
 
 @needs_sumo
 def test_incoming_layout_gives_each_approach_its_own_phase(tmp_path: Path) -> None:
-    shares = {}
+    nets = {}
     for layout in ("incoming", "opposites"):
         spec = dataclasses.replace(draw_spec(7), signal_layout=layout)
-        shares[layout] = _red_share_of_left_turns(build_network(spec, tmp_path / layout))
-    # Four approaches, one phase each: a left turn waits through the other three (red arrow).
-    assert len(shares["incoming"]) > 0 and min(shares["incoming"]) >= 0.6
-    # Paired with the opposite approach, it goes (or yields) for about half of the cycle.
-    assert np.mean(shares["opposites"]) < np.mean(shares["incoming"]) - 0.1
+        nets[layout] = build_network(spec, tmp_path / layout)
+    # Turns meet no oncoming traffic: one road at a time has green ...
+    assert max(_approaches_per_green_phase(nets["incoming"])) == 1
+    # ... where the other layout lets opposite roads go together.
+    assert max(_approaches_per_green_phase(nets["opposites"])) >= 2
+    longest = {
+        layout: max(float(p.get("duration", "0")) for p in ET.parse(net).getroot().iter("phase"))
+        for layout, net in nets.items()
+    }
+    # Short greens, or each road would stand at red past SUMO's 60 s until teleports.
+    assert longest["incoming"] == INCOMING_GREEN_S < longest["opposites"]
+
+
+@needs_sumo
+def test_faster_roads_have_priority(tmp_path: Path) -> None:
+    root = ET.parse(build_network(draw_spec(7), tmp_path)).getroot()
+    edges = [
+        (float(e.findall("lane")[-1].get("speed", "0")), int(e.get("priority", "0")))
+        for e in root.iter("edge")
+        if not e.get("function") and BUMP_SUFFIX not in e.get("id", "")
+    ]
+    assert len({speed for speed, _ in edges}) > 1
+    for speed, priority in edges:
+        # At a priority junction the faster road is the major one; the slower ones yield.
+        assert all(priority > p for s, p in edges if s < speed - 0.01)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,11 @@ import numpy as np
 from golfer.sim.traffic import PREFILL_S, write_demand
 
 
-def _demand(tmp_path: Path, vehicles_per_s: float = 2.0) -> ET.Element:
+def _demand(
+    tmp_path: Path,
+    vehicles_per_s: float = 2.0,
+    kerb_lanes: tuple[tuple[str, float], ...] = (),
+) -> ET.Element:
     path = tmp_path / "demand.rou.xml"
     write_demand(
         path,
@@ -21,6 +25,7 @@ def _demand(tmp_path: Path, vehicles_per_s: float = 2.0) -> ET.Element:
         walk_reach={"w1": ("w2",), "w2": ("w1",)},
         vehicles_per_s=vehicles_per_s,
         pedestrians_per_s=1.0,
+        kerb_lanes=kerb_lanes,
     )
     return ET.parse(path).getroot()
 
@@ -43,3 +48,18 @@ def test_the_minute_before_the_start_departs_at_once(tmp_path: Path) -> None:
     at_start = int((departs == 0.0).sum())
     assert abs(at_start - 5.0 * PREFILL_S) < 4 * np.sqrt(5.0 * PREFILL_S)
     assert abs(len(departs) - 5.0 * (PREFILL_S + 100.0)) < 4 * np.sqrt(5.0 * 160.0)
+
+
+def test_kerb_stops_lie_on_the_last_edge_of_their_trip(tmp_path: Path) -> None:
+    # Every edge has a kerb lane; "c" is too short to stop on (2 x 15 m margins).
+    kerbs = (("a_0", 100.0), ("b_1", 80.0), ("c_0", 20.0))
+    root = _demand(tmp_path, vehicles_per_s=20.0, kerb_lanes=kerbs)
+    stopping = [t for t in root.iter("trip") if t.find("stop") is not None]
+    assert stopping, "no trip stopped"
+    for trip in stopping:
+        stop = trip.find("stop")
+        assert stop is not None and trip.get("type") in ("car", "truck")
+        # A stop off the route would make SUMO route through it (or fail to).
+        assert stop.get("lane") == {"b": "b_1", "c": "c_0"}[trip.get("to", "")]
+        assert 15.0 <= float(stop.get("endPos", "nan")) <= 65.0
+    assert {t.get("to") for t in stopping} == {"b"}

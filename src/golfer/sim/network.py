@@ -46,6 +46,10 @@ PROTECTED_SHARE = 0.75
 ``incoming`` layout): turns meet no oncoming traffic (they still yield to people on the
 crosswalk), and a left-turn arrow is red through the other approaches' phases. The other
 networks pair opposite approaches, left turns yielding to oncoming traffic on the round green."""
+INCOMING_GREEN_S = 12
+"""Green time of each road's phase in the ``incoming`` layout: netconvert's default made a
+four-road cycle 144 s long, each road red for 108 s of it, and the cars at its head teleported
+after SUMO's 60 s (``--time-to-teleport``)."""
 SPEEDS_MPS = (8.33, 11.11, 13.89, 16.67, 19.44, 25.0)
 """Edge speed limits drawn per road (30, 40, 50, 60, 70 and 90 km/h)."""
 SPEED_WEIGHTS = (0.05, 0.15, 0.3, 0.2, 0.15, 0.15)
@@ -192,6 +196,9 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         lanes, speed = road_of[key]
         edge.set("numLanes", str(lanes))
         edge.set("speed", f"{speed:.2f}")
+        # The faster (then wider) road is the major one: its traffic keeps going at priority
+        # junctions and the minor roads get the stop signs (all equal, netconvert picks any).
+        edge.set("priority", str(SPEEDS_MPS.index(speed) * 4 + lanes))
         edge.attrib.pop("type", None)
         if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
             _add_parking_lane(edge, lanes)
@@ -276,6 +283,8 @@ def build_network(spec: NetworkSpec, workdir: Path) -> Path:
         f"--output-file={net}",
         *common,
     ]
+    if spec.signal_layout == "incoming":
+        cmd.append(f"--tls.green.time={INCOMING_GREEN_S}")
     if spec.bike_lanes:
         cmd.append("--bikelanes.guess")
     _run(cmd, workdir)

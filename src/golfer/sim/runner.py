@@ -190,9 +190,9 @@ def _demand_rates(total_lane_m: float) -> tuple[float, float]:
     """(vehicle, pedestrian) trips per second for a network with this much lane length.
 
     Tuned with ``golfer stats`` against the real WOMD files (tracks per scenario by type, the
-    moving vehicles' speed) with traffic still flowing: denser demand outgrows the junctions,
-    queues grow through the recording and the moving vehicles crawl. The clips keep tiny and
-    large networks in range.
+    moving vehicles' speed). Even so the junctions pass fewer vehicles than these random trips
+    bring: queues grow through a recording (docs/data.md); a lighter demand flows but leaves
+    too few moving vehicles in a scene. The clips keep tiny and large networks in range.
     """
     km = total_lane_m / 1000.0
     return float(np.clip(VEHICLES_PER_S_PER_KM * km, 0.7, 5.0)), float(

@@ -109,7 +109,8 @@ class _Demand:
     walk_reach: Mapping[str, tuple[str, ...]]
     vehicles_per_s: float
     pedestrians_per_s: float
-    kerb_lanes: tuple[tuple[str, float], ...]
+    kerb_of: Mapping[str, tuple[str, float]]
+    """Normal edge id -> (SUMO id, length) of its kerb lane."""
 
 
 def _origins(reach: Mapping[str, tuple[str, ...]]) -> list[str]:
@@ -117,13 +118,15 @@ def _origins(reach: Mapping[str, tuple[str, ...]]) -> list[str]:
     return [edge for edge, ends in sorted(reach.items()) if ends]
 
 
-def _kerb_stop(kind: AgentKind, demand: _Demand, rng: np.random.Generator) -> str:
-    """The ``<stop>`` element of a trip that pulls over on a kerb lane, or ``""``."""
-    if kind.name not in ("car", "truck") or not demand.kerb_lanes:
+def _kerb_stop(kind: AgentKind, demand: _Demand, last_edge: str, rng: np.random.Generator) -> str:
+    """The ``<stop>`` element of a trip that pulls over on the kerb lane of its ``last_edge``,
+    or ``""``. A stop off the route would make SUMO join it through edges no route joins; the
+    car would then stand at the end of a lane until it teleports, a queue behind it."""
+    if kind.name not in ("car", "truck") or rng.random() >= KERB_STOP_SHARE:
         return ""
-    if rng.random() >= KERB_STOP_SHARE:
+    if last_edge not in demand.kerb_of:
         return ""
-    lane, length = demand.kerb_lanes[int(rng.integers(len(demand.kerb_lanes)))]
+    lane, length = demand.kerb_of[last_edge]
     if length <= 2 * KERB_STOP_MARGIN_M:
         return ""
     end = rng.uniform(KERB_STOP_MARGIN_M, length - KERB_STOP_MARGIN_M)
@@ -165,7 +168,7 @@ def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[floa
         if not starts:
             continue
         start, end = _trip(reach, starts, rng)
-        stop = _kerb_stop(kind, demand, rng)
+        stop = _kerb_stop(kind, demand, end, rng)
         rows.append(
             (
                 float(depart),
@@ -217,8 +220,8 @@ def write_demand(
     edge, a queue behind it, until it teleports. Walks join edges of ``walk_reach``. Trips of
     the :data:`PREFILL_S` before the start depart at 0.
 
-    A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on one of
-    ``kerb_lanes`` (SUMO lane id, length) on the way, blocking that lane meanwhile.
+    A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on the kerb
+    lane of their last edge (``kerb_lanes``: SUMO lane id, length), blocking it meanwhile.
     """
     demand = _Demand(
         duration_s=duration_s,
@@ -227,7 +230,7 @@ def write_demand(
         walk_reach=walk_reach,
         vehicles_per_s=vehicles_per_s,
         pedestrians_per_s=pedestrians_per_s,
-        kerb_lanes=kerb_lanes,
+        kerb_of={lane.rsplit("_", 1)[0]: (lane, length) for lane, length in kerb_lanes},
     )
     rng = np.random.default_rng([seed, 0x7A1])
     rows = _vehicle_trips(demand, rng) + _pedestrian_walks(demand, rng)
