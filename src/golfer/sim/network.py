@@ -42,10 +42,10 @@ JUNCTION_WEIGHTS = (0.30, 0.10, 0.45, 0.15)
 """Shares of the junction types among a network's junctions of 3+ roads (quotas, see
 :func:`junction_kinds`): as in US towns, most unsignalised junctions have stop signs."""
 PROTECTED_SHARE = 0.75
-"""Share of the networks whose signals give each approach its own phase (netconvert's
-``incoming`` layout): turns meet no oncoming traffic (they still yield to people on the
-crosswalk), and a left-turn arrow is red through the other approaches' phases. The other
-networks pair opposite approaches, left turns yielding to oncoming traffic on the round green."""
+"""Share of the networks whose signals give each road its own phase (netconvert's ``incoming``
+layout): turns meet no oncoming traffic (they still yield to people on the crosswalk), and a
+left-turn arrow is red through the other roads' phases. The other networks let opposite roads
+go together (``opposites``), left turns yielding to oncoming traffic on the round green."""
 INCOMING_GREEN_S = 12
 """Green time of each road's phase in the ``incoming`` layout: netconvert's default made a
 four-road cycle 144 s long, each road red for 108 s of it, and the cars at its head teleported
@@ -142,7 +142,8 @@ def draw_spec(seed: int) -> NetworkSpec:
 
 def junction_kinds(count: int, rng: np.random.Generator) -> list[str]:
     """SUMO types of ``count`` junctions in random order, :data:`JUNCTION_WEIGHTS` as quotas
-    (the remainders drawn): independent draws left a third of the scenes without a stop sign."""
+    (the remainders drawn), so that every network mixes the types as the weights say: a draw
+    per junction gives a network of a few junctions none of a type now and then."""
     exact = np.asarray(JUNCTION_WEIGHTS) * count
     quota = np.floor(exact).astype(np.int64)
     rest = int(count - quota.sum())
@@ -197,7 +198,8 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         edge.set("numLanes", str(lanes))
         edge.set("speed", f"{speed:.2f}")
         # The faster (then wider) road is the major one: its traffic keeps going at priority
-        # junctions and the minor roads get the stop signs (all equal, netconvert picks any).
+        # junctions and the minor roads get the stop signs (netgenerate gives every edge the
+        # same priority).
         edge.set("priority", str(SPEEDS_MPS.index(speed) * 4 + lanes))
         edge.attrib.pop("type", None)
         if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
