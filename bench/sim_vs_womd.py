@@ -36,6 +36,7 @@ import numpy as np
 
 from golfer.atomic import atomic_write_text
 from golfer.stats import STATS, Dataset, DatasetStats, collect, dataset_paths, distances
+from golfer.stats.floor import floor_quantiles, sample_distances
 from golfer.stats.plots import write_plots
 from golfer.stats.report import format_table
 
@@ -125,6 +126,13 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", default=str(REPO / "bench" / "results" / "sim_vs_womd.json"))
     parser.add_argument("--plots", help="write the real-vs-simulated overlay PNGs here")
     parser.add_argument(
+        "--chance-draws",
+        type=int,
+        default=500,
+        help="samples of the real files' size drawn from the simulated scenarios to measure the "
+        "distance chance alone gives (golfer.stats.floor; 0: skip)",
+    )
+    parser.add_argument(
         "--from-result",
         metavar="JSON",
         help="measure nothing: print the tables (and --plots) of this earlier result file",
@@ -145,7 +153,8 @@ def _measure(args: argparse.Namespace) -> dict[str, Any]:
         else:
             behaviour, sim_seconds = _simulate(Path(tmp), n, args.workers, args.seed)
             sim_paths = dataset_paths(str(Path(tmp) / "*.tfrecord-*"))
-        sim, _ = collect(sim_paths, workers=args.workers)
+        each: list[DatasetStats] = []
+        sim, _ = collect(sim_paths, workers=args.workers, per_scenario=each)
     datasets = [Dataset("womd", tuple(real_paths), real), Dataset("sim", tuple(sim_paths), sim)]
     dist = distances(datasets[0], datasets[1])
     tracks_real = real.histograms["tracks_per_scenario"].mean
@@ -162,8 +171,48 @@ def _measure(args: argparse.Namespace) -> dict[str, Any]:
         "tracks_within_25_percent": abs(tracks_sim - tracks_real) <= 0.25 * tracks_real,
         **behaviour,
         "distances": {k: (v if math.isfinite(v) else None) for k, v in dist.items()},
+        "chance": _chance(each, real.scenarios, args.chance_draws, args.seed),
         "stats": {"womd": real.to_json(), "sim": sim.to_json()},
     }
+
+
+def _chance(each: list[DatasetStats], size: int, draws: int, seed: int) -> dict[str, Any] | None:
+    """Quantiles of the distance from samples of ``size`` simulated scenarios to all of them."""
+    if draws <= 0 or len(each) < size:
+        return None
+    quantiles = (0.5, 0.9)
+    values = floor_quantiles(sample_distances(each, size, draws, seed), quantiles)
+    return {"sample_size": size, "draws": draws, "quantiles": list(quantiles), "values": values}
+
+
+def _chance_table(result: dict[str, Any], baseline: dict[str, Any] | None) -> str:
+    """Each distance beside the distance chance alone gives a reference of the real files'
+    size: under its upper quantile, the real files cannot tell the difference from none; with a
+    baseline, whether half of the baseline's distance lies above the chance median (a halving
+    the real files could show)."""
+    chance = result.get("chance")
+    if not chance:
+        return "(no chance distances in this result: rerun with --chance-draws)"
+    size, (q_lo, q_hi) = chance["sample_size"], chance["quantiles"]
+    rows = [
+        f"| statistic | after | chance p{q_lo * 100:.0f} ({size} scenes) | chance p{q_hi * 100:.0f} "
+        "| within chance | half of before over chance median |",
+        "|---|---|---|---|---|---|",
+    ]
+    for spec in STATS:
+        after = result["distances"].get(spec.name)
+        lo, hi = chance["values"].get(spec.name, [None, None])
+        before = None if baseline is None else baseline["distances"].get(spec.name)
+        within = _yes(after is not None and hi is not None and after <= hi)
+        resolvable = "-" if before is None or lo is None else _yes(before / 2 > lo)
+        rows.append(
+            f"| `{spec.name}` | {_fmt(after)} | {_fmt(lo)} | {_fmt(hi)} | {within} | {resolvable} |"
+        )
+    return "\n".join(rows)
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
 
 
 def _datasets(result: dict[str, Any]) -> list[Dataset]:
@@ -198,7 +247,7 @@ def _moving_table(result: dict[str, Any]) -> str:
 
 
 def _headline(result: dict[str, Any], baseline: dict[str, Any] | None) -> dict[str, Any]:
-    headline = {k: v for k, v in result.items() if k not in ("distances", "stats")}
+    headline = {k: v for k, v in result.items() if k not in ("distances", "stats", "chance")}
     if baseline is not None:
         ratios = [
             result["distances"][s.name] / baseline["distances"][s.name]
@@ -208,6 +257,15 @@ def _headline(result: dict[str, Any], baseline: dict[str, Any] | None) -> dict[s
         ]
         headline["statistics_at_most_half_of_before"] = sum(r <= 0.5 for r in ratios)
         headline["statistics_compared"] = len(ratios)
+    chance = result.get("chance")
+    if chance:
+        pairs = [
+            (result["distances"].get(s.name), chance["values"].get(s.name, [None, None])[1])
+            for s in STATS
+        ]
+        headline["statistics_within_chance"] = sum(
+            a is not None and hi is not None and a <= hi for a, hi in pairs
+        )
     return headline
 
 
@@ -230,6 +288,8 @@ def main() -> None:
     print(_table(result, baselines))
     print()
     print(_moving_table(result))
+    print()
+    print(_chance_table(result, baselines[0][1] if baselines else None))
     print(json.dumps(_headline(result, baselines[0][1] if baselines else None)))
 
 

@@ -77,3 +77,18 @@ def test_the_moving_speed_table_reads_the_speed_histograms() -> None:
     centre = lambda i: (edges[i] + edges[i + 1]) / 2  # noqa: E731
     row = sim_vs_womd._moving_table(result).splitlines()[2]
     assert row == (f"| vehicle | - | 60.0% | - | {centre(3):.2f} m/s | - | {centre(5):.2f} m/s |")
+
+
+def test_the_chance_table_compares_each_distance_with_the_draws() -> None:
+    after, before = _result(1.0), _result(4.0)
+    first, second = STATS[0].name, STATS[1].name
+    values: dict[str, list[float | None]] = {s.name: [0.5, 2.0] for s in STATS}
+    values[first] = [3.0, 5.0]  # 1.0 is within chance; half of before (2.0) is under the median
+    values[second] = [0.2, 0.4]  # 1.0 is beyond chance; 2.0 is over the median
+    after["chance"] = {"sample_size": 2, "draws": 10, "quantiles": [0.5, 0.9], "values": values}
+    lines = sim_vs_womd._chance_table(after, before).splitlines()
+    assert lines[0].startswith("| statistic | after | chance p50 (2 scenes) | chance p90 |")
+    assert f"| `{first}` | 1 | 3 | 5 | yes | no |" in lines
+    assert f"| `{second}` | 1 | 0.2 | 0.4 | no | yes |" in lines
+    assert sim_vs_womd._headline(after, before)["statistics_within_chance"] == len(STATS) - 1
+    assert "rerun with --chance-draws" in sim_vs_womd._chance_table(_result(1.0), None)

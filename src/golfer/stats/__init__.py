@@ -3,7 +3,8 @@
 :mod:`~golfer.stats.spec` names the statistics and their bins, :mod:`~golfer.stats.measure` takes
 the samples of one scenario, :mod:`~golfer.stats.histogram` accumulates them,
 :mod:`~golfer.stats.collect` streams whole datasets over worker processes,
-:mod:`~golfer.stats.distance` compares two datasets, :mod:`~golfer.stats.report` prints them and
+:mod:`~golfer.stats.distance` compares two datasets, :mod:`~golfer.stats.floor` measures the
+distance chance alone gives a small reference, :mod:`~golfer.stats.report` prints them and
 :mod:`~golfer.stats.plots` draws them.
 """
 

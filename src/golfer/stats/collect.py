@@ -26,14 +26,23 @@ class _Part:
     index: int
     count: int
     skip_corrupt: bool
+    per_scenario: bool = False
 
 
 @dataclass(frozen=True)
 class PartResult:
-    """One part's histograms and how many records it skipped."""
+    """One part's histograms and how many records it skipped.
+
+    Attributes:
+        stats: the part's histograms, all its scenarios merged.
+        skipped: records skipped (corrupt or not a Scenario).
+        scenarios: with ``per_scenario``, ((file, record index), that scenario's statistics)
+            for each of its scenarios; else empty.
+    """
 
     stats: DatasetStats
     skipped: int
+    scenarios: tuple[tuple[tuple[str, int], DatasetStats], ...] = ()
 
 
 def dataset_paths(spec: str | Path | Sequence[str | Path]) -> list[Path]:
@@ -53,15 +62,21 @@ def _run_part(part: _Part) -> PartResult:
 
     stats = DatasetStats()
     read = ReadStats()
-    for _, _, scenario in iter_scenario_records(
+    each: list[tuple[tuple[str, int], DatasetStats]] = []
+    for path, index, scenario in iter_scenario_records(
         list(part.paths),
         skip_corrupt=part.skip_corrupt,
         stats=read,
         shard_index=part.index,
         num_shards=part.count,
     ):
-        stats.add_samples(scenario_samples(scenario))
-    return PartResult(stats, read.skipped)
+        samples = scenario_samples(scenario)
+        stats.add_samples(samples)
+        if part.per_scenario:
+            one = DatasetStats()
+            one.add_samples(samples)
+            each.append(((str(path), index), one))
+    return PartResult(stats, read.skipped, tuple(each))
 
 
 def collect(
@@ -70,6 +85,7 @@ def collect(
     workers: int = 1,
     skip_corrupt: bool = False,
     on_part: Callable[[PartResult], None] | None = None,
+    per_scenario: list[DatasetStats] | None = None,
 ) -> tuple[DatasetStats, int]:
     """Histograms of every statistic over the scenarios of ``paths``.
 
@@ -79,6 +95,8 @@ def collect(
             raw values agree to rounding).
         skip_corrupt: skip corrupt and non-Scenario records instead of stopping.
         on_part: called as each part finishes (progress).
+        per_scenario: if given, filled with every scenario's own statistics, in file and record
+            order whatever ``workers`` is (for :func:`golfer.stats.floor.sample_distances`).
 
     Returns:
         (merged statistics, records skipped).
@@ -87,8 +105,10 @@ def collect(
         RecordError: a bad record, naming file and record (unless ``skip_corrupt``).
     """
     count = 1 if workers == 1 else workers * PARTS_PER_WORKER
-    parts = [_Part(tuple(paths), i, count, skip_corrupt) for i in range(count)]
+    keep = per_scenario is not None
+    parts = [_Part(tuple(paths), i, count, skip_corrupt, keep) for i in range(count)]
     total, skipped = DatasetStats(), 0
+    each: list[tuple[tuple[str, int], DatasetStats]] = []
     with contextlib.ExitStack() as stack:
         results: Iterator[PartResult]
         if workers == 1:
@@ -101,6 +121,11 @@ def collect(
         for result in results:
             total.merge(result.stats)
             skipped += result.skipped
+            each.extend(result.scenarios)
             if on_part is not None:
                 on_part(result)
+    if per_scenario is not None:
+        order = {str(p): i for i, p in enumerate(paths)}
+        each.sort(key=lambda item: (order.get(item[0][0], len(order)), item[0]))
+        per_scenario.extend(one for _, one in each)
     return total, skipped

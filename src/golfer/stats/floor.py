@@ -1,0 +1,85 @@
+"""The distance a small reference shows by chance alone: how far apart a dataset and a few of
+its own scenarios are.
+
+Measured against a reference of a few scenarios (``../shared/womd`` holds two), a distance is
+part difference and part sampling: a handful of scenes holds a few targets and a few cyclist
+tracks, so even a simulator that drew from the real world would not reach zero. Drawing many
+samples of the reference's size from the simulated scenarios themselves and measuring each one
+against all of them gives that part: a distance at or under the draws' upper quantile is one
+the reference cannot tell from none, and a halving of a distance is only visible where half of
+it lies above the draws' median.
+
+Legend: S scenarios, D draws.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from golfer.errors import DataError
+from golfer.stats.distance import distance
+from golfer.stats.histogram import DatasetStats
+from golfer.stats.spec import STATS
+
+
+def merged(parts: Sequence[DatasetStats]) -> DatasetStats:
+    """One dataset's statistics from the statistics of its parts (e.g. one per scenario)."""
+    total = DatasetStats()
+    for part in parts:
+        total.merge(part)
+    return total
+
+
+def sample_distances(
+    scenarios: Sequence[DatasetStats], sample_size: int, draws: int, seed: int = 0
+) -> dict[str, np.ndarray]:
+    """Distance of ``draws`` random samples of ``sample_size`` scenarios to all of them.
+
+    Args:
+        scenarios: (S,) the statistics of one scenario each, in a fixed order (the draws are a
+            function of ``seed`` and that order).
+        sample_size: scenarios in each sample, drawn without replacement (the reference's size).
+        draws: samples drawn.
+        seed: of the draws.
+
+    Returns:
+        Statistic name -> (D,) float64 distances from each sample to all ``scenarios``, as
+        :func:`golfer.stats.distance.distance` measures them (NaN where the sample has no
+        sample of that statistic, e.g. two scenes without a cyclist).
+
+    Raises:
+        DataError: fewer scenarios than ``sample_size``, or a size or count under 1.
+    """
+    if sample_size < 1 or draws < 1:
+        raise DataError(f"sample size {sample_size} and draws {draws} must be at least 1")
+    if len(scenarios) < sample_size:
+        raise DataError(f"{len(scenarios)} scenarios, fewer than the sample size {sample_size}")
+    total = merged(scenarios)
+    rng = np.random.default_rng(seed)
+    out = {spec.name: np.empty(draws, dtype=np.float64) for spec in STATS}
+    for d in range(draws):
+        picked = rng.choice(len(scenarios), size=sample_size, replace=False)
+        sample = merged([scenarios[i] for i in picked])
+        for spec in STATS:
+            out[spec.name][d] = distance(
+                spec, sample.histograms[spec.name], total.histograms[spec.name]
+            )
+    return out
+
+
+def floor_quantiles(
+    samples: dict[str, np.ndarray], quantiles: Sequence[float] = (0.5, 0.9)
+) -> dict[str, list[float | None]]:
+    """Per statistic, the ``quantiles`` of :func:`sample_distances` over the draws that had
+    samples (None where none had)."""
+    out: dict[str, list[float | None]] = {}
+    for name, values in samples.items():
+        finite = values[np.isfinite(values)]
+        out[name] = (
+            [float(q) for q in np.quantile(finite, quantiles)]
+            if len(finite)
+            else [None] * len(quantiles)
+        )
+    return out
