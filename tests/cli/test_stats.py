@@ -51,3 +51,24 @@ def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert len(err) == 1 and err[0].startswith("golfer stats: error:")
     assert main(["stats", "a", "b", "--labels", "x", "--no-progress"]) == 2
     assert "--labels" in capsys.readouterr().err
+
+
+def test_chance_draws_samples_of_the_references_size(
+    one_scenario_path: Path,
+    scenario_input_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    one, both = str(one_scenario_path), f"{one_scenario_path},{scenario_input_path}"
+    common = ["--labels", "ref,two", "--workers", "1", "--no-progress", "--chance", "8"]
+    assert main(["stats", one, both, *common, "--json"]) == 0
+    chance = json.loads(capsys.readouterr().out)["distances"][0]["chance"]
+    assert chance["sample_size"] == 1 and chance["draws"] == 8
+    # Each draw is one of the two scenes (83 or 257 tracks) against both: half the gap away.
+    assert chance["p90"]["tracks_per_scenario"] == pytest.approx((257 - 83) / 2, abs=5.0)
+    assert main(["stats", one, both, *common]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[-3:] == ["distance", "chance", "p90"]
+    assert lines[-1].startswith("chance p90: 90th percentile of the distances from 8 random")
+    # The reference cannot be larger than the dataset samples are drawn from.
+    assert main(["stats", both, one, *common]) == 2
+    assert "fewer than the reference's 2" in capsys.readouterr().err

@@ -10,7 +10,10 @@ import sys
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from golfer.progress import Progress
+    from golfer.stats import Dataset, DatasetStats
     from golfer.stats.collect import PartResult
 
 HELP = "dataset statistics of WOMD Scenario files; several datasets side by side"
@@ -29,6 +32,13 @@ Each DATA is one dataset: a TFRecord file, a directory or a glob (quote it), or 
 by commas. With two or more datasets, the first is the reference: each statistic gets the
 distance of every other dataset to it, the Wasserstein-1 distance in the statistic's unit for
 continuous statistics and the Jensen-Shannon distance (base 2, 0..1) for categorical ones.
+
+--chance DRAWS (two or more datasets) also draws DRAWS random samples of the reference's
+number of scenarios from each other dataset and measures each sample against the whole of its
+dataset: the 90th percentile of those distances ("chance p90") is what chance alone gives a
+reference that small. A distance under it, the reference cannot tell from none (with the two
+real scenes of ../shared/womd, most target and cyclist statistics); a change that halves a
+distance shows only where the half stays above the chance median (in the JSON).
 
 --json prints one JSON object (every histogram, its bins, and the distances) instead of the
 table; --plots DIR writes one overlay PNG per group of statistics (needs matplotlib).
@@ -66,6 +76,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="skip corrupt and non-Scenario records with a warning (default: stop)",
     )
+    parser.add_argument(
+        "--chance",
+        type=int,
+        default=0,
+        metavar="DRAWS",
+        help="with 2+ datasets: samples of the reference's size to draw from each other "
+        "dataset for the distance chance alone gives (default: 0, none; 500 is steady)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
@@ -84,33 +102,61 @@ def _advance(bar: Progress[None], part: PartResult) -> None:
     bar.update(part.stats.scenarios)
 
 
+def _dataset(
+    label: str,
+    paths: list[Path],
+    stats: DatasetStats,
+    each: list[DatasetStats] | None,
+    earlier: list[Dataset],
+    draws: int,
+) -> Dataset:
+    """A measured dataset; after the reference and with ``each``, with its chance quantiles."""
+    from golfer.errors import DataError
+    from golfer.stats import Dataset
+    from golfer.stats.floor import floor_quantiles, sample_distances
+
+    if each is None:
+        return Dataset(label, tuple(paths), stats)
+    size = earlier[0].stats.scenarios
+    if len(each) < size:
+        raise DataError(
+            f"--chance: {label} has {len(each)} scenario(s), fewer than the reference's {size}"
+        )
+    chance = floor_quantiles(sample_distances(each, size, draws))
+    return Dataset(label, tuple(paths), stats, chance=chance, chance_draws=draws)
+
+
 def run(args: argparse.Namespace) -> int:
     from golfer.errors import DataError
     from golfer.progress import Progress
-    from golfer.stats import Dataset, collect, dataset_paths, format_table, to_json
+    from golfer.stats import collect, dataset_paths, format_table, to_json
     from golfer.stats.plots import write_plots
 
     if args.workers < 1:
         raise DataError(f"--workers must be at least 1, got {args.workers}")
+    if args.chance < 0:
+        raise DataError(f"--chance must be at least 0, got {args.chance}")
     labels = _labels(args)
-    datasets = []
+    datasets: list[Dataset] = []
     for label, spec in zip(labels, args.data):
         paths = dataset_paths(spec)
         bar: Progress[None] = Progress(
             desc=f"stats {label}", unit="scenario", enabled=not args.no_progress
         )
+        each: list[DatasetStats] | None = [] if args.chance and datasets else None
         with bar:
             stats, skipped = collect(
                 paths,
                 workers=args.workers,
                 skip_corrupt=args.skip_corrupt,
                 on_part=functools.partial(_advance, bar),
+                per_scenario=each,
             )
         if skipped:
             print(f"golfer stats: {label}: skipped {skipped} corrupt record(s)", file=sys.stderr)
         if stats.scenarios == 0:
             raise DataError(f"{spec}: no readable scenarios")
-        datasets.append(Dataset(label, tuple(paths), stats))
+        datasets.append(_dataset(label, paths, stats, each, datasets, args.chance))
     if args.json:
         print(json.dumps(to_json(datasets)))
     else:
