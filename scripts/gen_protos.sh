@@ -16,7 +16,7 @@ protos=src/golfer/io/protos
 mkdir -p "$out_root"
 $py -m grpc_tools.protoc -I src --python_out="$out_root" --pyi_out="$out_root" \
   "$protos/map.proto" "$protos/scenario.proto" "$protos/motion_submission.proto" \
-  "$protos/scenario_view.proto"
+  "$protos/scenario_view.proto" "$protos/example.proto"
 $py - "$out_root/golfer/io/protos" <<'PY'
 import re
 import sys

@@ -45,6 +45,22 @@ def scenario_input_path(womd_dir: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
+def one_example_path(womd_dir: Path) -> Path:
+    """``motion_data_one_example.tfrecord``: scenario a3bb37c25ce56418 as a WOMD tf.Example."""
+    return require_shared(womd_dir / "motion_data_one_example.tfrecord")
+
+
+@pytest.fixture(scope="session")
+def not_a_scenario_record() -> bytes:
+    """A record that is neither a ``Scenario`` nor a WOMD tf.Example: another tf.Example."""
+    from golfer.io.protos import example_pb2
+
+    label = example_pb2.Feature(int64_list=example_pb2.Int64List(value=[3]))
+    features = example_pb2.Features(feature={"image/class/label": label})
+    return example_pb2.Example(features=features).SerializeToString()
+
+
+@pytest.fixture(scope="session")
 def metrics_golden_dir(womd_dir: Path) -> Path:
     return require_shared(womd_dir / "metrics_golden")
 

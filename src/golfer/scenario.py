@@ -39,6 +39,10 @@ MAX_ABS_HEADING_RAD = 1.0e3
 """Largest heading magnitude of a valid state; headings are kept as stored, not wrapped."""
 MAX_SPEED_LIMIT_MPH = 1.0e3
 """Largest lane speed limit (miles per hour)."""
+MAP_MAY_BE_CUT = "map_may_be_cut"
+"""``Scenario.metadata`` key; ``"true"``: the map may lack features of the scene (a WOMD
+tf.Example whose roadgraph fills every sample slot of its layout was cut to fit), so statistics
+of whole maps leave it out."""
 
 
 def _check_shape(name: str, array: np.ndarray, shape: tuple[int | None, ...], dtype: type) -> None:
@@ -184,6 +188,35 @@ class MapFeatures:
     @property
     def num_features(self) -> int:
         return int(self.ids.shape[0])
+
+    @classmethod
+    def unconnected(
+        cls,
+        ids: np.ndarray,
+        kinds: np.ndarray,
+        types: np.ndarray,
+        points_xyz: RaggedArray,
+        speed_limit_mph: np.ndarray | None = None,
+        interpolating: np.ndarray | None = None,
+    ) -> MapFeatures:
+        """F features without entry, exit or stop-sign lanes, boundaries or neighbours (a
+        layout that stores none, hand-made maps); speed limits 0 and no interpolating lanes
+        unless given."""
+        f = len(ids)
+        return cls(
+            ids=ids,
+            kinds=kinds,
+            types=types,
+            points_xyz=points_xyz,
+            speed_limit_mph=np.zeros(f, np.float32) if speed_limit_mph is None else speed_limit_mph,
+            interpolating=np.zeros(f, np.bool_) if interpolating is None else interpolating,
+            **{
+                name: RaggedArray.empty(f, shape)
+                for name, shape in _CONNECTIVITY_ROWS.items()
+                if name != "neighbor_boundaries"
+            },
+            neighbor_boundaries=RaggedArray.empty(0, (4,)),
+        )
 
     @classmethod
     def empty(cls) -> MapFeatures:

@@ -55,7 +55,10 @@ def _error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
 
 
 def test_bad_files(
-    tmp_path: Path, womd_dir: Path, one_scenario_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    one_scenario_path: Path,
+    not_a_scenario_record: bytes,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     missing = tmp_path / "missing.tfrecord"
     assert "missing.tfrecord: no such file" in _error(capsys, ["inspect", str(missing)])
@@ -66,8 +69,9 @@ def test_bad_files(
     empty_dir.mkdir()
     assert "no record files" in _error(capsys, ["inspect", str(empty_dir)])
     assert "no files match" in _error(capsys, ["inspect", str(tmp_path / "*.nothing")])
-    example = womd_dir / "motion_data_one_example.tfrecord"
-    assert "record 0: not a Scenario" in _error(capsys, ["inspect", str(example)])
+    other = tmp_path / "other.tfrecord"
+    write_records(other, [not_a_scenario_record])
+    assert "record 0: not a Scenario" in _error(capsys, ["inspect", str(other)])
     raw = one_scenario_path.read_bytes()
     truncated = tmp_path / "truncated.tfrecord"
     truncated.write_bytes(raw[: len(raw) // 2])
@@ -86,10 +90,13 @@ def test_bad_files(
 
 
 def test_skip_corrupt(
-    tmp_path: Path, womd_dir: Path, one_scenario_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    one_scenario_path: Path,
+    not_a_scenario_record: bytes,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     good = next(iter_records(one_scenario_path))
-    bad = next(iter_records(womd_dir / "motion_data_one_example.tfrecord"))
+    bad = not_a_scenario_record
     path = tmp_path / "mixed.tfrecord"
     write_records(path, [bad, good])
     assert "record 0" in _error(capsys, ["inspect", str(path), "--json"])

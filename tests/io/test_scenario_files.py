@@ -46,14 +46,17 @@ def test_write_read_round_trip(
         assert_same(a, b)
 
 
-def test_not_a_scenario_record(womd_dir: Path, one_scenario_path: Path, tmp_path: Path) -> None:
-    example = womd_dir / "motion_data_one_example.tfrecord"  # a tf.Example, not a Scenario
+def test_not_a_scenario_record(
+    one_scenario_path: Path, not_a_scenario_record: bytes, tmp_path: Path
+) -> None:
+    other = tmp_path / "other.tfrecord"
+    write_records(other, [not_a_scenario_record])
     with pytest.raises(RecordError, match="record 0: not a Scenario") as info:
-        list(read_scenarios(example))
-    assert info.value.path == str(example) and info.value.index == 0
+        list(read_scenarios(other))
+    assert info.value.path == str(other) and info.value.index == 0
     mixed = tmp_path / "mixed.tfrecord"
-    records = [next(iter_records(one_scenario_path)), next(iter_records(example))]
-    write_records(mixed, [records[1], records[0], b"\x08\x01"])
+    good = next(iter_records(one_scenario_path))
+    write_records(mixed, [not_a_scenario_record, good, b"\x08\x01"])
     with pytest.raises(RecordError, match="record 0"):
         list(read_scenarios(mixed))
     stats = ReadStats()
@@ -61,6 +64,18 @@ def test_not_a_scenario_record(womd_dir: Path, one_scenario_path: Path, tmp_path
     assert [s.scenario_id for s in got] == [REAL_IDS[0]]
     assert (stats.records, stats.skipped) == (1, 2)
     assert "record 0" in stats.messages[0] and "record 2" in stats.messages[1]
+
+
+def test_scenario_and_tf_example_files_read_alike(
+    one_scenario_path: Path, one_example_path: Path, tmp_path: Path
+) -> None:
+    both = tmp_path / "both.tfrecord"
+    write_records(
+        both, [next(iter_records(one_example_path)), next(iter_records(one_scenario_path))]
+    )
+    got = list(read_scenarios([both, one_example_path]))
+    assert [s.scenario_id for s in got] == ["a3bb37c25ce56418", REAL_IDS[0], "a3bb37c25ce56418"]
+    assert got[0].metadata["source"] == "tf.Example" and got[1].metadata == {}
 
 
 def test_bad_inputs(tmp_path: Path) -> None:

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from golfer.io import read_scenarios
+from golfer.scenario import MAP_MAY_BE_CUT
 from golfer.stats.measure import scenario_samples, time_to_collision, validity_patterns
 from golfer.stats.spec import STATS_BY_NAME, TRAJECTORY_TYPES, VALIDITY_PATTERNS
 
@@ -72,3 +77,13 @@ def test_samples_of_two_car_scenario() -> None:
     assert s["map_points_per_km2"] == pytest.approx([4 / 48e-6])
     assert s["signal_lanes_per_step"].tolist() == [1] * 91
     assert set(s["signal_state"].tolist()) == {6}
+
+
+def test_a_map_that_may_be_cut_gives_no_map_samples(one_example_path: Path) -> None:
+    (scenario,) = list(read_scenarios(one_example_path))
+    assert scenario.metadata[MAP_MAY_BE_CUT] == "true"
+    samples = scenario_samples(scenario)
+    assert not any(name.startswith(("map_", "lane_")) for name in samples)
+    assert len(samples["target_trajectory_type"]) == 8  # the rest is measured
+    whole = dataclasses.replace(scenario, metadata={})
+    assert scenario_samples(whole)["map_features_per_scenario.lane"].tolist() == [131]

@@ -1,8 +1,9 @@
 """WOMD file I/O without TensorFlow: TFRecord framing, golfer's own protos, Scenario conversion.
 
 Reading streams record by record; writing is atomic. See :mod:`golfer.io.tfrecord` for the
-framing (plain and GZIP, offset index, shards) and :mod:`golfer.io.convert` for the conversion
-between the ``Scenario`` protobuf and :class:`golfer.scenario.Scenario`.
+framing (plain and GZIP, offset index, shards), :mod:`golfer.io.convert` for the conversion
+between the ``Scenario`` protobuf and :class:`golfer.scenario.Scenario`, and
+:mod:`golfer.io.tf_example` for reading WOMD's tf.Example records.
 """
 
 from golfer.io.convert import (
@@ -11,7 +12,13 @@ from golfer.io.convert import (
     scenario_to_bytes,
     scenario_to_proto,
 )
-from golfer.io.scenario_files import iter_scenario_records, read_scenarios, write_scenarios
+from golfer.io.scenario_files import (
+    iter_scenario_records,
+    parse_record,
+    read_scenarios,
+    write_scenarios,
+)
+from golfer.io.tf_example import is_tf_example, parse_tf_example
 from golfer.io.tfrecord import (
     ReadStats,
     RecordIndex,
@@ -32,11 +39,14 @@ __all__ = [
     "TFRecordWriter",
     "detect_compression",
     "expand_paths",
+    "is_tf_example",
     "iter_records",
     "iter_records_many",
     "iter_scenario_records",
     "masked_crc32c",
+    "parse_record",
     "parse_scenario",
+    "parse_tf_example",
     "read_record_at",
     "read_scenarios",
     "record_offsets",

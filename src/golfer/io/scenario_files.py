@@ -1,4 +1,9 @@
-"""Reading and writing files of WOMD ``Scenario`` records as typed scenarios."""
+"""Reading and writing files of WOMD ``Scenario`` records as typed scenarios.
+
+Reading also takes WOMD's tf.Example records (:mod:`golfer.io.tf_example`), record by record, so
+a dataset's ``scenario`` and ``tf_example`` files read alike; writing writes ``Scenario``
+records.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ from pathlib import Path
 
 from golfer.errors import DataError, RecordError
 from golfer.io.convert import parse_scenario, scenario_to_bytes
+from golfer.io.tf_example import is_tf_example, parse_tf_example
 from golfer.io.tfrecord import (
     Compression,
     ReadStats,
@@ -15,6 +21,21 @@ from golfer.io.tfrecord import (
     write_records,
 )
 from golfer.scenario import Scenario
+
+
+def parse_record(data: bytes) -> Scenario:
+    """The typed scenario of one ``Scenario`` or WOMD tf.Example record.
+
+    Raises:
+        DataError: neither (the ``Scenario`` parser's message, unless the bytes are a
+            tf.Example, whose own problem is named then).
+    """
+    try:
+        return parse_scenario(data)
+    except DataError:
+        if not is_tf_example(data):
+            raise
+    return parse_tf_example(data)
 
 
 def iter_scenario_records(
@@ -36,7 +57,7 @@ def iter_scenario_records(
         num_shards=num_shards,
     ):
         try:
-            scenario = parse_scenario(data)
+            scenario = parse_record(data)
         except DataError as exc:
             error = RecordError(path, index, str(exc))
             if not skip_corrupt:
@@ -55,7 +76,8 @@ def read_scenarios(
     shard_index: int = 0,
     num_shards: int = 1,
 ) -> Iterator[Scenario]:
-    """Stream the scenarios of one or more TFRecord files (plain or GZIP), in file order.
+    """Stream the scenarios of one or more TFRecord files (plain or GZIP), in file order: records
+    of ``Scenario`` protos or of WOMD tf.Examples (:func:`parse_record`).
 
     Args:
         paths_or_glob: a file, a directory, a glob pattern, or a list of these

@@ -12,7 +12,7 @@ import numpy as np
 from golfer.constants import STEP_S, MapFeatureKind, ObjectType
 from golfer.geometry import wrap_angle
 from golfer.metrics.trajectory_type import UNCLASSIFIABLE, classify_trajectories
-from golfer.scenario import Scenario, Tracks
+from golfer.scenario import MAP_MAY_BE_CUT, Scenario, Tracks
 from golfer.stats.spec import (
     MAP_KINDS,
     OBJECT_TYPES,
@@ -26,12 +26,16 @@ Samples = dict[str, np.ndarray]
 
 
 def scenario_samples(scenario: Scenario) -> Samples:
-    """Samples of ``scenario`` per statistic name (continuous: values; categorical: indices)."""
+    """Samples of ``scenario`` per statistic name (continuous: values; categorical: indices).
+
+    A scenario whose map may be cut (:data:`~golfer.scenario.MAP_MAY_BE_CUT`) gives no map
+    samples: its feature counts, lane lengths and point density would describe the cut."""
     out: Samples = {}
     out.update(_track_samples(scenario.tracks))
     out.update(_motion_samples(scenario.tracks))
     out.update(_target_samples(scenario))
-    out.update(_map_samples(scenario))
+    if scenario.metadata.get(MAP_MAY_BE_CUT) != "true":
+        out.update(_map_samples(scenario))
     out.update(_signal_samples(scenario))
     return out
 
