@@ -1,12 +1,15 @@
 """How close the simulated default data is to the real WOMD files, by ``golfer stats``.
 
 Simulates scenarios with the simulator of this checkout (or measures existing files with
---data), measures them and the real Scenario files of ../shared/womd with ``golfer stats``, and
-writes every distance (Wasserstein-1 for continuous statistics, Jensen-Shannon for categorical
+--data), measures them and the real files of ../shared/womd (``REAL_FILES``) with ``golfer
+stats``, and writes every distance (Wasserstein-1 for continuous statistics, Jensen-Shannon for categorical
 ones) to --out, stamped with commit, machine, load and command. With --baseline (an earlier
 result file of this script, e.g. the simulator before a change; repeat it for more columns) it
 prints the before/after table that docs/data.md quotes, with each distance's ratio to the first
-baseline. The side-by-side table of both datasets (as ``golfer stats`` prints it) comes first.
+baseline; a baseline measured against other real files is measured again against this
+result's, from its saved simulated histograms. The side-by-side table of both datasets (as
+``golfer stats`` prints it) comes first; the last table sets each distance beside the distance
+chance alone gives a reference of the real files' size (``golfer.stats.floor``).
 --from-result reprints the tables and plots of a saved result without measuring.
 
     python bench/sim_vs_womd.py                     # 1,000 scenarios, 2 workers
@@ -45,8 +48,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 from golfer_testing.stamp import stamp  # noqa: E402
 
-REAL_FILES = ("motion_data_one_scenario.tfrecord", "womd_scenario_input.tfrecord")
-"""The real Scenario files (the third file of ../shared/womd is a tf.Example)."""
+REAL_FILES = (
+    "motion_data_one_scenario.tfrecord",
+    "womd_scenario_input.tfrecord",
+    "motion_data_one_example.tfrecord",
+)
+"""The real files of ../shared/womd: two Scenario records and a tf.Example (whose map, cut to
+fit its layout, is left out of the map statistics)."""
 
 
 def _simulate(out: Path, n: int, workers: int, seed: int) -> tuple[dict[str, Any], float]:
@@ -96,6 +104,19 @@ def _baseline(spec: str) -> tuple[str, dict[str, Any]]:
         label, path = "", spec
     data = json.loads(Path(path).read_text())
     return label or str(data.get("commit", path)).removesuffix("+dirty"), data
+
+
+def _against(result: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
+    """``baseline`` with its distances measured against ``result``'s real data: a baseline
+    measured against other real files (e.g. before the tf.Example was read) is compared from its
+    saved simulated histograms, so that ratios compare like with like."""
+    real = result["stats"]["womd"]
+    if baseline["stats"]["womd"] == real:
+        return baseline
+    reference = Dataset("womd", (), DatasetStats.from_json(real, where="womd"))
+    sim = Dataset("sim", (), DatasetStats.from_json(baseline["stats"]["sim"], where="baseline"))
+    again = {k: (v if math.isfinite(v) else None) for k, v in distances(reference, sim).items()}
+    return {**baseline, "distances": again, "distances_as_saved": baseline["distances"]}
 
 
 def _fmt(value: float | None) -> str:
@@ -279,6 +300,7 @@ def main() -> None:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(out, json.dumps(result) + "\n")  # one line: the histograms are long
+    baselines = [(label, _against(result, data)) for label, data in baselines]
     datasets = _datasets(result)
     if args.plots:
         for path in write_plots(datasets, args.plots):

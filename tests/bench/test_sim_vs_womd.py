@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
@@ -92,3 +93,19 @@ def test_the_chance_table_compares_each_distance_with_the_draws() -> None:
     assert f"| `{second}` | 1 | 0.2 | 0.4 | no | yes |" in lines
     assert sim_vs_womd._headline(after, before)["statistics_within_chance"] == len(STATS) - 1
     assert "rerun with --chance-draws" in sim_vs_womd._chance_table(_result(1.0), None)
+
+
+def test_a_baseline_against_other_real_files_is_measured_again() -> None:
+    after, before = _result(1.0), _result(2.0)
+    assert sim_vs_womd._against(after, before) is before  # same real data: as saved
+    other = DatasetStats()
+    other.add_samples({"tracks_per_scenario": np.array([10.0])})
+    before["stats"] = {"womd": other.to_json(), "sim": before["stats"]["sim"]}
+    sim = DatasetStats()
+    sim.add_samples({"tracks_per_scenario": np.array([30.0])})
+    after["stats"] = {"womd": sim.to_json(), "sim": after["stats"]["sim"]}
+    before["stats"]["sim"] = sim.to_json()
+    again = sim_vs_womd._against(after, before)
+    # The baseline's simulation (30 tracks) against the result's real data (also 30): distance 0.
+    assert again["distances"]["tracks_per_scenario"] == 0.0
+    assert again["distances_as_saved"]["tracks_per_scenario"] == 2.0
