@@ -192,18 +192,28 @@ def _measure(args: argparse.Namespace) -> dict[str, Any]:
         "tracks_within_25_percent": abs(tracks_sim - tracks_real) <= 0.25 * tracks_real,
         **behaviour,
         "distances": {k: (v if math.isfinite(v) else None) for k, v in dist.items()},
-        "chance": _chance(each, real.scenarios, args.chance_draws, args.seed),
+        "chance": _chance(each, real, args.chance_draws, args.seed),
         "stats": {"womd": real.to_json(), "sim": sim.to_json()},
     }
 
 
-def _chance(each: list[DatasetStats], size: int, draws: int, seed: int) -> dict[str, Any] | None:
-    """Quantiles of the distance from samples of ``size`` simulated scenarios to all of them."""
-    if draws <= 0 or len(each) < size:
+def _chance(
+    each: list[DatasetStats], real: DatasetStats, draws: int, seed: int
+) -> dict[str, Any] | None:
+    """Quantiles of the distance from samples of simulated scenarios to all of them, each
+    statistic's samples as many scenarios as gave it samples in ``real``."""
+    sizes = {name: h.scenarios for name, h in real.histograms.items()}
+    if draws <= 0 or len(each) < real.scenarios:
         return None
     quantiles = (0.5, 0.9)
-    values = floor_quantiles(sample_distances(each, size, draws, seed), quantiles)
-    return {"sample_size": size, "draws": draws, "quantiles": list(quantiles), "values": values}
+    values = floor_quantiles(sample_distances(each, sizes, draws, seed), quantiles)
+    return {
+        "sample_size": real.scenarios,
+        "sample_sizes": {k: v for k, v in sizes.items() if v != real.scenarios},
+        "draws": draws,
+        "quantiles": list(quantiles),
+        "values": values,
+    }
 
 
 def _chance_table(result: dict[str, Any], baseline: dict[str, Any] | None) -> str:
@@ -229,6 +239,13 @@ def _chance_table(result: dict[str, Any], baseline: dict[str, Any] | None) -> st
         rows.append(
             f"| `{spec.name}` | {_fmt(after)} | {_fmt(lo)} | {_fmt(hi)} | {within} | {resolvable} |"
         )
+    fewer = chance.get("sample_sizes") or {}
+    if fewer:
+        groups: dict[int, list[str]] = {}
+        for name, n in fewer.items():
+            groups.setdefault(n, []).append(name)
+        for n, names in sorted(groups.items()):
+            rows.append(f"\n{n} scenes (those with samples of it) for: {', '.join(names)}")
     return "\n".join(rows)
 
 

@@ -63,3 +63,25 @@ def test_bad_sizes_are_errors() -> None:
         sample_distances([_tracks(1), _tracks(2)], 3, 5)
     with pytest.raises(DataError, match="at least 1"):
         sample_distances([_tracks(1)], 1, 0)
+
+
+def test_each_statistic_draws_as_many_scenarios_as_the_reference_measured() -> None:
+    spec = STATS_BY_NAME["tracks_per_scenario"]
+    low, high = spec.centres[spec.bin_counts(np.array([10.0, 30.0])).nonzero()[0]]
+    two = [_tracks(10), _tracks(30)]
+    got = sample_distances(two, {"tracks_per_scenario": 1, "speed_mps.vehicle": 0}, draws=5)
+    assert np.allclose(got["tracks_per_scenario"], (high - low) / 2)  # one of the two
+    assert np.isnan(got["speed_mps.vehicle"]).all()  # size 0: the reference has none
+    assert np.all(sample_distances(two, {"tracks_per_scenario": 2}, 3)["tracks_per_scenario"] == 0)
+
+
+def test_histograms_count_the_scenarios_that_gave_samples(
+    one_scenario_path: Path, one_example_path: Path
+) -> None:
+    stats, _ = collect([one_scenario_path, one_example_path])
+    assert stats.scenarios == 2
+    # The tf.Example's map may be cut: the map statistics stand on the Scenario file alone.
+    assert stats.histograms["map_features_per_scenario.lane"].scenarios == 1
+    assert stats.histograms["speed_mps.vehicle"].scenarios == 2
+    back = DatasetStats.from_json(stats.to_json())
+    assert back.histograms["map_features_per_scenario.lane"].scenarios == 1

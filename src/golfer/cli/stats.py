@@ -117,12 +117,15 @@ def _dataset(
 
     if each is None:
         return Dataset(label, tuple(paths), stats)
-    size = earlier[0].stats.scenarios
+    reference = earlier[0].stats
+    size = reference.scenarios
     if len(each) < size:
         raise DataError(
             f"--chance: {label} has {len(each)} scenario(s), fewer than the reference's {size}"
         )
-    chance = floor_quantiles(sample_distances(each, size, draws))
+    # Each statistic's samples are as many as the reference's scenarios that gave it samples.
+    sizes = {name: h.scenarios for name, h in reference.histograms.items()}
+    chance = floor_quantiles(sample_distances(each, sizes, draws))
     return Dataset(label, tuple(paths), stats, chance=chance, chance_draws=draws)
 
 

@@ -14,7 +14,7 @@ Legend: S scenarios, D draws.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -33,40 +33,61 @@ def merged(parts: Sequence[DatasetStats]) -> DatasetStats:
 
 
 def sample_distances(
-    scenarios: Sequence[DatasetStats], sample_size: int, draws: int, seed: int = 0
+    scenarios: Sequence[DatasetStats],
+    sample_size: int | Mapping[str, int],
+    draws: int,
+    seed: int = 0,
 ) -> dict[str, np.ndarray]:
     """Distance of ``draws`` random samples of ``sample_size`` scenarios to all of them.
 
     Args:
         scenarios: (S,) the statistics of one scenario each, in a fixed order (the draws are a
             function of ``seed`` and that order).
-        sample_size: scenarios in each sample, drawn without replacement (the reference's size).
+        sample_size: scenarios in each sample, drawn without replacement (the reference's size);
+            or per statistic name (the reference's scenarios that gave it samples, see
+            :attr:`golfer.stats.histogram.Histogram.scenarios`; a name left out uses the
+            largest). Each draw orders the scenarios at random and a statistic takes its first
+            ``sample_size``.
         draws: samples drawn.
         seed: of the draws.
 
     Returns:
         Statistic name -> (D,) float64 distances from each sample to all ``scenarios``, as
         :func:`golfer.stats.distance.distance` measures them (NaN where the sample has no
-        sample of that statistic, e.g. two scenes without a cyclist).
+        sample of that statistic, e.g. two scenes without a cyclist, or its size is 0).
 
     Raises:
-        DataError: fewer scenarios than ``sample_size``, or a size or count under 1.
+        DataError: fewer scenarios than the largest sample size, or a size under 0 or no size
+            and count of at least 1.
     """
-    if sample_size < 1 or draws < 1:
-        raise DataError(f"sample size {sample_size} and draws {draws} must be at least 1")
-    if len(scenarios) < sample_size:
-        raise DataError(f"{len(scenarios)} scenarios, fewer than the sample size {sample_size}")
+    sizes = _sizes(sample_size)
+    largest = max(sizes.values())
+    if largest < 1 or draws < 1 or min(sizes.values()) < 0:
+        raise DataError(f"sample size {largest} and draws {draws} must be at least 1")
+    if len(scenarios) < largest:
+        raise DataError(f"{len(scenarios)} scenarios, fewer than the sample size {largest}")
     total = merged(scenarios)
     rng = np.random.default_rng(seed)
-    out = {spec.name: np.empty(draws, dtype=np.float64) for spec in STATS}
+    out = {spec.name: np.full(draws, np.nan) for spec in STATS}
     for d in range(draws):
-        picked = rng.choice(len(scenarios), size=sample_size, replace=False)
-        sample = merged([scenarios[i] for i in picked])
+        picked = rng.choice(len(scenarios), size=largest, replace=False)
+        prefix = [DatasetStats()]
+        for i in picked:
+            prefix.append(merged([prefix[-1], scenarios[i]]))
         for spec in STATS:
-            out[spec.name][d] = distance(
-                spec, sample.histograms[spec.name], total.histograms[spec.name]
-            )
+            k = sizes[spec.name]
+            if k:
+                out[spec.name][d] = distance(
+                    spec, prefix[k].histograms[spec.name], total.histograms[spec.name]
+                )
     return out
+
+
+def _sizes(sample_size: int | Mapping[str, int]) -> dict[str, int]:
+    if isinstance(sample_size, int):
+        return {spec.name: sample_size for spec in STATS}
+    largest = max(sample_size.values(), default=0)
+    return {spec.name: int(sample_size.get(spec.name, largest)) for spec in STATS}
 
 
 def floor_quantiles(

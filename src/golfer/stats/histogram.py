@@ -24,6 +24,8 @@ class Histogram:
         total: samples counted.
         sum, sum_sq: of the raw values (continuous only; exact, not binned).
         minimum, maximum: of the raw values (``inf``/``-inf`` while empty).
+        scenarios: scenarios that gave this statistic samples (all of them, unless some gave
+            none, e.g. a map that may be cut gives no map statistics).
     """
 
     counts: np.ndarray
@@ -32,6 +34,7 @@ class Histogram:
     sum_sq: float = 0.0
     minimum: float = float("inf")
     maximum: float = float("-inf")
+    scenarios: int = 0
 
     def add(self, counts: np.ndarray, values: np.ndarray, continuous: bool) -> None:
         self.counts += counts
@@ -46,6 +49,7 @@ class Histogram:
     def merge(self, other: Histogram) -> None:
         self.counts += other.counts
         self.total += other.total
+        self.scenarios += other.scenarios
         self.sum += other.sum
         self.sum_sq += other.sum_sq
         self.minimum = min(self.minimum, other.minimum)
@@ -83,6 +87,7 @@ class DatasetStats:
             spec = STATS_BY_NAME[name]
             continuous = spec.kind is StatKind.CONTINUOUS
             self.histograms[name].add(spec.bin_counts(values), values, continuous)
+            self.histograms[name].scenarios += 1
 
     def merge(self, other: DatasetStats) -> None:
         self.scenarios += other.scenarios
@@ -94,7 +99,12 @@ class DatasetStats:
         out: dict[str, Any] = {"scenarios": self.scenarios, "stats": {}}
         for spec in STATS:
             h = self.histograms[spec.name]
-            entry: dict[str, Any] = {"kind": spec.kind.value, "unit": spec.unit, "total": h.total}
+            entry: dict[str, Any] = {
+                "kind": spec.kind.value,
+                "unit": spec.unit,
+                "total": h.total,
+                "scenarios": h.scenarios,
+            }
             if spec.kind is StatKind.CONTINUOUS:
                 entry.update(
                     mean=_finite(h.mean),
@@ -122,7 +132,12 @@ class DatasetStats:
                 raise DataError(
                     f"{where}: {spec.name}: {len(counts)} bins, expected {spec.num_bins}"
                 )
-            h = Histogram(counts, total=int(entry["total"]))
+            # Files written before the per-statistic count: every scenario counted.
+            h = Histogram(
+                counts,
+                total=int(entry["total"]),
+                scenarios=int(entry.get("scenarios", out.scenarios)),
+            )
             if spec.kind is StatKind.CONTINUOUS and h.total:
                 h.sum = float(entry["mean"]) * h.total
                 h.sum_sq = (float(entry["std"]) ** 2 + float(entry["mean"]) ** 2) * h.total
