@@ -131,3 +131,15 @@ def test_console_script(one_scenario_path: Path, tmp_path: Path) -> None:
     )
     assert bad.returncode == 2
     assert "no such file" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_tf_example_says_so(one_example_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["inspect", str(one_example_path), "--json"]) == 0
+    line = json.loads(capsys.readouterr().out)
+    assert line["scenario_id"] == "a3bb37c25ce56418" and line["num_tracks"] == 128
+    assert (line["source"], line["map_may_be_cut"]) == ("tf.Example", True)
+    assert main(["inspect", str(one_example_path)]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "record layout      tf.Example (its roadgraph fills the layout: the map may be cut)" in out
+    )

@@ -1,4 +1,4 @@
-"""``golfer inspect``: summarise the scenarios of WOMD Scenario TFRecord files."""
+"""``golfer inspect``: summarise the scenarios of WOMD Scenario (or tf.Example) TFRecord files."""
 
 from __future__ import annotations
 
@@ -11,16 +11,19 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from golfer.scenario import Scenario
 
-HELP = "summarise the scenarios of WOMD Scenario TFRecord files"
+HELP = "summarise the scenarios of WOMD Scenario (or tf.Example) TFRecord files"
 DESCRIPTION = """\
 Print a summary of every scenario in FILE_OR_GLOB (a TFRecord file, plain or GZIP, a directory
 or a glob pattern; quote globs): tracks by type, tracks to predict, SDC, steps, map features,
 map points and dynamic map states. Several FILE_OR_GLOB arguments are read in order, so an
-unquoted glob that the shell expands works too.
+unquoted glob that the shell expands works too. Records may be WOMD Scenario protos or WOMD
+tf.Examples (the dataset's tf_example files); a tf.Example holds no lane connectivity, and one
+whose roadgraph fills every slot of its layout may have had its map cut to fit.
 
 With --json, print one JSON object per scenario per line with the keys scenario_id, num_tracks,
 tracks_by_type, tracks_to_predict, sdc_track_id, num_steps, current_time_index,
-map_feature_counts, num_map_points and num_dynamic_map_states.
+map_feature_counts, num_map_points and num_dynamic_map_states; a tf.Example's line adds
+"source": "tf.Example" and "map_may_be_cut" (true or false).
 
 examples:
   golfer inspect data/training.tfrecord-00000-of-01000
@@ -89,6 +92,21 @@ def summarize(scenario: Scenario) -> dict[str, Any]:
         "map_feature_counts": {name: int(kinds[i]) for i, name in enumerate(_KIND_NAMES)},
         "num_map_points": int(scenario.map.points_xyz.values.shape[0]),
         "num_dynamic_map_states": scenario.signals.num_steps,
+        **_source(scenario),
+    }
+
+
+def _source(scenario: Scenario) -> dict[str, Any]:
+    """Where a scenario came from, if not a ``Scenario`` record (whose summary keeps the
+    official keys only)."""
+    from golfer.io.tf_example import METADATA_SOURCE
+    from golfer.scenario import MAP_MAY_BE_CUT
+
+    if scenario.metadata.get("source") != METADATA_SOURCE:
+        return {}
+    return {
+        "source": METADATA_SOURCE,
+        "map_may_be_cut": scenario.metadata.get(MAP_MAY_BE_CUT) == "true",
     }
 
 
@@ -114,8 +132,18 @@ def format_summary(summary: dict[str, Any], where: str) -> str:
             f"({counts(summary['map_feature_counts'])})",
             f"  map points         {summary['num_map_points']}",
             f"  dynamic map states {summary['num_dynamic_map_states']}",
+            *_source_lines(summary),
         ]
     )
+
+
+def _source_lines(summary: dict[str, Any]) -> list[str]:
+    if "source" not in summary:
+        return []
+    cut = (
+        " (its roadgraph fills the layout: the map may be cut)" if summary["map_may_be_cut"] else ""
+    )
+    return [f"  record layout      {summary['source']}{cut}"]
 
 
 def run(args: argparse.Namespace) -> int:
