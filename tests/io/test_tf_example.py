@@ -157,3 +157,38 @@ def test_other_records_are_not_womd_tf_examples(not_a_scenario_record: bytes) ->
     assert not is_tf_example(b"\xff\xff")
     with pytest.raises(DataError, match="not a Scenario"):
         parse_record(not_a_scenario_record)
+
+
+def test_mutated_real_records_give_typed_errors_or_valid_scenarios(one_example_path: Path) -> None:
+    """Random byte damage to the real record: a one-line DataError or a valid scenario, never
+    another exception (the framing's checksums aside, which catch damage before parsing)."""
+    from golfer.errors import GolferError
+    from golfer.scenario import scenario_problem
+
+    (data,) = list(iter_records(one_example_path))
+    rng = np.random.default_rng(0)
+    outcomes = {"accepted": 0, "error": 0}
+    for _ in range(60):
+        damaged = bytearray(data)
+        if rng.random() < 0.3:
+            damaged = damaged[: int(rng.integers(1, len(damaged)))]
+        for at in rng.integers(0, len(damaged), size=int(rng.integers(1, 8))):
+            damaged[at] = int(rng.integers(0, 256))
+        try:
+            scenario = parse_record(bytes(damaged))
+        except GolferError as exc:
+            assert "\n" not in str(exc)
+            outcomes["error"] += 1
+        else:
+            assert scenario_problem(scenario) is None
+            outcomes["accepted"] += 1
+    assert outcomes["error"] > 0 and outcomes["accepted"] > 0
+
+
+def test_hostile_values_are_caught_at_valid_states() -> None:
+    x = _feature([[1e39, 1.0], [-1.0, -1.0]], "float")  # overflows float32: inf
+    with pytest.raises(DataError, match="x is inf at a valid state"):
+        parse_tf_example(_bytes(_record(state__past__x=x)))
+    yaw = _feature([[float("nan"), 0.0], [-1.0, -1.0]], "float")
+    with pytest.raises(DataError, match="heading is nan"):
+        parse_tf_example(_bytes(_record(state__past__bbox_yaw=yaw)))

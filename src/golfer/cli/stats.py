@@ -16,10 +16,10 @@ if TYPE_CHECKING:
     from golfer.stats import Dataset, DatasetStats
     from golfer.stats.collect import PartResult
 
-HELP = "dataset statistics of WOMD Scenario files; several datasets side by side"
+HELP = "dataset statistics of WOMD files; several datasets side by side"
 DESCRIPTION = """\
-Measure the statistics of one or more datasets of WOMD Scenario TFRecords (real or simulated),
-streaming record by record over --workers processes:
+Measure the statistics of one or more datasets of WOMD TFRecords (real or simulated; Scenario
+or tf.Example records), streaming record by record over --workers processes:
 
   scenarios; tracks per scenario (all and by type); valid-step fraction, gaps and validity
   pattern of every track; speed, acceleration, jerk and yaw rate by type (yaw rate only while
@@ -29,7 +29,8 @@ streaming record by record over --workers processes:
   per scenario, lane length, map points per km2; signal states and signal lanes per step.
 
 Each DATA is one dataset: a TFRecord file, a directory or a glob (quote it), or several joined
-by commas. With two or more datasets, the first is the reference: each statistic gets the
+by commas. A tf.Example whose roadgraph fills every slot of its layout may have had its map cut
+to fit: it counts in every statistic but the map ones. With two or more datasets, the first is the reference: each statistic gets the
 distance of every other dataset to it, the Wasserstein-1 distance in the statistic's unit for
 continuous statistics and the Jensen-Shannon distance (base 2, 0..1) for categorical ones.
 
