@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
 import xml.etree.ElementTree as ET
 from collections import Counter
 from pathlib import Path
@@ -23,6 +24,7 @@ from golfer.sim.network import (
     build_network,
     draw_spec,
     junction_kinds,
+    netconvert_command,
     read_road_map,
 )
 from golfer.sim.pieces import PIECE_MEAN_M
@@ -263,3 +265,44 @@ def test_every_trip_of_the_network_has_a_route(road: RoadMap) -> None:
     # Roads into a dead end (the outer roads) start no trip: there is no turning round.
     assert len(starts) < len(road.vehicle_edges)
     assert set(road.walk_reach) == set(road.walk_edges)
+
+
+def _red_s_per_road(net: Path) -> dict[tuple[str, str], float]:
+    """(light, incoming road) -> seconds of its cycle with no green or yellow for the road."""
+    root = ET.parse(net).getroot()
+    links: dict[tuple[str, str], list[int]] = {}
+    for c in root.iter("connection"):
+        if c.get("tl") and not c.get("from", "").startswith(":"):
+            links.setdefault((c.get("tl", ""), c.get("from", "")), []).append(
+                int(c.get("linkIndex", "0"))
+            )
+    phases = {
+        light.get("id", ""): [(float(p.get("duration", "0")), p.get("state", "")) for p in light]
+        for light in root.iter("tlLogic")
+    }
+    return {
+        key: sum(d for d, state in phases[key[0]] if not any(state[i] in "GgYy" for i in idx))
+        for key, idx in links.items()
+    }
+
+
+@needs_sumo
+def test_default_incoming_greens_leave_roads_red_past_the_teleport_time(tmp_path: Path) -> None:
+    """Why INCOMING_GREEN_S: netconvert's default greens give every road of a four-road junction
+    over 60 s of red (SUMO's --time-to-teleport), the chosen greens well under it."""
+    spec = dataclasses.replace(draw_spec(7), signal_layout="incoming")
+    ours = build_network(spec, tmp_path)
+    default = tmp_path / "default.net.xml"
+    cmd = netconvert_command(spec, tmp_path, default, incoming_green_s=None)
+    subprocess.run(cmd, cwd=tmp_path, check=True, capture_output=True)
+    for net, below in ((default, False), (ours, True)):
+        red = _red_s_per_road(net)
+        roads: Counter[str] = Counter(light for light, _ in red)
+        four = [s for (light, _), s in red.items() if roads[light] == 4]
+        assert four, "draw_spec(7) has a four-road signal"
+        assert all((s < 60.0) is below for s in four), (net.name, four)
+    cycles = {
+        sum(float(p.get("duration", "0")) for p in light)
+        for light in ET.parse(default).getroot().iter("tlLogic")
+    }
+    assert cycles == {90.0}  # netconvert's --tls.cycle.time

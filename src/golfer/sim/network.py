@@ -47,9 +47,10 @@ layout): turns meet no oncoming traffic (they still yield to people on the cross
 left-turn arrow is red through the other roads' phases. The other networks let opposite roads
 go together (``opposites``), left turns yielding to oncoming traffic on the round green."""
 INCOMING_GREEN_S = 12
-"""Green time of each road's phase in the ``incoming`` layout: netconvert's default made a
-four-road cycle 144 s long, each road red for 108 s of it, and the cars at its head teleported
-after SUMO's 60 s (``--time-to-teleport``)."""
+"""Green time of each road's phase in the ``incoming`` layout: with netconvert's default greens a
+cycle lasts 90 s (``--tls.cycle.time``), and each road of a four-road junction stands at red for
+over 60 s of it, the time after which SUMO teleports the cars at its head
+(``--time-to-teleport``)."""
 SPEEDS_MPS = (8.33, 11.11, 13.89, 16.67, 19.44, 25.0)
 """Edge speed limits drawn per road (30, 40, 50, 60, 70 and 90 km/h)."""
 SPEED_WEIGHTS = (0.05, 0.15, 0.3, 0.2, 0.15, 0.15)
@@ -206,11 +207,12 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
             _add_parking_lane(edge, lanes)
     _add_bumps(spec, nodes_tree.getroot(), edges, road_of)
     nodes = nodes_tree.getroot().findall("node")
-    junctions = [n for n in nodes if len(neighbours[n.get("id", "")]) >= 3]
-    kinds = dict(zip(map(id, junctions), junction_kinds(len(junctions), rng), strict=True))
-    for node in nodes:
+    is_junction = [len(neighbours[n.get("id", "")]) >= 3 for n in nodes]
+    # Drawn in node order, one kind per junction; the other nodes (ends, bends) are priority.
+    kinds = iter(junction_kinds(sum(is_junction), rng))
+    for node, junction in zip(nodes, is_junction, strict=True):
         node.attrib.pop("tl", None)
-        node.set("type", kinds.get(id(node), "priority"))
+        node.set("type", next(kinds) if junction else "priority")
     nodes_tree.write(f"{prefix}.nod.xml")
     edges_tree.write(f"{prefix}.edg.xml")
 
@@ -260,7 +262,6 @@ def build_network(spec: NetworkSpec, workdir: Path) -> Path:
     workdir.mkdir(parents=True, exist_ok=True)
     prefix = workdir / "plain"
     net = workdir / "net.net.xml"
-    common = ["--no-turnarounds", "--seed", str(spec.seed % 2**31), "--no-warnings"]
     _run(
         [
             _sumo.binary("netgenerate"),
@@ -268,11 +269,26 @@ def build_network(spec: NetworkSpec, workdir: Path) -> Path:
             "--default.lanenumber=1",
             f"--plain-output-prefix={prefix}",
             f"--output-file={workdir / 'raw.net.xml'}",
-            *common,
+            *_common_args(spec),
         ],
         workdir,
     )
     _randomise_plain(spec, prefix)
+    _run(netconvert_command(spec, workdir, net), workdir)
+    return net
+
+
+def netconvert_command(
+    spec: NetworkSpec,
+    workdir: Path,
+    out: Path,
+    *,
+    incoming_green_s: int | None = INCOMING_GREEN_S,
+) -> list[str]:
+    """The ``netconvert`` command that builds network ``spec`` from the plain files
+    :func:`build_network` left in ``workdir`` into ``out`` (``incoming_green_s`` None:
+    netconvert's default greens, for the tests that show why they are not used)."""
+    prefix = workdir / "plain"
     cmd = [
         _sumo.binary("netconvert"),
         f"--node-files={prefix}.nod.xml",
@@ -282,15 +298,18 @@ def build_network(spec: NetworkSpec, workdir: Path) -> Path:
         "--junctions.corner-detail=5",
         "--tls.default-type=static",
         f"--tls.layout={spec.signal_layout}",
-        f"--output-file={net}",
-        *common,
+        f"--output-file={out}",
+        *_common_args(spec),
     ]
-    if spec.signal_layout == "incoming":
-        cmd.append(f"--tls.green.time={INCOMING_GREEN_S}")
+    if spec.signal_layout == "incoming" and incoming_green_s is not None:
+        cmd.append(f"--tls.green.time={incoming_green_s}")
     if spec.bike_lanes:
         cmd.append("--bikelanes.guess")
-    _run(cmd, workdir)
-    return net
+    return cmd
+
+
+def _common_args(spec: NetworkSpec) -> list[str]:
+    return ["--no-turnarounds", "--seed", str(spec.seed % 2**31), "--no-warnings"]
 
 
 @dataclass(frozen=True, eq=False)

@@ -193,10 +193,12 @@ def _perceive(
     rng: np.random.Generator,
     history_only: bool,
     parked: StaticObjects | None,
-    taken: np.ndarray,
+    taken: np.ndarray | None,
 ) -> _Window | None:
     """Pick the window's SDC and perceive the other tracks from it; None without an SDC whose
-    scene shares no track with ``taken`` (the objects of this span's other scenarios)."""
+    scene shares no track with ``taken`` (the objects of this span's other scenarios; None:
+    there are none)."""
+    taken = np.zeros(0, np.int64) if taken is None else taken
     d = _densify(rec, start)
     kind = rec.kind[d.objs]
     if parked is not None:
@@ -362,9 +364,7 @@ def cut_window(
     """
     if start + NUM_STEPS > rec.num_steps:
         return None
-    w = _perceive(
-        rec, start, rng, history_only, parked, np.zeros(0, np.int64) if taken is None else taken
-    )
+    w = _perceive(rec, start, rng, history_only, parked, taken)
     if w is None:
         return None
     chosen = _choose_targets(w, rng)
