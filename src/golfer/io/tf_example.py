@@ -150,7 +150,7 @@ class _Features:
         return len(getattr(feature, kind).value)
 
     def steps(self, part: str) -> int:
-        """Steps of one time part, from the size of its SDC-independent ``x`` feature."""
+        """Steps of one time part: the size of its ``x`` feature over the agent slots."""
         slots = self.size("state/id")
         return self.size(f"state/{part}/x") // max(slots, 1)
 
