@@ -39,7 +39,7 @@ import numpy as np
 
 from golfer.atomic import atomic_write_text
 from golfer.stats import STATS, Dataset, DatasetStats, collect, dataset_paths, distances
-from golfer.stats.floor import floor_quantiles, sample_distances
+from golfer.stats.floor import floor_quantiles, reference_sizes, sample_distances
 from golfer.stats.plots import write_plots
 from golfer.stats.report import format_table
 
@@ -202,7 +202,7 @@ def _chance(
 ) -> dict[str, Any] | None:
     """Quantiles of the distance from samples of simulated scenarios to all of them, each
     statistic's samples as many scenarios as gave it samples in ``real``."""
-    sizes = {name: h.scenarios for name, h in real.histograms.items()}
+    sizes = reference_sizes(real)
     if draws <= 0 or len(each) < real.scenarios:
         return None
     quantiles = (0.5, 0.9)

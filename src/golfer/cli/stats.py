@@ -30,16 +30,17 @@ or tf.Example records), streaming record by record over --workers processes:
 
 Each DATA is one dataset: a TFRecord file, a directory or a glob (quote it), or several joined
 by commas. A tf.Example whose roadgraph fills every slot of its layout may have had its map cut
-to fit: it counts in every statistic but the map ones. With two or more datasets, the first is the reference: each statistic gets the
-distance of every other dataset to it, the Wasserstein-1 distance in the statistic's unit for
+to fit: it counts in every statistic but the map ones. With two or more datasets, the first is
+the reference: each statistic gets the distance of every other dataset to it, the Wasserstein-1 distance in the statistic's unit for
 continuous statistics and the Jensen-Shannon distance (base 2, 0..1) for categorical ones.
 
 --chance DRAWS (two or more datasets) also draws DRAWS random samples of the reference's
-number of scenarios from each other dataset and measures each sample against the whole of its
-dataset: the 90th percentile of those distances ("chance p90") is what chance alone gives a
-reference that small. A distance under it, the reference cannot tell from none (with the two
-real scenes of ../shared/womd, most target and cyclist statistics); a change that halves a
-distance shows only where the half stays above the chance median (in the JSON).
+number of scenarios from each other dataset (per statistic, as many as gave the reference samples
+of it) and measures each sample against the whole of its dataset: the 90th percentile of those
+distances ("chance p90") is what chance alone gives a reference that small. A distance under
+it, the reference cannot tell from none (with the three real scenes of ../shared/womd, most
+target and cyclist statistics); a change that halves a distance shows only where the half stays
+above the chance median (in the JSON).
 
 --json prints one JSON object (every histogram, its bins, and the distances) instead of the
 table; --plots DIR writes one overlay PNG per group of statistics (needs matplotlib).
@@ -114,7 +115,7 @@ def _dataset(
     """A measured dataset; after the reference and with ``each``, with its chance quantiles."""
     from golfer.errors import DataError
     from golfer.stats import Dataset
-    from golfer.stats.floor import floor_quantiles, sample_distances
+    from golfer.stats.floor import floor_quantiles, reference_sizes, sample_distances
 
     if each is None:
         return Dataset(label, tuple(paths), stats)
@@ -124,9 +125,7 @@ def _dataset(
         raise DataError(
             f"--chance: {label} has {len(each)} scenario(s), fewer than the reference's {size}"
         )
-    # Each statistic's samples are as many as the reference's scenarios that gave it samples.
-    sizes = {name: h.scenarios for name, h in reference.histograms.items()}
-    chance = floor_quantiles(sample_distances(each, sizes, draws))
+    chance = floor_quantiles(sample_distances(each, reference_sizes(reference), draws))
     return Dataset(label, tuple(paths), stats, chance=chance, chance_draws=draws)
 
 

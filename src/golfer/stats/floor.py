@@ -32,6 +32,12 @@ def merged(parts: Sequence[DatasetStats]) -> DatasetStats:
     return total
 
 
+def reference_sizes(reference: DatasetStats) -> dict[str, int]:
+    """Per statistic, the scenarios of ``reference`` that gave it samples: the sample size
+    :func:`sample_distances` takes for it (a map that may be cut gives no map statistics)."""
+    return {name: h.scenarios for name, h in reference.histograms.items()}
+
+
 def sample_distances(
     scenarios: Sequence[DatasetStats],
     sample_size: int | Mapping[str, int],

@@ -71,9 +71,15 @@ def to_json(datasets: Sequence[Dataset]) -> dict[str, Any]:
 def _chance_json(reference: Dataset, d: Dataset) -> dict[str, Any]:
     if not d.chance_draws:
         return {}
+    size = reference.stats.scenarios
     return {
         "chance": {
-            "sample_size": reference.stats.scenarios,
+            "sample_size": size,
+            "sample_sizes": {
+                name: h.scenarios
+                for name, h in reference.stats.histograms.items()
+                if h.scenarios != size
+            },
             "draws": d.chance_draws,
             "p50": {k: v[0] for k, v in d.chance.items()},
             "p90": {k: v[1] for k, v in d.chance.items()},
