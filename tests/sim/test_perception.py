@@ -8,11 +8,14 @@ from golfer.constants import ObjectType, SignalState
 from golfer.sim.perception import (
     DROPOUT_START_FAR,
     FULL_NOISE_SPEED_MPS,
+    HEADING_NOISE_RAD,
     MEAN_DROPOUT_STEPS,
     POSITION_NOISE_M,
     POSITION_NOISE_RHO,
     SENSOR_RANGE_M,
     SIGNAL_RANGE_M,
+    SLOW_HEADING_FADE_MPS,
+    SLOW_HEADING_NOISE_RAD,
     STILL_NOISE_SHARE,
     STILL_VELOCITY_NOISE_SHARE,
     VELOCITY_JUMP_SCALE,
@@ -97,6 +100,22 @@ def test_vehicles_at_rest_read_still_and_people_at_rest_jitter() -> None:
     # Positions keep a small share of their noise (parked cars barely move).
     pos = POSITION_NOISE_M[ObjectType.VEHICLE] * STILL_NOISE_SHARE
     assert abs(noisy["x"][: a // 2].std() / pos - 1.0) < 0.1
+
+
+def test_slow_vehicles_have_noisier_headings() -> None:
+    a, t = 300, 91
+    zeros = np.zeros((a, t))
+    # Rows 0-99 at full-noise speed, 100-199 halfway to the fade speed, 200-299 past it.
+    mid = (FULL_NOISE_SPEED_MPS + SLOW_HEADING_FADE_MPS) / 2
+    speed = np.repeat([FULL_NOISE_SPEED_MPS, mid, SLOW_HEADING_FADE_MPS + 2.0], 100)[:, None]
+    values = {"x": zeros, "y": zeros, "heading": zeros, "velocity_y": zeros}
+    values["velocity_x"] = np.broadcast_to(speed, (a, t))
+    types = np.full(a, ObjectType.VEHICLE, np.int8)
+    noisy = add_noise(values, types, np.zeros(a, bool), np.random.default_rng(4))
+    base, slow = HEADING_NOISE_RAD[ObjectType.VEHICLE], SLOW_HEADING_NOISE_RAD[ObjectType.VEHICLE]
+    for rows, sigma in ((slice(0, 100), base + slow), (slice(100, 200), base + slow / 2)):
+        assert abs(noisy["heading"][rows].std() / sigma - 1.0) < 0.05
+    assert abs(noisy["heading"][200:].std() / base - 1.0) < 0.05
 
 
 def test_far_signals_read_unknown() -> None:

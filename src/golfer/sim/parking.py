@@ -23,15 +23,16 @@ SLOT_LENGTH_M = 6.0
 """Kerb length per parking space."""
 END_CLEARANCE_M = 6.0
 """No parking this close to either end of a lane (junctions and crossings)."""
-OCCUPANCY_RANGE = (0.6, 1.0)
-"""Share of spaces taken, drawn per network."""
+OCCUPANCY_RANGE = (0.3, 0.7)
+"""Share of spaces taken, drawn per network: fuller kerbs leave too few of a scene's vehicles
+moving (against the three real scenes of ``../shared/womd``, see docs/data.md)."""
 LOT_SLOT_WIDTH_M = 2.8
 """Kerb length per space of a lot row (cars stand across it, nose in or out)."""
 LOT_SETBACK_M = (5.0, 8.0)
 """Distance of a lot row from the road edge beside it, drawn per network."""
 LOT_SHARE_RANGE = (0.2, 0.5)
 """Share of road-edge pieces with a lot row beside them, drawn per network."""
-LOT_OCCUPANCY_RANGE = (0.4, 0.95)
+LOT_OCCUPANCY_RANGE = (0.3, 0.8)
 LOT_PIECE_M = 30.0
 """Road edges are cut into pieces this long; each piece has a lot row or not."""
 LOT_LANE_CLEARANCE_M = 6.0

@@ -39,6 +39,11 @@ HEADING_NOISE_RAD = {
     ObjectType.CYCLIST: 0.02,
 }
 """White heading noise of a moving object."""
+SLOW_HEADING_NOISE_RAD = {ObjectType.VEHICLE: 0.007}
+SLOW_HEADING_FADE_MPS = 10.0
+"""Extra heading noise of a slow vehicle, fading linearly from :data:`FULL_NOISE_SPEED_MPS` to
+none at this speed: a real track's heading, fitted to its motion, is surer the faster it moves
+(the real files' yaw rate at 1-8 m/s is 3-6 times that at 8 m/s and faster)."""
 FULL_NOISE_SPEED_MPS = 3.0
 """Noise grows linearly with speed up to its full sigma at this speed."""
 STILL_NOISE_SHARE = 0.03
@@ -137,7 +142,11 @@ def add_noise(
         * np.where(jumps, per_type(VELOCITY_JUMP_SCALE), 1.0)
         * noisy
     )
-    pos, yaw = per_type(POSITION_NOISE_M) * pose_scale, per_type(HEADING_NOISE_RAD) * pose_scale
+    slow = np.clip(
+        (SLOW_HEADING_FADE_MPS - speed) / (SLOW_HEADING_FADE_MPS - FULL_NOISE_SPEED_MPS), 0.0, 1.0
+    )
+    yaw = (per_type(HEADING_NOISE_RAD) + per_type(SLOW_HEADING_NOISE_RAD) * slow) * pose_scale
+    pos = per_type(POSITION_NOISE_M) * pose_scale
     return {
         "x": values["x"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),
         "y": values["y"] + pos * _drift(shape, POSITION_NOISE_RHO, rng),

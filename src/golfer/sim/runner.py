@@ -58,8 +58,9 @@ queue at the lights."""
 SPARE_WINDOWS = 1
 """Extra windows of steps simulated per job in case some scenarios are unusable."""
 MAX_ATTEMPTS = 8
-VEHICLES_PER_S_PER_KM = 0.15
-"""Vehicle trips per second per km of lane (cars, trucks, buses, bicycles)."""
+VEHICLES_PER_S_PER_KM = 0.25
+"""Vehicle trips per second per km of lane (cars, trucks, buses, bicycles): with fewer parked
+cars (:data:`golfer.sim.parking.OCCUPANCY_RANGE`) more of a scene's vehicles are under way."""
 PEDESTRIANS_PER_S_PER_KM = 0.2
 
 

@@ -66,11 +66,14 @@ def kind_of_type(type_id: str) -> int:
 
 
 def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
-    """SUMO vType attributes of one driver profile of ``kind`` (Krauss car following)."""
-    mean_speed = rng.uniform(0.95, 1.25) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
+    """SUMO vType attributes of one driver profile of ``kind`` (Krauss car following). Driver
+    imperfection ``sigma`` stays at most SUMO's default 0.5 and headways at most 1.2 s: the
+    simulated vehicles that move are slower than the real files' ones (docs/data.md), and
+    dawdling drivers and long gaps lower what a junction lets through."""
+    mean_speed = rng.uniform(1.0, 1.3) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
     return (
         f'speedFactor="normc({mean_speed:.3f},0.08,0.5,1.6)" '
-        f'sigma="{rng.uniform(0.2, 0.9):.2f}" tau="{rng.uniform(0.6, 1.6):.2f}" '
+        f'sigma="{rng.uniform(0.1, 0.5):.2f}" tau="{rng.uniform(0.6, 1.2):.2f}" '
         f'accel="{rng.uniform(0.7, 1.3) * (2.6 if kind.vclass == "passenger" else 1.3):.2f}" '
         f'decel="{rng.uniform(3.5, 5.0):.2f}" minGap="{rng.uniform(1.5, 3.0):.2f}" '
         f'lcAssertive="{rng.uniform(0.7, 2.5):.2f}" lcSpeedGain="{rng.uniform(2.0, 8.0):.2f}" '
