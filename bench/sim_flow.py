@@ -16,6 +16,7 @@ baseline it is read against. Per scale, over the vehicles (cars, trucks, buses) 
     python bench/sim_flow.py                 # 6 networks, 120 s each, demand x1, x0.5, x0.3
     python bench/sim_flow.py --quick         # 2 networks, 40 s, demand x1, x0.3
     python bench/sim_flow.py --networks 3 --scales 1,0.6 --record-s 60
+    python bench/sim_flow.py --pedestrian-scale 0.1 --out OUT.json  # a tenth of the pedestrians
 
 The last line printed is one JSON object with the figures.
 """
@@ -33,11 +34,11 @@ from pathlib import Path
 import numpy as np
 
 from golfer.atomic import atomic_write_text
-from golfer.constants import MapFeatureKind, ObjectType
+from golfer.constants import ObjectType
 from golfer.sim import runner
-from golfer.sim.engine import Recording, simulate_network
+from golfer.sim.engine import Recording
 from golfer.sim.network import build_network, draw_spec, read_road_map
-from golfer.sim.traffic import ALL_KINDS, write_demand
+from golfer.sim.traffic import ALL_KINDS
 
 # The provenance helper lives beside the tests, not in src/.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -108,32 +109,21 @@ def measure(rec: Recording) -> Flow:
     )
 
 
-def run_network(net_seed: int, scale: float, record_s: float) -> Flow:
+def run_network(
+    net_seed: int, scale: float, record_s: float, pedestrian_scale: float = 1.0
+) -> Flow:
     """Build network ``net_seed`` as ``golfer simulate`` does, run it at ``scale`` times the
-    simulator's vehicle demand (pedestrians as they are) and measure the recording."""
-    spec = draw_spec(net_seed)
+    simulator's vehicle demand and ``pedestrian_scale`` times its pedestrians, and measure the
+    recording."""
     with tempfile.TemporaryDirectory(prefix="golfer-bench-flow-") as tmp:
-        workdir = Path(tmp)
-        net = build_network(spec, workdir)
-        road = read_road_map(net)
-        m = road.map
-        lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
-        lane_m = runner._lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes)
-        vehicles_per_s, pedestrians_per_s = runner._demand_rates(lane_m)
-        routes = workdir / "demand.rou.xml"
-        write_demand(
-            routes,
-            seed=net_seed,
-            duration_s=runner.WARMUP_S + record_s,
-            vehicle_reach=road.vehicle_reach,
-            bike_reach=road.bike_reach,
-            walk_reach=road.walk_reach,
-            vehicles_per_s=vehicles_per_s * scale,
-            pedestrians_per_s=pedestrians_per_s,
-            kerb_lanes=road.kerb_lanes,
-        )
-        rec = simulate_network(
-            net, routes, road, seed=net_seed, warmup_s=runner.WARMUP_S, record_s=record_s
+        net = build_network(draw_spec(net_seed), Path(tmp))
+        rec = runner.simulate_road(
+            net,
+            read_road_map(net),
+            net_seed,
+            record_s,
+            vehicle_scale=scale,
+            pedestrian_scale=pedestrian_scale,
         )
     return measure(rec)
 
@@ -161,6 +151,12 @@ def _parse() -> argparse.Namespace:
     parser.add_argument(
         "--scales", default="1,0.5,0.3", help="vehicle demand scales; the first is measured"
     )
+    parser.add_argument(
+        "--pedestrian-scale",
+        type=float,
+        default=1.0,
+        help="pedestrian demand scale, the same at every vehicle scale (default: %(default)s)",
+    )
     parser.add_argument("--out", default=str(RESULTS), help="result JSON (default: %(default)s)")
     return parser.parse_args()
 
@@ -169,14 +165,14 @@ def main() -> None:
     args = _parse()
     networks, record_s = (2, 40.0) if args.quick else (args.networks, args.record_s)
     scales = [1.0, 0.3] if args.quick else [float(s) for s in args.scales.split(",")]
-    seeds = [runner._derive("network", args.seed, "training", i, 0) for i in range(networks)]
+    seeds = [runner.network_seed(args.seed, "training", i, 0) for i in range(networks)]
     start = time.perf_counter()
     by_scale: dict[str, dict[str, float]] = {}
     per_network: dict[str, list[dict[str, float]]] = {}
     for scale in scales:
         flows = []
         for i, net_seed in enumerate(seeds):
-            flows.append(run_network(net_seed, scale, record_s))
+            flows.append(run_network(net_seed, scale, record_s, args.pedestrian_scale))
             print(f"[sim_flow] demand x{scale:g}, network {i + 1}/{networks}: {flows[-1]}")
         by_scale[f"x{scale:g}"] = summary(flows)
         per_network[f"x{scale:g}"] = [asdict(f) for f in flows]
@@ -186,6 +182,7 @@ def main() -> None:
         "networks": networks,
         "record_s": record_s,
         "vehicles_per_s_per_km": runner.VEHICLES_PER_S_PER_KM,
+        "pedestrian_scale": args.pedestrian_scale,
         "by_scale": by_scale,
         "per_network": per_network,
         "seconds": round(time.perf_counter() - start, 1),

@@ -284,3 +284,64 @@ def test_small_networks_get_one_car_per_window(tmp_path: Path) -> None:
     assert runner._cars_per_window(job, road(small)) == 1
     with pytest.raises(DataError, match="cars per window"):
         simulate(tmp_path, 5, cars_per_window=0, progress=False)
+
+
+def test_simulate_road_scales_the_demand_it_writes_beside_the_network(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import types
+
+    import golfer.sim.engine as engine
+    import golfer.sim.traffic as traffic
+
+    written: dict[str, object] = {}
+    ran: dict[str, object] = {}
+
+    def write_demand(path: Path, **kwargs: object) -> int:
+        written.update(kwargs, path=path)
+        return 0
+
+    def simulate_network(net: Path, routes: Path, road: object, **kwargs: object) -> str:
+        ran.update(kwargs, net=net, routes=routes)
+        return "recording"
+
+    monkeypatch.setattr(runner, "demand_per_s", lambda road: (2.0, 0.5))
+    monkeypatch.setattr(traffic, "write_demand", write_demand)
+    monkeypatch.setattr(engine, "simulate_network", simulate_network)
+    road = types.SimpleNamespace(vehicle_reach={}, bike_reach={}, walk_reach={}, kerb_lanes=())
+    net = tmp_path / "net.net.xml"
+    rec = runner.simulate_road(
+        net,
+        road,  # type: ignore[arg-type]
+        7,
+        30.0,
+        vehicle_scale=0.5,
+        pedestrian_scale=0.1,
+    )
+    assert rec == "recording"
+    assert written["path"] == ran["routes"] == tmp_path / "demand.rou.xml"
+    assert written["vehicles_per_s"] == pytest.approx(1.0)
+    assert written["pedestrians_per_s"] == pytest.approx(0.05)
+    assert written["duration_s"] == pytest.approx(runner.WARMUP_S + 30.0)
+    assert (written["seed"], ran["seed"]) == (7, 7)
+    assert (ran["warmup_s"], ran["record_s"]) == (runner.WARMUP_S, 30.0)
+
+
+@needs_sumo
+def test_network_seed_names_the_networks_a_run_draws(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # bench/sim_flow.py runs the networks of runner.network_seed: those a run draws.
+    import golfer.sim.network as network
+
+    real = network.draw_spec
+    drawn: list[int] = []
+
+    def spy(seed: int) -> object:
+        drawn.append(seed)
+        return real(seed)
+
+    monkeypatch.setattr(network, "draw_spec", spy)
+    simulate(tmp_path, 2, seed=5, windows_per_network=2, cars_per_window=1, progress=False)
+    assert drawn == [runner.network_seed(5, "training", 0, a) for a in range(len(drawn))]
+    assert runner.network_seed(5, "training", 0, 0) != runner.network_seed(5, "validation", 0, 0)

@@ -43,7 +43,8 @@ SLOW_HEADING_NOISE_RAD = {ObjectType.VEHICLE: 0.007}
 SLOW_HEADING_FADE_MPS = 10.0
 """Extra heading noise of a slow vehicle, fading linearly from :data:`FULL_NOISE_SPEED_MPS` to
 none at this speed: a real track's heading, fitted to its motion, is surer the faster it moves
-(the real files' yaw rate at 1-8 m/s is 3-6 times that at 8 m/s and faster)."""
+(in each of the real files, vehicles at 1-8 m/s turn their heading faster than those at
+8 m/s and over)."""
 FULL_NOISE_SPEED_MPS = 3.0
 """Noise grows linearly with speed up to its full sigma at this speed."""
 STILL_NOISE_SHARE = 0.03

@@ -233,42 +233,65 @@ def _cars_per_window(job: _Job, road: RoadMap) -> int:
     return job.cars_per_window if diagonal >= SHARED_WINDOW_MIN_DIAGONAL_M else 1
 
 
-def _simulate_attempt(job: _Job, attempt: int) -> _Simulated:
-    """Draw, build and simulate network ``attempt`` of ``job`` (raises if SUMO fails)."""
+def network_seed(seed: int, split: str, job: int, attempt: int) -> int:
+    """The seed of network ``attempt`` of network job ``job`` of a run (``bench/sim_flow.py``
+    runs the networks a run draws first)."""
+    return _derive("network", seed, split, job, attempt)
+
+
+def demand_per_s(road: RoadMap) -> tuple[float, float]:
+    """(vehicle, pedestrian) trips per second the simulator gives ``road``'s network."""
     from golfer.constants import MapFeatureKind
+
+    m = road.map
+    lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
+    return _demand_rates(_lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes))
+
+
+def simulate_road(
+    net: Path,
+    road: RoadMap,
+    net_seed: int,
+    record_s: float,
+    *,
+    vehicle_scale: float = 1.0,
+    pedestrian_scale: float = 1.0,
+) -> Recording:
+    """Write the random demand of network ``net`` (read as ``road``) beside it and run SUMO:
+    :data:`WARMUP_S`, then ``record_s`` recorded. ``vehicle_scale`` and ``pedestrian_scale``
+    scale the trips (1: the simulator's own demand; ``bench/sim_flow.py`` tries others)."""
     from golfer.sim.engine import simulate_network
-    from golfer.sim.network import build_network, draw_spec, read_road_map
     from golfer.sim.traffic import write_demand
 
-    net_seed = _derive("network", job.seed, job.split, job.index, attempt)
+    vehicles_per_s, pedestrians_per_s = demand_per_s(road)
+    routes = net.parent / "demand.rou.xml"
+    write_demand(
+        routes,
+        seed=net_seed,
+        duration_s=WARMUP_S + record_s,
+        vehicle_reach=road.vehicle_reach,
+        bike_reach=road.bike_reach,
+        walk_reach=road.walk_reach,
+        vehicles_per_s=vehicles_per_s * vehicle_scale,
+        pedestrians_per_s=pedestrians_per_s * pedestrian_scale,
+        kerb_lanes=road.kerb_lanes,
+    )
+    return simulate_network(net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s)
+
+
+def _simulate_attempt(job: _Job, attempt: int) -> _Simulated:
+    """Draw, build and simulate network ``attempt`` of ``job`` (raises if SUMO fails)."""
+    from golfer.sim.network import build_network, draw_spec, read_road_map
+
+    net_seed = network_seed(job.seed, job.split, job.index, attempt)
     spec = draw_spec(net_seed)
     with tempfile.TemporaryDirectory(prefix="golfer-sim-") as tmp:
-        workdir = Path(tmp)
-        net = build_network(spec, workdir)
+        net = build_network(spec, Path(tmp))
         road = read_road_map(net)
         cars = _cars_per_window(job, road)
         windows = -(-job.num_windows // cars) + SPARE_WINDOWS
         record_s = (NUM_STEPS + (windows - 1) * job.stride_steps) / STEPS_PER_SECOND
-        m = road.map
-        lanes = (m.kinds == MapFeatureKind.LANE) & ~m.interpolating
-        veh_rate, ped_rate = _demand_rates(
-            _lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes)
-        )
-        routes = workdir / "demand.rou.xml"
-        write_demand(
-            routes,
-            seed=net_seed,
-            duration_s=WARMUP_S + record_s,
-            vehicle_reach=road.vehicle_reach,
-            bike_reach=road.bike_reach,
-            walk_reach=road.walk_reach,
-            vehicles_per_s=veh_rate,
-            pedestrians_per_s=ped_rate,
-            kerb_lanes=road.kerb_lanes,
-        )
-        rec = simulate_network(
-            net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s
-        )
+        rec = simulate_road(net, road, net_seed, record_s)
     return _Simulated(
         net_seed=net_seed,
         spec=spec,
