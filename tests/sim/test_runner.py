@@ -127,6 +127,7 @@ def test_unusable_windows_draw_another_network(
             recordings.append(rec)
         return None if rec is recordings[0] else real(rec, *args, **kwargs)  # type: ignore[arg-type]
 
+    monkeypatch.setattr(runner, "PROCESS_PER_JOB", False)  # the patch lives here
     monkeypatch.setattr(windows, "cut_window", first_network_fails)
     summary = simulate(tmp_path, 3, seed=0, progress=False)
     assert summary.retries == 1 and summary.num_scenarios == 3
@@ -220,6 +221,7 @@ def test_windows_start_every_stride_steps(tmp_path: Path, monkeypatch: pytest.Mo
             return None
         return real(rec, road, start, *args, **kwargs)  # type: ignore[arg-type]
 
+    monkeypatch.setattr(runner, "PROCESS_PER_JOB", False)  # the patch lives here
     monkeypatch.setattr(windows, "cut_window", record)
     summary = simulate(
         tmp_path,
@@ -247,6 +249,7 @@ def test_cars_of_one_window_share_no_track(tmp_path: Path, monkeypatch: pytest.M
             cut.setdefault(start, []).append(set(out[0].tracks.ids.tolist()))
         return out
 
+    monkeypatch.setattr(runner, "PROCESS_PER_JOB", False)  # the patch lives here
     monkeypatch.setattr(windows, "cut_window", record)
     summary = simulate(tmp_path, 6, seed=0, windows_per_network=6, progress=False)
     assert summary.num_scenarios == 6
@@ -341,7 +344,25 @@ def test_network_seed_names_the_networks_a_run_draws(
         drawn.append(seed)
         return real(seed)
 
+    monkeypatch.setattr(runner, "PROCESS_PER_JOB", False)  # the patch lives here
     monkeypatch.setattr(network, "draw_spec", spy)
     simulate(tmp_path, 2, seed=5, windows_per_network=2, cars_per_window=1, progress=False)
     assert drawn == [runner.network_seed(5, "training", 0, a) for a in range(len(drawn))]
     assert runner.network_seed(5, "training", 0, 0) != runner.network_seed(5, "validation", 0, 0)
+
+
+@needs_sumo
+def test_a_jobs_bytes_do_not_depend_on_the_jobs_run_before_it(tmp_path: Path) -> None:
+    # libsumo keeps state across simulations in one process: run in this process after jobs
+    # 2-10 of this plan, job 11 came out other than alone (found in golfer demo's training
+    # split, whose worker processes ran different jobs before it from run to run).
+    import hashlib
+
+    jobs = runner._plan(tmp_path / "a", 600, "training", 0, 25, 30)
+    (tmp_path / "a").mkdir()
+    list(runner.run_jobs(jobs[2:12], 1))
+    after = hashlib.sha256(jobs[11].path.read_bytes()).hexdigest()
+    alone = runner._plan(tmp_path / "b", 600, "training", 0, 25, 30)[11]
+    (tmp_path / "b").mkdir()
+    list(runner.run_jobs([alone], 1))
+    assert hashlib.sha256(alone.path.read_bytes()).hexdigest() == after

@@ -456,16 +456,33 @@ def _check_args(
         raise DataError(f"{out_dir}: output directory is not writable")
 
 
+PROCESS_PER_JOB = True
+"""Run every network job in a process of its own. SUMO keeps state from one simulation to the
+next in a process (libsumo), so a job's bytes would depend on the jobs run before it there,
+hence on the worker count. Tests that patch the simulator in-process turn it off."""
+_PRELOAD = ("golfer.sim.engine", "golfer.sim.network", "golfer.sim.windows", "golfer.io", "libsumo")
+"""Imported once by the fork server; a job's process is forked from it, ready to run."""
+
+
+def _job_context() -> multiprocessing.context.BaseContext:
+    """Fork from a clean server where the platform has one (cheap), else spawn. Never fork the
+    caller: it may hold threads (torch) or a simulation."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(list(_PRELOAD))
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
 def run_jobs(jobs: list[_Job], workers: int) -> Iterator[_JobResult]:
-    """Results of ``jobs`` as they finish (in-process for one worker)."""
-    if workers == 1 or len(jobs) <= 1:
+    """Results of ``jobs`` as they finish, each job in a fresh process (:data:`PROCESS_PER_JOB`;
+    otherwise in this process, one after another)."""
+    if not PROCESS_PER_JOB:
         for job in jobs:
             yield _run_job(job)
         return
-    # Processes, not threads: libsumo holds one simulation per process. "spawn" keeps workers
-    # clean of whatever the parent holds (torch threads, an open simulation).
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(min(workers, len(jobs))) as pool:
+    # Processes, not threads: libsumo holds one simulation per process.
+    with _job_context().Pool(min(workers, len(jobs)), maxtasksperchild=1) as pool:
         yield from pool.imap_unordered(_run_job, jobs)
 
 
@@ -537,10 +554,10 @@ def simulate(
         num_scenarios: scenarios to write (> 0).
         split: ``training``/``validation`` (91 steps) or ``testing`` (11 history steps).
         seed: same seed, split and count give identical files, whatever ``workers`` is.
-        workers: processes running SUMO in parallel (one network per task; runs of up to
-            ``windows_per_network`` scenarios use one process). Worker processes are
-            spawned, so a script calling this with ``workers > 1`` needs the usual
-            ``if __name__ == "__main__":`` guard.
+        workers: processes running SUMO in parallel, each network job in a fresh one
+            (:data:`PROCESS_PER_JOB`), forked from a server process on Linux and macOS and
+            spawned elsewhere (where a script calling this needs the usual
+            ``if __name__ == "__main__":`` guard).
         progress: show progress on stderr (:mod:`golfer.progress`).
         windows_per_network: scenarios cut from one network's simulation (None:
             :data:`WINDOWS_PER_NETWORK`); fewer windows mean more distinct networks per split.
