@@ -37,11 +37,11 @@ from golfer_testing.stamp import stamp
 RESULTS = Path(__file__).resolve().parents[1] / "bench" / "results" / "simulate_speed.json"
 
 
-def _cpu_s() -> float:
-    """CPU seconds (user + system) of this process and its finished children."""
+def _own_cpu_s() -> float:
+    """CPU seconds (user + system) of this process alone: the jobs run in processes of their
+    own (not its children once they end) and report theirs (``cpu_s``)."""
     own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    return own.ru_utime + own.ru_stime
 
 
 def main() -> None:
@@ -67,7 +67,7 @@ def main() -> None:
     n_base = 6 if args.quick else args.baseline_scenarios
     with tempfile.TemporaryDirectory(prefix="golfer-bench-sim-") as tmp:
         out = Path(tmp)
-        start, cpu0 = time.perf_counter(), _cpu_s()
+        start, cpu0 = time.perf_counter(), _own_cpu_s()
         jobs = runner._plan(
             out / "base",
             n_base,
@@ -77,8 +77,11 @@ def main() -> None:
             cars_per_window=1,
         )
         (out / "base").mkdir()
-        done = sum(r.num_scenarios for r in runner.run_jobs(jobs, args.workers))
-        base_s, cpu1 = time.perf_counter() - start, _cpu_s()
+        results = list(runner.run_jobs(jobs, args.workers))
+        done = sum(r.num_scenarios for r in results)
+        base_s = time.perf_counter() - start
+        cpu1 = _own_cpu_s()
+        base_cpu = cpu1 - cpu0 + sum(r.cpu_s for r in results)
         data = Path(args.keep) if args.keep else out / "golfer"
         summary = simulate(
             data,
@@ -90,7 +93,8 @@ def main() -> None:
             window_stride_steps=args.window_stride,
             cars_per_window=args.cars_per_window,
         )
-        cpu2 = _cpu_s()
+        cpu2 = _own_cpu_s()
+        sim_cpu = cpu2 - cpu1 + summary.cpu_s
         size = sum(p.stat().st_size for p in summary.paths)
     rate = summary.num_scenarios / summary.seconds
     base_rate = done / base_s
@@ -105,10 +109,10 @@ def main() -> None:
         "scenarios_per_s": round(rate, 2),
         "projected_s_per_1000": round(1000.0 / rate, 1),
         "target_s_per_1000": 120.0,
-        "cpu_s": round(cpu2 - cpu1, 1),
-        "cpu_s_per_1000": round((cpu2 - cpu1) * 1000.0 / summary.num_scenarios, 1),
+        "cpu_s": round(sim_cpu, 1),
+        "cpu_s_per_1000": round(sim_cpu * 1000.0 / summary.num_scenarios, 1),
         "idle_machine_s_per_1000": round(
-            (cpu2 - cpu1) * 1000.0 / summary.num_scenarios / args.workers, 1
+            sim_cpu * 1000.0 / summary.num_scenarios / args.workers, 1
         ),
         "load_average_1min_at_end": round(os.getloadavg()[0], 2),
         "windows_per_network": args.windows_per_network or runner.WINDOWS_PER_NETWORK,
@@ -118,7 +122,7 @@ def main() -> None:
         "baseline_scenarios": done,
         "baseline_seconds": round(base_s, 2),
         "baseline_scenarios_per_s": round(base_rate, 2),
-        "baseline_cpu_s_per_scenario": round((cpu1 - cpu0) / done, 2),
+        "baseline_cpu_s_per_scenario": round(base_cpu / done, 2),
         "speedup": round(rate / base_rate, 1),
         "mb_per_scenario": round(size / summary.num_scenarios / 1e6, 3),
         "share_targets_turning": round(summary.targets_turning / max(summary.targets, 1), 3),

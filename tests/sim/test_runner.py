@@ -366,3 +366,12 @@ def test_a_jobs_bytes_do_not_depend_on_the_jobs_run_before_it(tmp_path: Path) ->
     (tmp_path / "b").mkdir()
     list(runner.run_jobs([alone], 1))
     assert hashlib.sha256(alone.path.read_bytes()).hexdigest() == after
+
+
+@needs_sumo
+def test_the_summary_counts_the_cpu_time_of_the_job_processes(
+    simulated: tuple[SimulationSummary, list[Scenario]],
+) -> None:
+    # The jobs run in processes of their own; one worker keeps one core busy all along.
+    summary, _ = simulated
+    assert 0.5 * summary.seconds < summary.cpu_s < 2.0 * summary.seconds

@@ -100,9 +100,12 @@ class SimulationSummary:
     junction_types: Counter[str] = field(default_factory=Counter)
     layouts: Counter[str] = field(default_factory=Counter)
     seconds: float = 0.0
+    cpu_s: float = 0.0
+    """CPU seconds the jobs used (their processes and the SUMO tools they ran)."""
 
     def add(self, result: _JobResult) -> None:
         self.num_scenarios += result.num_scenarios
+        self.cpu_s += result.cpu_s
         self.networks += result.attempts
         self.retries += result.attempts - 1
         self.tracks_by_type.update(result.tracks_by_type)
@@ -162,6 +165,7 @@ class _JobResult:
     targets_turning: int = 0
     targets_changing_lane: int = 0
     targets_stopping: int = 0
+    cpu_s: float = 0.0
 
     def add_window(self, stats: WindowStats) -> None:
         """Count one written scenario."""
@@ -369,9 +373,24 @@ def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
     return result
 
 
+def job_cpu_s() -> float:
+    """CPU seconds of this process and the programs it ran (netgenerate, netconvert)."""
+    try:
+        import resource
+    except ImportError:  # not on Windows: this process only
+        return time.process_time()
+    own, kids = (
+        resource.getrusage(resource.RUSAGE_SELF),
+        resource.getrusage(resource.RUSAGE_CHILDREN),
+    )
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _run_job(job: _Job) -> _JobResult:
     """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
     from golfer.sim.network import NetworkBuildError
+
+    cpu0 = job_cpu_s()
 
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
@@ -384,6 +403,7 @@ def _run_job(job: _Job) -> _JobResult:
             continue
         result = _write_shard(job, sim)
         if result is not None:
+            result.cpu_s = job_cpu_s() - cpu0
             return result
     raise SimulationError(
         f"network job {job.index} of seed {job.seed}: no usable simulation after "
