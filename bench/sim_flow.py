@@ -13,6 +13,9 @@ baseline it is read against. Per scale, over the vehicles (cars, trucks, buses) 
 - the share of those moving states that crawl behind a leader (under 6 m/s, another vehicle less
   than 10 m ahead and less than 1.8 m to either side of the heading line): a queue moving up.
 
+Each network runs in a process of its own, as ``golfer simulate`` runs its jobs (libsumo keeps
+state from one simulation to the next in a process), ``--workers`` at once.
+
     python bench/sim_flow.py                 # 6 networks, 120 s each, demand x1, x0.5, x0.3
     python bench/sim_flow.py --quick         # 2 networks, 40 s, demand x1, x0.3
     python bench/sim_flow.py --networks 3 --scales 1,0.6 --record-s 60
@@ -117,14 +120,15 @@ def run_network(
     recording."""
     with tempfile.TemporaryDirectory(prefix="golfer-bench-flow-") as tmp:
         net = build_network(draw_spec(net_seed), Path(tmp))
-        rec = runner.simulate_road(
+        with runner.road_simulation(
             net,
             read_road_map(net),
             net_seed,
             record_s,
             vehicle_scale=scale,
             pedestrian_scale=pedestrian_scale,
-        )
+        ) as run:
+            rec = run.record(record_s)
     return measure(rec)
 
 
@@ -157,6 +161,9 @@ def _parse() -> argparse.Namespace:
         default=1.0,
         help="pedestrian demand scale, the same at every vehicle scale (default: %(default)s)",
     )
+    parser.add_argument(
+        "--workers", type=int, default=2, help="networks run at once (default: %(default)s)"
+    )
     parser.add_argument("--out", default=str(RESULTS), help="result JSON (default: %(default)s)")
     return parser.parse_args()
 
@@ -170,10 +177,14 @@ def main() -> None:
     by_scale: dict[str, dict[str, float]] = {}
     per_network: dict[str, list[dict[str, float]]] = {}
     for scale in scales:
+        tasks = [(net_seed, scale, record_s, args.pedestrian_scale) for net_seed in seeds]
         flows = []
-        for i, net_seed in enumerate(seeds):
-            flows.append(run_network(net_seed, scale, record_s, args.pedestrian_scale))
-            print(f"[sim_flow] demand x{scale:g}, network {i + 1}/{networks}: {flows[-1]}")
+        # Each network in a process of its own, as `golfer simulate` runs its jobs: libsumo
+        # keeps state from one simulation to the next in a process.
+        with runner.job_context().Pool(args.workers, maxtasksperchild=1) as pool:
+            for i, flow in enumerate(pool.starmap(run_network, tasks, chunksize=1)):
+                print(f"[sim_flow] demand x{scale:g}, network {i + 1}/{networks}: {flow}")
+                flows.append(flow)
         by_scale[f"x{scale:g}"] = summary(flows)
         per_network[f"x{scale:g}"] = [asdict(f) for f in flows]
     result = {

@@ -7,7 +7,7 @@ import numpy as np
 
 from golfer.constants import SignalState
 from golfer.scenario import MapFeatures
-from golfer.sim.engine import SUMO_STEP_S, Recording, _record, midpoints, signal_states, truncate
+from golfer.sim.engine import SUMO_STEP_S, Recording, Simulation, midpoints, signal_states, truncate
 from golfer.sim.network import RoadMap
 from golfer.sim.traffic import ALL_KINDS, KIND_INDEX
 
@@ -61,7 +61,7 @@ def test_left_turn_links_read_arrows() -> None:
 
 
 class _FakeLib:
-    """Just enough of libsumo for ``_record``: one car and one pedestrian, both present at once."""
+    """Just enough of libsumo for a :class:`Simulation`: one car and one pedestrian, both present at once."""
 
     VAR_POSITION, VAR_ANGLE, VAR_SPEED, VAR_LANE_ID = range(4)
 
@@ -90,7 +90,7 @@ class _FakeLib:
 
 def test_record_moves_cars_from_front_bumper_to_centre() -> None:
     road = dataclasses.replace(_road([], []), tls_ids=(), lane_ids={"e_0": 7}, lane_edge={"e_0": 3})
-    rec = _record(_FakeLib(), road, warmup_s=0.0, record_s=0.2)  # type: ignore[arg-type]
+    rec = Simulation.warmed_up(_FakeLib(), road, 0.0).record(0.2)  # type: ignore[arg-type]
     assert rec.num_steps == 2 and rec.step_offsets.tolist() == [0, 2, 4]
     car_half_length = ALL_KINDS[KIND_INDEX["car"]].length_m / 2.0
     np.testing.assert_allclose(rec.x[:2], [10.0 - car_half_length, 1.0], atol=1e-12)
@@ -155,7 +155,70 @@ def test_nobody_is_subscribed_before_the_warmup_ends() -> None:
     road = dataclasses.replace(_road([], []), tls_ids=(), lane_ids={"e_0": 7}, lane_edge={"e_0": 3})
     lib = _WarmLib()
     warm_steps = round(1.0 / SUMO_STEP_S)
-    rec = _record(lib, road, warmup_s=1.0, record_s=0.4)  # type: ignore[arg-type]
+    rec = Simulation.warmed_up(lib, road, 1.0).record(0.4)  # type: ignore[arg-type]
     # Both are subscribed at the last warm-up step, then recorded at every 10 Hz step.
     assert lib.subscribed == [("c", warm_steps), ("p", warm_steps)]
     assert rec.num_steps == 4 and np.diff(rec.step_offsets).tolist() == [2, 2, 2, 2]
+
+
+class _MovingLib(_FakeLib):
+    """``_FakeLib`` whose car drives 1 m a step and whose light changes every third step."""
+
+    def __init__(self, fail_at: int | None = None) -> None:
+        super().__init__()
+        self.fail_at = fail_at
+        self.vehicle.getAllSubscriptionResults = lambda: {
+            "c": {0: (10.0 + self.steps, 0.0), 1: 90.0, 2: 5.0, 3: "e_0"}
+        }
+        # The car is out there from the start; nobody else comes.
+        self.vehicle.getIDList = lambda: ["c"]
+        self.person.getIDList = lambda: []
+        self.person.getAllSubscriptionResults = lambda: {}
+        self.simulation.getDepartedIDList = lambda: []
+        self.simulation.getDepartedPersonIDList = lambda: []
+        self.trafficlight = SimpleNamespace(
+            getRedYellowGreenState=lambda tls: "G" if self.steps % 3 else "r"
+        )
+
+    def _step(self) -> None:
+        if self.steps == self.fail_at:
+            raise RuntimeError("a TraCI error")
+        super()._step()
+
+
+def _lit_road() -> RoadMap:
+    road = _road([0], [0])
+    return dataclasses.replace(road, tls_ids=("a",), lane_ids={"e_0": 7}, lane_edge={"e_0": 3})
+
+
+def test_recording_on_in_two_parts_gives_the_one_go_recording() -> None:
+    road = _lit_road()
+    parts, one_go = _MovingLib(), _MovingLib()
+    sim = Simulation.warmed_up(parts, road, 0.4)  # type: ignore[arg-type]
+    first = sim.record(0.4)
+    # 2 warm-up steps, then 3 SUMO steps give the 4 recorded 10 Hz steps of 0.4 s.
+    assert parts.steps == 2 + 3 and first.num_steps == 4
+    rest = sim.record(1.0)
+    whole = Simulation.warmed_up(one_go, road, 0.4).record(1.0)  # type: ignore[arg-type]
+    assert parts.steps == one_go.steps == 2 + 6 and whole.num_steps == 10
+    for name in ("step_offsets", "obj", "x", "y", "heading", "speed", "lane", "edge", "signals"):
+        np.testing.assert_array_equal(getattr(rest, name), getattr(whole, name))
+        np.testing.assert_array_equal(getattr(truncate(whole, 4), name), getattr(first, name))
+    # The car's centre moves 0.5 m every 10 Hz step (1 m a SUMO step) and the light reads
+    # STOP at every third SUMO step.
+    car = whole.obj == 0
+    np.testing.assert_allclose(np.diff(whole.x[car]), 0.5)
+    assert whole.signals[::2, 0].tolist() == [
+        SignalState.STOP if s % 3 == 0 else SignalState.GO for s in range(3, 8)
+    ]
+
+
+def test_a_sumo_error_while_recording_is_a_sumo_error() -> None:
+    import pytest
+
+    from golfer.sim.engine import SumoError
+
+    sim = Simulation.warmed_up(_MovingLib(fail_at=4), _lit_road(), 0.4)  # type: ignore[arg-type]
+    sim.record(0.2)
+    with pytest.raises(SumoError, match="SUMO failed at 2 recorded steps"):
+        sim.record(1.0)

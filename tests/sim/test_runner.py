@@ -237,6 +237,42 @@ def test_windows_start_every_stride_steps(tmp_path: Path, monkeypatch: pytest.Mo
 
 
 @needs_sumo
+def test_the_spare_window_is_simulated_only_when_a_window_is_unusable(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import golfer.sim.windows as windows
+    from golfer.sim.engine import Recording, truncate
+
+    real = windows.cut_window
+    seen: list[tuple[int, int]] = []
+    recordings: list[Recording] = []
+    unusable: set[int] = set()
+
+    def record(rec: Recording, road: object, start: int, *args: object, **kwargs: object) -> object:
+        seen.append((start, rec.num_steps))
+        recordings.append(rec)
+        if start in unusable:
+            return None
+        return real(rec, road, start, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(runner, "PROCESS_PER_JOB", False)  # the patch lives here
+    monkeypatch.setattr(windows, "cut_window", record)
+    options = {"seed": 3, "windows_per_network": 3, "window_stride_steps": 15}
+    kwargs = {"cars_per_window": 1, "progress": False, **options}
+    first = simulate(tmp_path / "a", 3, **kwargs)  # type: ignore[arg-type]
+    # Three windows of 91 steps, 15 apart: 121 steps recorded, none for the spare.
+    assert seen == [(0, 121), (15, 121), (30, 121)] and first.retries == 0
+    seen.clear()
+    unusable.add(15)
+    second = simulate(tmp_path / "b", 3, **kwargs)  # type: ignore[arg-type]
+    assert seen == [(0, 121), (15, 121), (30, 121), (45, 136)] and second.retries == 0
+    # SUMO ran on from where the first recording ended: its 121 steps lead the longer one.
+    short, longer = recordings[-2], truncate(recordings[-1], 121)
+    for name in ("step_offsets", "obj", "x", "y", "heading", "speed", "lane", "signals"):
+        np.testing.assert_array_equal(getattr(longer, name), getattr(short, name))
+
+
+@needs_sumo
 def test_cars_of_one_window_share_no_track(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import golfer.sim.windows as windows
 
@@ -289,10 +325,12 @@ def test_small_networks_get_one_car_per_window(tmp_path: Path) -> None:
         simulate(tmp_path, 5, cars_per_window=0, progress=False)
 
 
-def test_simulate_road_scales_the_demand_it_writes_beside_the_network(
+def test_road_simulation_scales_the_demand_it_writes_beside_the_network(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import contextlib
     import types
+    from collections.abc import Iterator
 
     import golfer.sim.engine as engine
     import golfer.sim.traffic as traffic
@@ -304,30 +342,31 @@ def test_simulate_road_scales_the_demand_it_writes_beside_the_network(
         written.update(kwargs, path=path)
         return 0
 
-    def simulate_network(net: Path, routes: Path, road: object, **kwargs: object) -> str:
+    @contextlib.contextmanager
+    def started(net: Path, routes: Path, road: object, **kwargs: object) -> Iterator[object]:
         ran.update(kwargs, net=net, routes=routes)
-        return "recording"
+        yield types.SimpleNamespace(record=lambda record_s: ("recording", record_s))
 
     monkeypatch.setattr(runner, "demand_per_s", lambda road: (2.0, 0.5))
     monkeypatch.setattr(traffic, "write_demand", write_demand)
-    monkeypatch.setattr(engine, "simulate_network", simulate_network)
+    monkeypatch.setattr(engine, "started", started)
     road = types.SimpleNamespace(vehicle_reach={}, bike_reach={}, walk_reach={}, kerb_lanes=())
     net = tmp_path / "net.net.xml"
-    rec = runner.simulate_road(
+    with runner.road_simulation(
         net,
         road,  # type: ignore[arg-type]
         7,
         30.0,
         vehicle_scale=0.5,
         pedestrian_scale=0.1,
-    )
-    assert rec == "recording"
+    ) as run:
+        assert run.record(30.0) == ("recording", 30.0)
     assert written["path"] == ran["routes"] == tmp_path / "demand.rou.xml"
     assert written["vehicles_per_s"] == pytest.approx(1.0)
     assert written["pedestrians_per_s"] == pytest.approx(0.05)
     assert written["duration_s"] == pytest.approx(runner.WARMUP_S + 30.0)
     assert (written["seed"], ran["seed"]) == (7, 7)
-    assert (ran["warmup_s"], ran["record_s"]) == (runner.WARMUP_S, 30.0)
+    assert ran["warmup_s"] == runner.WARMUP_S
 
 
 @needs_sumo

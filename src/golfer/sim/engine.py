@@ -7,6 +7,8 @@ starts once per network rather than once per scenario.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -15,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from golfer.constants import STEP_S, SignalState
+from golfer.errors import GolferError
 from golfer.geometry import wrap_angle
 from golfer.sim import _sumo
 from golfer.sim.network import RoadMap
@@ -112,6 +115,53 @@ class Recording:
         return int(self.step_offsets.shape[0] - 1)
 
 
+class SumoError(GolferError, RuntimeError):
+    """libsumo failed while starting or running a simulation (the caller may draw another
+    network)."""
+
+
+def _sumo_args(net_path: Path, routes_path: Path, seed: int) -> list[str]:
+    return [
+        "sumo",
+        "-n",
+        str(net_path),
+        "-r",
+        str(routes_path),
+        "--step-length",
+        f"{SUMO_STEP_S}",
+        "--seed",
+        str(seed % 2**31),
+        "--lanechange.duration",
+        "3",
+        "--time-to-teleport",
+        "60",
+        "--ignore-route-errors",
+        "true",
+        "--no-step-log",
+        "true",
+        "--no-warnings",
+        "true",
+        "--duration-log.disable",
+        "true",
+    ]
+
+
+@contextmanager
+def started(
+    net_path: Path, routes_path: Path, road: RoadMap, *, seed: int, warmup_s: float
+) -> Iterator[Simulation]:
+    """SUMO on ``net_path`` with ``routes_path``, run through ``warmup_s``; closed on exit."""
+    ls = _sumo.libsumo()
+    try:
+        ls.start(_sumo_args(net_path, routes_path, seed))
+    except RuntimeError as exc:  # libsumo's TraCIException
+        raise SumoError(f"{net_path}: SUMO did not start ({exc})") from exc
+    try:
+        yield Simulation.warmed_up(ls, road, warmup_s)
+    finally:
+        ls.close()
+
+
 def simulate_network(
     net_path: Path,
     routes_path: Path,
@@ -122,36 +172,8 @@ def simulate_network(
     record_s: float,
 ) -> Recording:
     """Run SUMO on ``net_path`` with ``routes_path`` and record ``record_s`` after ``warmup_s``."""
-    ls = _sumo.libsumo()
-    ls.start(
-        [
-            "sumo",
-            "-n",
-            str(net_path),
-            "-r",
-            str(routes_path),
-            "--step-length",
-            f"{SUMO_STEP_S}",
-            "--seed",
-            str(seed % 2**31),
-            "--lanechange.duration",
-            "3",
-            "--time-to-teleport",
-            "60",
-            "--ignore-route-errors",
-            "true",
-            "--no-step-log",
-            "true",
-            "--no-warnings",
-            "true",
-            "--duration-log.disable",
-            "true",
-        ]
-    )
-    try:
-        return _record(ls, road, warmup_s=warmup_s, record_s=record_s)
-    finally:
-        ls.close()
+    with started(net_path, routes_path, road, seed=seed, warmup_s=warmup_s) as sim:
+        return sim.record(record_s)
 
 
 @dataclass(eq=False)
@@ -230,18 +252,24 @@ class _Signals:
     """Signal states per recorded step; SUMO's state strings are converted only on change."""
 
     road: RoadMap
-    states: np.ndarray
+    rows: list[np.ndarray] = field(default_factory=list)
     last_strings: list[str] | None = None
     last_states: np.ndarray | None = None
 
-    def record(self, lib: ModuleType, row: int) -> None:
+    def record(self, lib: ModuleType) -> None:
         if not self.road.tls_ids:
+            self.rows.append(np.zeros(len(self.road.link_tls), dtype=np.int8))
             return
         strings = [lib.trafficlight.getRedYellowGreenState(t) for t in self.road.tls_ids]
         if strings != self.last_strings or self.last_states is None:
             self.last_states = signal_states(strings, self.road)
             self.last_strings = strings
-        self.states[row] = self.last_states
+        self.rows.append(self.last_states)
+
+    def states(self) -> np.ndarray:
+        """(S, L) int8 states of the steps recorded so far."""
+        empty = np.zeros((0, len(self.road.link_tls)), dtype=np.int8)
+        return np.stack(self.rows) if self.rows else empty
 
 
 def _subscribe(lib: ModuleType, rows: _Rows, vehicles: list[str], people: list[str]) -> None:
@@ -256,30 +284,58 @@ def _subscribe(lib: ModuleType, rows: _Rows, vehicles: list[str], people: list[s
         rows.register(pid, "ped")
 
 
-def _record(lib: ModuleType, road: RoadMap, *, warmup_s: float, record_s: float) -> Recording:
-    """Step SUMO through ``warmup_s`` then ``record_s``, recording every object and light at
-    :data:`SUMO_STEP_S` and returning them at ``STEP_S`` (:func:`midpoints`)."""
-    sim = lib.simulation
-    warm_steps = round(warmup_s / SUMO_STEP_S)
-    out_steps = round(record_s / STEP_S)
-    rec_steps = out_steps // 2 + 1
-    rows = _Rows(road)
-    signals = _Signals(road, np.zeros((rec_steps, len(road.link_tls)), dtype=np.int8))
-    for step in range(warm_steps + rec_steps):
+@dataclass(eq=False)
+class Simulation:
+    """A SUMO run past its warm-up, recorded as far as :meth:`record` was asked: a caller cuts
+    windows from what is recorded and runs on only when it needs more (SUMO neither knows nor
+    cares where the run will end, so what is recorded does not depend on it)."""
+
+    lib: ModuleType
+    road: RoadMap
+    rows: _Rows
+    signals: _Signals
+
+    @classmethod
+    def warmed_up(cls, lib: ModuleType, road: RoadMap, warmup_s: float) -> Simulation:
+        """Step ``lib``'s simulation through ``warmup_s`` and subscribe whoever is out there."""
+        sim = cls(lib, road, _Rows(road), _Signals(road))
+        warm_steps = round(warmup_s / SUMO_STEP_S)
+        try:
+            for _ in range(warm_steps):
+                # Nobody is subscribed during the warm-up (subscriptions cost at every step).
+                lib.simulation.step()
+            if warm_steps:
+                _subscribe(
+                    lib, sim.rows, list(lib.vehicle.getIDList()), list(lib.person.getIDList())
+                )
+        except RuntimeError as exc:  # libsumo's TraCIException
+            raise SumoError(f"SUMO failed in the warm-up ({exc})") from exc
+        return sim
+
+    @property
+    def recorded_steps(self) -> int:
+        """SUMO steps recorded so far."""
+        return len(self.rows.step_offsets) - 1
+
+    def record(self, record_s: float) -> Recording:
+        """The first ``record_s`` after the warm-up at ``STEP_S`` (:func:`midpoints`), stepping
+        SUMO on as far as that needs."""
+        out_steps = round(record_s / STEP_S)
+        try:
+            while self.recorded_steps < out_steps // 2 + 1:
+                self._step()
+        except RuntimeError as exc:  # libsumo's TraCIException
+            raise SumoError(f"SUMO failed at {self.recorded_steps} recorded steps ({exc})") from exc
+        return truncate(midpoints(self.rows.recording(self.signals.states())), out_steps)
+
+    def _step(self) -> None:
+        lib, sim = self.lib, self.lib.simulation
         sim.step()
-        if step < warm_steps - 1:
-            # Nobody is subscribed during the warm-up (subscriptions cost at every step);
-            # whoever is out there when it ends is subscribed at once.
-            continue
-        if step == warm_steps - 1:
-            _subscribe(lib, rows, list(lib.vehicle.getIDList()), list(lib.person.getIDList()))
-            continue
-        _subscribe(lib, rows, sim.getDepartedIDList(), sim.getDepartedPersonIDList())
-        rows.add(lib.vehicle.getAllSubscriptionResults(), lib, on_lanes=True)
-        rows.add(lib.person.getAllSubscriptionResults(), lib, on_lanes=False)
-        rows.step_offsets.append(len(rows.obj))
-        signals.record(lib, step - warm_steps)
-    return truncate(midpoints(rows.recording(signals.states)), out_steps)
+        _subscribe(lib, self.rows, sim.getDepartedIDList(), sim.getDepartedPersonIDList())
+        self.rows.add(lib.vehicle.getAllSubscriptionResults(), lib, on_lanes=True)
+        self.rows.add(lib.person.getAllSubscriptionResults(), lib, on_lanes=False)
+        self.rows.step_offsets.append(len(self.rows.obj))
+        self.signals.record(lib)
 
 
 def midpoints(rec: Recording) -> Recording:

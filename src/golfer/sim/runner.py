@@ -18,6 +18,7 @@ import tempfile
 import time
 from collections import Counter
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,7 +31,7 @@ from golfer.errors import DataError, GolferError
 from golfer.sim import _sumo
 
 if TYPE_CHECKING:
-    from golfer.sim.engine import Recording
+    from golfer.sim.engine import Recording, Simulation
     from golfer.sim.network import NetworkSpec, RoadMap
     from golfer.sim.parking import StaticObjects
     from golfer.sim.windows import WindowStats
@@ -216,16 +217,27 @@ def _lane_length_m(points: np.ndarray, offsets: np.ndarray, lanes: np.ndarray) -
 
 @dataclass(frozen=True, eq=False)
 class _Simulated:
-    """One network attempt of a job: the drawn network, its map and its recording."""
+    """One network attempt of a job: the drawn network, its map and its running simulation."""
 
     net_seed: int
     spec: NetworkSpec
     road: RoadMap
-    rec: Recording
+    run: Simulation
     attempt: int
     cars_per_window: int
     windows: int
-    """Windows of steps recorded (window starts ``0, stride, 2 stride, ...``)."""
+    """Windows of steps the job may cut (window starts ``0, stride, 2 stride, ...``), the
+    :data:`SPARE_WINDOWS` included: SUMO runs into a spare window only when it is cut."""
+    stride_steps: int
+
+    def recording(self, windows: int) -> Recording:
+        """The recording through the first ``windows`` windows of steps."""
+        return self.run.record(_record_s(windows, self.stride_steps))
+
+
+def _record_s(windows: int, stride_steps: int) -> float:
+    """Seconds to record for ``windows`` windows of steps ``stride_steps`` apart."""
+    return (NUM_STEPS + (windows - 1) * stride_steps) / STEPS_PER_SECOND
 
 
 def _cars_per_window(job: _Job, road: RoadMap) -> int:
@@ -252,7 +264,8 @@ def demand_per_s(road: RoadMap) -> tuple[float, float]:
     return _demand_rates(_lane_length_m(m.points_xyz.values, m.points_xyz.offsets, lanes))
 
 
-def simulate_road(
+@contextmanager
+def road_simulation(
     net: Path,
     road: RoadMap,
     net_seed: int,
@@ -260,11 +273,12 @@ def simulate_road(
     *,
     vehicle_scale: float = 1.0,
     pedestrian_scale: float = 1.0,
-) -> Recording:
-    """Write the random demand of network ``net`` (read as ``road``) beside it and run SUMO:
-    :data:`WARMUP_S`, then ``record_s`` recorded. ``vehicle_scale`` and ``pedestrian_scale``
-    scale the trips (1: the simulator's own demand; ``bench/sim_flow.py`` tries others)."""
-    from golfer.sim.engine import simulate_network
+) -> Iterator[Simulation]:
+    """Write the random demand of network ``net`` (read as ``road``) beside it for
+    :data:`WARMUP_S` and ``record_s`` and start SUMO on it, past the warm-up. ``vehicle_scale``
+    and ``pedestrian_scale`` scale the trips (1: the simulator's own demand;
+    ``bench/sim_flow.py`` tries others)."""
+    from golfer.sim.engine import started
     from golfer.sim.traffic import write_demand
 
     vehicles_per_s, pedestrians_per_s = demand_per_s(road)
@@ -280,11 +294,13 @@ def simulate_road(
         pedestrians_per_s=pedestrians_per_s * pedestrian_scale,
         kerb_lanes=road.kerb_lanes,
     )
-    return simulate_network(net, routes, road, seed=net_seed, warmup_s=WARMUP_S, record_s=record_s)
+    with started(net, routes, road, seed=net_seed, warmup_s=WARMUP_S) as run:
+        yield run
 
 
-def _simulate_attempt(job: _Job, attempt: int) -> _Simulated:
-    """Draw, build and simulate network ``attempt`` of ``job`` (raises if SUMO fails)."""
+def _attempt(job: _Job, attempt: int) -> _JobResult | None:
+    """Draw, build and simulate network ``attempt`` of ``job`` and write its shard (None: too
+    few usable scenarios; raises if SUMO fails)."""
     from golfer.sim.network import build_network, draw_spec, read_road_map
 
     net_seed = network_seed(job.seed, job.split, job.index, attempt)
@@ -294,17 +310,20 @@ def _simulate_attempt(job: _Job, attempt: int) -> _Simulated:
         road = read_road_map(net)
         cars = _cars_per_window(job, road)
         windows = -(-job.num_windows // cars) + SPARE_WINDOWS
-        record_s = (NUM_STEPS + (windows - 1) * job.stride_steps) / STEPS_PER_SECOND
-        rec = simulate_road(net, road, net_seed, record_s)
-    return _Simulated(
-        net_seed=net_seed,
-        spec=spec,
-        road=road,
-        rec=rec,
-        attempt=attempt,
-        cars_per_window=cars,
-        windows=windows,
-    )
+        # The demand is written for every window, so the spare ones see the same traffic
+        # whether or not they are run.
+        with road_simulation(net, road, net_seed, _record_s(windows, job.stride_steps)) as run:
+            sim = _Simulated(
+                net_seed=net_seed,
+                spec=spec,
+                road=road,
+                run=run,
+                attempt=attempt,
+                cars_per_window=cars,
+                windows=windows,
+                stride_steps=job.stride_steps,
+            )
+            return _write_shard(job, sim)
 
 
 def _static_objects(road: RoadMap, net_seed: int) -> StaticObjects:
@@ -343,14 +362,19 @@ def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
     parked = _static_objects(sim.road, sim.net_seed)
     # Windows are written as they are cut (a shard's scenarios never sit in memory together);
     # a short shard is aborted, so the file only ever appears complete.
+    rec = sim.recording(sim.windows - SPARE_WINDOWS)
     with TFRecordWriter(job.path) as writer:
         for k in range(sim.windows):
+            if result.num_scenarios == job.num_windows:
+                break
+            if rec.num_steps < k * job.stride_steps + NUM_STEPS:
+                rec = sim.recording(k + 1)
             taken = np.zeros(0, dtype=np.int64)
             for _ in range(sim.cars_per_window):
                 if result.num_scenarios == job.num_windows:
                     break
                 cut = cut_window(
-                    sim.rec,
+                    rec,
                     sim.road,
                     k * job.stride_steps,
                     rng,
@@ -388,6 +412,7 @@ def job_cpu_s() -> float:
 
 def _run_job(job: _Job) -> _JobResult:
     """Simulate networks for ``job`` until one yields ``job.num_windows`` usable windows."""
+    from golfer.sim.engine import SumoError
     from golfer.sim.network import NetworkBuildError
 
     cpu0 = job_cpu_s()
@@ -395,13 +420,11 @@ def _run_job(job: _Job) -> _JobResult:
     last_error: Exception | None = None
     for attempt in range(MAX_ATTEMPTS):
         try:
-            sim = _simulate_attempt(job, attempt)
-        except (NetworkBuildError, DataError, RuntimeError) as exc:
-            # libsumo's TraCIException is a RuntimeError; either way draw another network.
+            result = _attempt(job, attempt)
+        except (NetworkBuildError, DataError, SumoError) as exc:
             log.debug("network %d of job %d failed: %s", attempt, job.index, exc)
             last_error = exc
             continue
-        result = _write_shard(job, sim)
         if result is not None:
             result.cpu_s = job_cpu_s() - cpu0
             return result
@@ -484,7 +507,7 @@ _PRELOAD = ("golfer.sim.engine", "golfer.sim.network", "golfer.sim.windows", "go
 """Imported once by the fork server; a job's process is forked from it, ready to run."""
 
 
-def _job_context() -> multiprocessing.context.BaseContext:
+def job_context() -> multiprocessing.context.BaseContext:
     """Fork from a clean server where the platform has one (cheap), else spawn. Never fork the
     caller: it may hold threads (torch) or a simulation."""
     if "forkserver" in multiprocessing.get_all_start_methods():
@@ -502,7 +525,7 @@ def run_jobs(jobs: list[_Job], workers: int) -> Iterator[_JobResult]:
             yield _run_job(job)
         return
     # Processes, not threads: libsumo holds one simulation per process.
-    with _job_context().Pool(min(workers, len(jobs)), maxtasksperchild=1) as pool:
+    with job_context().Pool(min(workers, len(jobs)), maxtasksperchild=1) as pool:
         yield from pool.imap_unordered(_run_job, jobs)
 
 
