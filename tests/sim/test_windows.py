@@ -19,7 +19,13 @@ from golfer.sim.engine import Recording
 from golfer.sim.parking import StaticObjects
 from golfer.sim.perception import VELOCITY_NOISE_MPS
 from golfer.sim.traffic import KIND_INDEX
-from golfer.sim.windows import TARGET_DRAW_P, WindowStats, crop_map, cut_window
+from golfer.sim.windows import (
+    STATIC_FIRST_ID,
+    TARGET_DRAW_P,
+    WindowStats,
+    crop_map,
+    cut_window,
+)
 
 
 def _lanes_map(centres_x: list[float]) -> MapFeatures:
@@ -121,10 +127,12 @@ def test_parked_cars_join_the_window_but_are_never_targets() -> None:
     assert cut is not None
     scenario, stats = cut
     assert scenario.tracks.num_tracks == 4 and stats.tracks_by_type["VEHICLE"] == 3
-    # Parked cars get the ids after the simulated objects' and are never targets.
-    assert sorted(scenario.tracks.ids.tolist()) == [0, 1, 2, 3]
+    # Parked cars get the ids from STATIC_FIRST_ID, whatever the recording holds, and are never
+    # targets.
+    first = STATIC_FIRST_ID
+    assert sorted(scenario.tracks.ids.tolist()) == [0, 1, first, first + 1]
     assert set(scenario.tracks.ids[scenario.tracks_to_predict].tolist()) == {1}
-    i = scenario.track_index(2)
+    i = scenario.track_index(first)
     xy = scenario.tracks.xy()[i][scenario.tracks.valid[i]]
     np.testing.assert_allclose(xy.mean(axis=0), [5.0, -4.0], atol=0.05)
 

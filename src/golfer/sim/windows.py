@@ -36,6 +36,10 @@ perception range, :data:`golfer.sim.perception.SENSOR_RANGE_M`, is shorter)."""
 MAP_RADIUS_M = 90.0
 """Map features with no point this close to the SDC's path are left out, as in WOMD."""
 MAX_TRACKS = 256
+STATIC_FIRST_ID = 100_000
+"""Track id of the first static object (parked cars, standing people), above the index of any
+object SUMO runs in a network: a static object keeps its id whichever window shows it and
+however far the network's simulation ran."""
 MAX_STEP_DISPLACEMENT_M = 6.0
 """A larger jump between two steps is a SUMO teleport; such tracks are dropped from the window."""
 SDC_TRIES = 8
@@ -202,7 +206,9 @@ def _perceive(
     d = _densify(rec, start)
     kind = rec.kind[d.objs]
     if parked is not None:
-        d, kind = _with_parked(d, kind, parked, first_id=len(rec.kind))
+        if len(rec.kind) > STATIC_FIRST_ID:
+            raise ValueError(f"{len(rec.kind)} simulated objects overlap the static ids")
+        d, kind = _with_parked(d, kind, parked, first_id=STATIC_FIRST_ID)
     # Teleports show as jumps; a window keeps only tracks that move continuously.
     step_dx = np.hypot(np.diff(d.x, axis=1), np.diff(d.y, axis=1))
     jumped = np.any((step_dx > MAX_STEP_DISPLACEMENT_M) & d.valid[:, 1:] & d.valid[:, :-1], axis=1)
@@ -225,7 +231,7 @@ def _perceive(
             d=replace(d, valid=valid),
             kind=kind,
             sdc=int(sdc),
-            simulated=d.objs < len(rec.kind),
+            simulated=d.objs < STATIC_FIRST_ID,
             closest=closest,
             keep=keep_idx,
         )
