@@ -1,8 +1,9 @@
 """``golfer simulate``: networks, simulations and windows, in parallel, into sharded TFRecords.
 
-The unit of work is a *network job*: draw and build one network, simulate it once for long
-enough, cut up to ``windows_per_network`` scenarios from the recording (``cars_per_window`` of
-them from each window of steps, around cars that share no track) and write them as one shard.
+The unit of work is a *network job*: draw and build one network, simulate it once (on into a
+spare window only when one is needed), cut up to ``windows_per_network`` scenarios from the
+recording (``cars_per_window`` of them from each window of steps, around cars that share no
+track) and write them as one shard.
 Job ``j`` depends only on ``(seed, split, j)`` and the window options, so the bytes written do
 not depend on the number of workers. A job whose simulation gives too few usable scenarios
 draws another network (a new attempt), never a short shard.
@@ -57,7 +58,9 @@ WARMUP_S = 15.0
 (:data:`golfer.sim.traffic.PREFILL_S`, already spread along their roads) get under way and
 queue at the lights."""
 SPARE_WINDOWS = 1
-"""Extra windows of steps simulated per job in case some scenarios are unusable."""
+"""Extra windows of steps a job may cut when some of its scenarios are unusable: SUMO runs on
+into a spare window only then (most jobs never do), and what it records before does not depend
+on whether it will."""
 MAX_ATTEMPTS = 8
 VEHICLES_PER_S_PER_KM = 0.25
 """Vehicle trips per second per km of lane (cars, trucks, buses, bicycles): with fewer parked
