@@ -10,7 +10,7 @@ Legend: F features before the cut, F' after, V points of one feature.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -70,11 +70,27 @@ def draw_fractions(length_m: float, mean_length_m: float, rng: _Draw) -> np.ndar
         cuts.append(at)
 
 
+def _arcs(points: RaggedArray) -> list[np.ndarray]:
+    """(V,) arc length at each point of every polyline of ``points`` (F rows of (V, >= 2)), as
+    :func:`_arc` gives them, its norms taken in one go."""
+    xy = points.values[:, :2]
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1) if len(xy) > 1 else np.zeros(0)
+    zero = np.zeros(1)
+    return [
+        np.concatenate([zero, np.cumsum(seg[lo : max(hi - 1, lo)])])
+        for lo, hi in zip(points.offsets[:-1].tolist(), points.offsets[1:].tolist())
+    ]
+
+
 def cut_at(points_xy: np.ndarray, fractions: np.ndarray) -> np.ndarray:
     """Point indices ``[0, ..., V - 1]`` cutting a polyline (V, 2) at ``fractions`` of its arc
     length, strictly increasing (every piece at least two points long)."""
-    arc = _arc(points_xy)
-    v = len(points_xy)
+    return _cut_arc(_arc(points_xy), fractions)
+
+
+def _cut_arc(arc: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """:func:`cut_at` of a polyline with arc lengths ``arc`` (V,)."""
+    v = len(arc)
     if v <= 2:
         return np.array([0, v - 1], dtype=np.int64)
     inner = np.unique(np.clip(np.searchsorted(arc, fractions * arc[-1]), 1, v - 2))
@@ -118,21 +134,24 @@ class _Layout:
     ends: np.ndarray
     xy: list[np.ndarray]
     """(V, 2) points of every old feature (looked up per piece, so listed once)."""
+    nearest: dict[tuple[int, int], int] = field(default_factory=dict)
+    """(old feature, piece) -> the piece of that feature nearest to the piece's middle."""
 
     @classmethod
     def of(cls, features: MapFeatures, mean_m: dict[MapFeatureKind, float], rng: _Draw) -> _Layout:
         pts = features.points_xyz
+        arcs = _arcs(pts)
         cuts: list[np.ndarray] = [np.zeros(0, np.int64)] * features.num_features
         for group in _side_by_side(features):
             mean = mean_m.get(MapFeatureKind(int(features.kinds[group[0]])))
-            lengths = [float(_arc(pts[f][:, :2])[-1]) if len(pts[f]) else 0.0 for f in group]
+            lengths = [float(arcs[f][-1]) for f in group]
             # Lanes side by side are cut at the same fractions, so piece k of one lane has
             # piece k of the next as its neighbour.
             fractions = draw_fractions(max(lengths), mean, rng) if mean is not None else np.zeros(0)
             for f in group:
-                n = len(pts[f])
+                n = len(arcs[f]) if len(pts[f]) else 0
                 cuts[f] = (
-                    cut_at(pts[f][:, :2], fractions)
+                    _cut_arc(arcs[f], fractions)
                     if n >= 2
                     else np.array([0, max(n - 1, 0)], dtype=np.int64)
                 )
@@ -154,21 +173,24 @@ class _Layout:
         return int(self.first[feature]) + min(max(k, 0), len(self.cuts[feature]) - 2)
 
 
-def _nearest_piece(features: MapFeatures, layout: _Layout, feature: int, xy: np.ndarray) -> int:
-    """The piece of old ``feature`` nearest to the point ``xy`` (2,)."""
-    pts = layout.xy[feature]
-    return layout.piece_at(feature, int(np.argmin(((pts - xy) ** 2).sum(axis=1))))
+def _nearest_piece(features: MapFeatures, layout: _Layout, feature: int, piece: int) -> int:
+    """The piece of old ``feature`` nearest to the middle point of ``piece``."""
+    key = (feature, piece)
+    if key not in layout.nearest:
+        # A piece's lanes and lines all ask for it, beside and along (each asked many times).
+        pts, xy = layout.xy[feature], _mid(features, layout, piece)
+        point = int(np.argmin(((pts - xy) ** 2).sum(axis=1)))
+        layout.nearest[key] = layout.piece_at(feature, point)
+    return layout.nearest[key]
 
 
-def _matching_piece(
-    features: MapFeatures, layout: _Layout, piece: int, other: int, mid: np.ndarray
-) -> int:
+def _matching_piece(features: MapFeatures, layout: _Layout, piece: int, other: int) -> int:
     """The piece of neighbour ``other`` beside ``piece``: the same-numbered one where both
     lanes have as many pieces (they were cut at the same fractions), else the nearest."""
     f = int(layout.owner[piece])
     if len(layout.cuts[f]) == len(layout.cuts[other]):
         return int(layout.first[other] + piece - layout.first[f])
-    return _nearest_piece(features, layout, other, mid)
+    return _nearest_piece(features, layout, other, piece)
 
 
 def _mid(features: MapFeatures, layout: _Layout, piece: int) -> np.ndarray:
@@ -185,12 +207,11 @@ def _segments(
     if len(rows) == 0:
         return []
     a, b = int(layout.starts[piece]), int(layout.ends[piece])
-    mid = _mid(features, layout, piece)
     out: list[tuple[int, ...]] = []
     for start, end, other, kind in rows.tolist():
         lo, hi = max(start, a), min(end, b)
         if lo <= hi:
-            out.append((lo - a, hi - a, _nearest_piece(features, layout, other, mid), kind))
+            out.append((lo - a, hi - a, _nearest_piece(features, layout, other, piece), kind))
     return out
 
 
@@ -227,10 +248,9 @@ def _neighbours(
     row_of = table.offsets[:-1] + first_row
     rows, bounds = [], []
     for p, f in enumerate(layout.owner.tolist()):
-        mid = _mid(features, layout, p)
         mine: list[tuple[int, ...]] = []
         for k, value in enumerate(table[f].tolist()):
-            q = _matching_piece(features, layout, p, value[0], mid)
+            q = _matching_piece(features, layout, p, value[0])
             span = int(layout.ends[q] - layout.starts[q])
             mine.append((q, 0, int(layout.ends[p] - layout.starts[p]), 0, span))
             nb_rows = features.neighbor_boundaries[int(row_of[f]) + k]
@@ -262,17 +282,15 @@ def cut_map(
     entry, exit_, stop = _links(features, layout)
     left_n, left_nb = _neighbours(features, layout, "left")
     right_n, right_nb = _neighbours(features, layout, "right")
-    boundaries = {
-        side: RaggedArray.from_rows(
-            [
-                _segments(features, layout, p, getattr(features, f"{side}_boundaries")[f])
-                for p, f in enumerate(owner.tolist())
-            ],
+    boundaries = {}
+    for side in ("left", "right"):
+        table: RaggedArray = getattr(features, f"{side}_boundaries")
+        rows = np.split(table.values, table.offsets[1:-1]) if len(owner) else []
+        boundaries[side] = RaggedArray.from_rows(
+            [_segments(features, layout, p, rows[f]) for p, f in enumerate(owner.tolist())],
             np.int64,
             (4,),
         )
-        for side in ("left", "right")
-    }
     cut = MapFeatures(
         ids=np.arange(len(owner), dtype=np.int64),
         kinds=features.kinds[owner],
