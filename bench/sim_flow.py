@@ -40,7 +40,7 @@ from golfer.atomic import atomic_write_text
 from golfer.constants import ObjectType
 from golfer.sim import runner
 from golfer.sim.engine import Recording
-from golfer.sim.network import build_network, draw_spec, read_road_map
+from golfer.sim.network import arterial_routes, build_network, draw_spec, read_road_map
 from golfer.sim.traffic import ALL_KINDS
 
 # The provenance helper lives beside the tests, not in src/.
@@ -119,7 +119,8 @@ def run_network(
     simulator's vehicle demand and ``pedestrian_scale`` times its pedestrians, and measure the
     recording."""
     with tempfile.TemporaryDirectory(prefix="golfer-bench-flow-") as tmp:
-        net = build_network(draw_spec(net_seed), Path(tmp))
+        spec = draw_spec(net_seed)
+        net = build_network(spec, Path(tmp))
         with runner.road_simulation(
             net,
             read_road_map(net),
@@ -127,6 +128,7 @@ def run_network(
             record_s,
             vehicle_scale=scale,
             pedestrian_scale=pedestrian_scale,
+            through_routes=arterial_routes(spec),
         ) as run:
             rec = run.record(record_s)
     return measure(rec)

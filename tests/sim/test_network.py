@@ -1,6 +1,8 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import re
 import subprocess
 import xml.etree.ElementTree as ET
 from collections import Counter
@@ -11,6 +13,8 @@ import pytest
 
 from golfer.constants import MPH_TO_MPS, LaneType, MapFeatureKind
 from golfer.sim.network import (
+    ARTERY_LANES,
+    ARTERY_SPEEDS_MPS,
     BUMP_SPEED_MPS,
     BUMP_SUFFIX,
     INCOMING_GREEN_S,
@@ -21,6 +25,7 @@ from golfer.sim.network import (
     RoadMap,
     _reach,
     _walk_reach,
+    arterial_routes,
     build_network,
     draw_spec,
     junction_kinds,
@@ -34,9 +39,69 @@ from .conftest import HAVE_SUMO, needs_sumo
 
 def test_draw_spec_is_deterministic_and_varies() -> None:
     assert draw_spec(3) == draw_spec(3)
-    layouts = {draw_spec(s).layout for s in range(30)}
-    assert layouts == {"grid", "spider", "rand"}
+    layouts = Counter(draw_spec(s).layout for s in range(200))
+    assert layouts.keys() == {"grid", "spider", "rand", "corridor"}
+    assert 0.7 < layouts["corridor"] / 200 < 0.9  # CORRIDOR_SHARE of 0.8
     assert {draw_spec(s).signal_layout for s in range(30)} == {"incoming", "opposites"}
+    # Corridors let both directions of the arterial go together.
+    assert {draw_spec(s).signal_layout for s in range(30) if s in _CORRIDORS} == {"opposites"}
+
+
+_CORRIDORS = [s for s in range(30) if draw_spec(s).layout == "corridor"]
+
+
+def _side_street(edge_id: str) -> bool:
+    """netgenerate names a grid's attached side streets after their ends, top<i> and bottom<i>
+    (bumps split them into edges named after the road)."""
+    return "top" in edge_id or "bottom" in edge_id
+
+
+@needs_sumo
+def test_a_corridor_is_a_three_lane_arterial_with_side_streets(tmp_path: Path) -> None:
+    spec = draw_spec(_CORRIDORS[0])
+    net = build_network(spec, tmp_path)
+    root = ET.parse(net).getroot()
+    artery, side = [], []
+    for edge in root.iter("edge"):
+        if edge.get("function"):
+            continue
+        lanes = edge.findall("lane")
+        cars = [ln for ln in lanes if "passenger" not in (ln.get("disallow") or "").split()]
+        cars = [ln for ln in cars if ln.get("allow") in (None, "")]
+        row = side if _side_street(edge.get("id", "")) else artery
+        row.append((edge, cars, int(edge.get("priority", "0"))))
+    assert artery and side
+    speeds = {
+        float(cars[0].get("speed", "0"))
+        for e, cars, _ in artery
+        if BUMP_SUFFIX not in e.get("id", "")
+    }
+    assert len(speeds) == 1 and round(speeds.pop(), 2) in ARTERY_SPEEDS_MPS
+    for edge, cars, _ in artery:
+        assert len(cars) == ARTERY_LANES, edge.get("id")
+        assert BUMP_SUFFIX not in edge.get("id", "")
+    assert all(1 <= len(cars) <= 2 for _, cars, _ in side)
+    # The arterial is the major road at every junction along it.
+    assert min(p for *_, p in artery) > max(p for *_, p in side)
+    row_types = {
+        j.get("type")
+        for j in root.iter("junction")
+        if j.get("type") != "internal" and re.fullmatch(r"[A-Z]0", j.get("id", ""))
+    }
+    assert row_types and row_types <= {"traffic_light", "priority_stop"}, row_types
+    road = read_road_map(net)
+    for edge, cars, _ in artery:
+        length = sum(float(ln.get("length", "0")) for ln in cars)
+        assert road.vehicle_lane_m[edge.get("id", "")] == pytest.approx(length)
+    # The through traffic's routes: every arterial edge once, end to end, each way.
+    ends = {e.get("id"): (e.get("from"), e.get("to")) for e, *_ in artery}
+    east, west = arterial_routes(spec)
+    assert sorted(east + west) == sorted(ends)
+    for route in (east, west):
+        for a, b in itertools.pairwise(route):
+            assert ends[a][1] == ends[b][0]
+    assert ends[east[0]][0] == ends[west[-1]][1] == "left0"
+    assert arterial_routes(draw_spec(7)) == ()  # a town
 
 
 def test_junction_kinds_are_quotas_of_the_weights() -> None:

@@ -350,8 +350,11 @@ def test_road_simulation_scales_the_demand_it_writes_beside_the_network(
     monkeypatch.setattr(runner, "demand_per_s", lambda road: (2.0, 0.5))
     monkeypatch.setattr(traffic, "write_demand", write_demand)
     monkeypatch.setattr(engine, "started", started)
-    road = types.SimpleNamespace(vehicle_reach={}, bike_reach={}, walk_reach={}, kerb_lanes=())
+    road = types.SimpleNamespace(
+        vehicle_reach={}, bike_reach={}, walk_reach={}, kerb_lanes=(), vehicle_lane_m={"e": 1.0}
+    )
     net = tmp_path / "net.net.xml"
+    routes = (("e", "f"), ("g", "h"))
     with runner.road_simulation(
         net,
         road,  # type: ignore[arg-type]
@@ -359,11 +362,15 @@ def test_road_simulation_scales_the_demand_it_writes_beside_the_network(
         30.0,
         vehicle_scale=0.5,
         pedestrian_scale=0.1,
+        through_routes=routes,
     ) as run:
         assert run.record(30.0) == ("recording", 30.0)
     assert written["path"] == ran["routes"] == tmp_path / "demand.rou.xml"
     assert written["vehicles_per_s"] == pytest.approx(1.0)
     assert written["pedestrians_per_s"] == pytest.approx(0.05)
+    assert written["through_per_s"] == pytest.approx(0.5 * runner.THROUGH_PER_S)
+    assert written["through_routes"] == routes
+    assert written["vehicle_lane_m"] == {"e": 1.0}
     assert written["duration_s"] == pytest.approx(runner.WARMUP_S + 30.0)
     assert (written["seed"], ran["seed"]) == (7, 7)
     assert ran["warmup_s"] == runner.WARMUP_S

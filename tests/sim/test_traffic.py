@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,21 @@ def _demand(
     return ET.parse(path).getroot()
 
 
+def _cars_only(tmp_path: Path, **kwargs: Any) -> ET.Element:
+    """The demand of ``kwargs`` with no bicycle lanes and no pedestrians, 100 s long."""
+    path = tmp_path / "demand.rou.xml"
+    write_demand(
+        path,
+        seed=1,
+        duration_s=100.0,
+        bike_reach={},
+        walk_reach={},
+        pedestrians_per_s=0.0,
+        **kwargs,
+    )
+    return ET.parse(path).getroot()
+
+
 def test_trips_join_reachable_edges_only(tmp_path: Path) -> None:
     root = _demand(tmp_path)
     pairs = {(t.get("from"), t.get("to")) for t in root.iter("trip")}
@@ -38,6 +54,43 @@ def test_trips_join_reachable_edges_only(tmp_path: Path) -> None:
     assert bikes <= {("a", "b")}
     walks = {(w.get("from"), w.get("to")) for w in root.iter("walk")}
     assert walks == {("w1", "w2"), ("w2", "w1")}
+
+
+def test_trip_ends_are_as_likely_as_their_lane_length(tmp_path: Path) -> None:
+    root = _cars_only(
+        tmp_path,
+        vehicle_reach={"a": ("b", "c"), "b": ("a", "c"), "c": ("a", "b")},
+        vehicles_per_s=20.0,
+        # "c" has no car lane length (it would be, say, a bump's few metres): never an end.
+        vehicle_lane_m={"a": 300.0, "b": 100.0, "c": 0.0},
+    )
+    trips = [(t.get("from"), t.get("to")) for t in root.iter("trip")]
+    assert set(trips) == {("a", "b"), ("b", "a")}
+    n = len(trips)
+    # Starts: a with 300 / 400 of the chance.
+    assert abs(trips.count(("a", "b")) - 0.75 * n) < 4 * np.sqrt(n * 0.75 * 0.25)
+
+
+def test_through_traffic_drives_its_route_end_to_end(tmp_path: Path) -> None:
+    root = _cars_only(
+        tmp_path,
+        vehicle_reach={"e1": ("e2",), "e2": ("e3",), "e3": ()},
+        vehicles_per_s=0.0,
+        through_routes=(("e1", "e2", "e3"), ("w1", "w2")),
+        through_per_s=2.0,
+    )
+    trips = list(root.iter("trip"))
+    ends = {(t.get("id", "")[:2], t.get("to")) for t in trips}
+    assert ends == {("a0", "e3"), ("a1", "w2")}
+    assert {t.get("type") for t in trips} <= {"car", "truck", "bus"}
+    east = [t for t in trips if t.get("to") == "e3"]
+    # 2/s over the 60 s before the start and the 100 s: Poisson.
+    assert abs(len(east) - 2.0 * 160.0) < 4 * np.sqrt(2.0 * 160.0)
+    on_the_way = {t.get("from") for t in east if float(t.get("depart", "nan")) == 0.0}
+    later = {t.get("from") for t in east if float(t.get("depart", "nan")) > 0.0}
+    # Those of the minute before are somewhere along the route, never on its last edge.
+    assert on_the_way == {"e1", "e2"}
+    assert later == {"e1"}
 
 
 def test_the_minute_before_the_start_departs_at_once(tmp_path: Path) -> None:

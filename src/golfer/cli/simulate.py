@@ -17,18 +17,20 @@ DESCRIPTION = """\
 Simulate traffic with Eclipse SUMO and write it as WOMD Scenario TFRecords, readable by every
 golfer command (and by WOMD's own tools) exactly like the real dataset.
 
-Each network is drawn from the seed (grid, spider or random layout; 1-3 lanes per direction;
-several speed limits, the faster road the major one; traffic lights with arrows for left turns
-and U-turns, in most networks one phase per road (protected turns), else opposite roads
-together; stop signs on the minor roads of most other junctions, all-way stops; speed bumps on
-slow roads; sidewalks, crossings, sometimes bike lanes or kerbside parking lanes; lanes and
-road lines cut into WOMD-length pieces) and simulated once (SUMO steps of 0.2 s, the states
-halfway interpolated) with cars, trucks, buses, cyclists and pedestrians on random trips of up
-to 700 m (walks: 300 m) that a route joins, the trips of the minute before the start already on
-their way; every vehicle kind is a mix of driver profiles (speed factor, imperfection, headway,
-lane-change assertiveness, impatience); some cars pull over at the kerb near the end of their
-trip; parked cars line the parking lanes and stand in lots beside the roads, people stand on
-the sidewalks.
+Each network is drawn from the seed (most are a corridor: a three-lane-each-way arterial through
+5-8 junctions with side streets, lights at some and stop signs on the side streets at the
+others; the rest a grid, spider or random town with 1-3 lanes per direction, several speed
+limits, the faster road the major one, traffic lights with arrows for left turns and U-turns,
+in most towns one phase per road (protected turns), else opposite roads together, stop signs on
+the minor roads of most other junctions, all-way stops; speed bumps on slow roads; sidewalks,
+crossings, sometimes bike lanes or kerbside parking lanes; lanes and road lines cut into
+WOMD-length pieces) and simulated once (SUMO steps of 0.2 s, the states halfway interpolated)
+with cars, trucks, buses, cyclists and pedestrians on random trips of up to 700 m (walks: 300
+m) that a route joins, vehicles as often from and to a road as it has lane length, the trips of
+the minute before the start already on their way; every vehicle kind is a mix of driver
+profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); some
+cars pull over at the kerb near the end of their trip; parked cars line the parking lanes and
+stand in lots beside the roads, people stand on the sidewalks.
 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run, starting every
 --window-stride steps; from each window --cars-per-window scenarios, each around its own
 self-driving car in another part of the network (no track appears in two of them), with 1-8

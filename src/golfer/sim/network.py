@@ -1,7 +1,8 @@
 """Road networks: random generation with SUMO's ``netgenerate``/``netconvert`` and their
 conversion to WOMD map features.
 
-A network is drawn from a seed (grid, spider or random layout; 1-3 lanes per direction; several
+A network is drawn from a seed (a grid, spider or random town, or a corridor: an arterial with
+side streets; 1-3 lanes per direction; several
 speed limits; traffic-light, priority, priority-stop and all-way-stop junctions; sidewalks,
 crossings and sometimes bike lanes), built by SUMO, then read back from its ``.net.xml`` into a
 :class:`RoadMap`: the static :class:`~golfer.scenario.MapFeatures` of every scenario cut from it
@@ -36,7 +37,28 @@ from golfer.sim import _sumo
 from golfer.sim.pieces import cut_map
 from golfer.sim.polyline import offset_left, parse_shape, resample
 
-LAYOUTS = ("grid", "spider", "rand")
+LAYOUTS = ("grid", "spider", "rand", "corridor")
+TOWN_LAYOUT_WEIGHTS = (0.45, 0.3, 0.25)
+"""Shares of the town layouts (grid, spider, rand) among the networks that are no corridor."""
+CORRIDOR_SHARE = 0.8
+"""Share of the networks that are a corridor: a straight arterial (3 lanes each way, 50-70 km/h)
+through 5-8 junctions with one-lane or two-lane side streets, and through traffic along it
+(:data:`golfer.sim.runner.THROUGH_PER_S`). The towns' random trips load every junction of their
+short blocks past what it passes, and their moving vehicles drive at half the real files'
+speed; an arterial passes its traffic at the real files' speeds (docs/data.md)."""
+CORRIDOR_JUNCTION_WEIGHTS = (0.3, 0.0, 0.7, 0.0)
+"""Junction-type shares along a corridor: lights at some crossings, stop signs on the side
+streets elsewhere; no all-way stops or plain priority junctions on an arterial."""
+ARTERY_LANES = 3
+"""Lanes each way of an arterial: with 2 its junctions pass fewer vehicles, and the scenes hold
+fewer moving ones than the real files (docs/data.md)."""
+ARTERY_SPEEDS_MPS = (13.89, 16.67, 19.44)
+ARTERY_SPEED_WEIGHTS = (0.3, 0.4, 0.3)
+SIDE_STREET_SPEEDS_MPS = (8.33, 11.11, 13.89)
+SIDE_STREET_SPEED_WEIGHTS = (0.3, 0.4, 0.3)
+SIDE_STREET_TWO_LANE_SHARE = 0.3
+_SIDE_NODE_PREFIXES = ("top", "bottom")
+"""netgenerate's names of the nodes a grid's attached side streets end at."""
 JUNCTION_TYPES = ("traffic_light", "priority", "priority_stop", "allway_stop")
 JUNCTION_WEIGHTS = (0.30, 0.10, 0.45, 0.15)
 """Shares of the junction types among a network's junctions of 3+ roads (quotas, see
@@ -100,7 +122,49 @@ class NetworkSpec:
 def draw_spec(seed: int) -> NetworkSpec:
     """Draw the netgenerate arguments of network ``seed`` (deterministic)."""
     rng = np.random.default_rng([seed, 0x4E7])
-    layout = LAYOUTS[int(rng.choice(3, p=[0.45, 0.3, 0.25]))]
+    layout = LAYOUTS[int(rng.choice(3, p=TOWN_LAYOUT_WEIGHTS))]
+    # A stream of its own, so that every town network keeps the spec it had before corridors.
+    if np.random.default_rng([seed, 0xC0D]).random() < CORRIDOR_SHARE:
+        layout = "corridor"
+    args = _layout_args(layout, rng)
+    bike_lanes = bool(rng.random() < 0.4)
+    signal_layout = "incoming" if rng.random() < PROTECTED_SHARE else "opposites"
+    if layout == "corridor":
+        # One phase per road would leave each arterial direction a quarter of the cycle.
+        signal_layout = "opposites"
+    return NetworkSpec(
+        seed=seed,
+        layout=layout,
+        bike_lanes=bike_lanes,
+        args=tuple(args),
+        signal_layout=signal_layout,
+    )
+
+
+def arterial_routes(spec: NetworkSpec) -> tuple[tuple[str, ...], ...]:
+    """The edge ids of corridor ``spec``'s arterial in driving order, one route each way (none
+    for a town): netgenerate names a grid's row nodes ``A0``, ``B0``, ... between its ends
+    ``left0`` and ``right0``, and an edge after the two nodes it joins."""
+    if spec.layout != "corridor":
+        return ()
+    count = next(int(a.split("=")[1]) for a in spec.args if a.startswith("--grid.x-number="))
+    nodes = ["left0", *(f"{chr(ord('A') + i)}0" for i in range(count)), "right0"]
+    east = tuple(a + b for a, b in itertools.pairwise(nodes))
+    west = tuple(b + a for a, b in itertools.pairwise(nodes))[::-1]
+    return east, west
+
+
+def _layout_args(layout: str, rng: np.random.Generator) -> list[str]:
+    """netgenerate's arguments of ``layout``, drawn from ``rng``."""
+    if layout == "corridor":
+        # A grid one junction deep: the row is the arterial, the attached roads its side streets.
+        return [
+            "--grid",
+            f"--grid.x-number={rng.integers(5, 9)}",
+            "--grid.y-number=1",
+            f"--grid.x-length={rng.uniform(150, 260):.1f}",
+            f"--grid.attach-length={rng.uniform(90, 130):.1f}",
+        ]
     if layout == "grid":
         args = [
             "--grid",
@@ -130,22 +194,17 @@ def draw_spec(seed: int) -> NetworkSpec:
         ]
         if rng.random() < 0.4:
             args.append("--rand.grid")
-    bike_lanes = bool(rng.random() < 0.4)
-    signal_layout = "incoming" if rng.random() < PROTECTED_SHARE else "opposites"
-    return NetworkSpec(
-        seed=seed,
-        layout=layout,
-        bike_lanes=bike_lanes,
-        args=tuple(args),
-        signal_layout=signal_layout,
-    )
+    return args
 
 
-def junction_kinds(count: int, rng: np.random.Generator) -> list[str]:
-    """SUMO types of ``count`` junctions in random order, :data:`JUNCTION_WEIGHTS` as quotas
-    (the remainders drawn), so that every network mixes the types as the weights say: a draw
-    per junction gives a network of a few junctions none of a type now and then."""
-    exact = np.asarray(JUNCTION_WEIGHTS) * count
+def junction_kinds(
+    count: int, rng: np.random.Generator, weights: tuple[float, ...] = JUNCTION_WEIGHTS
+) -> list[str]:
+    """SUMO types of ``count`` junctions in random order, ``weights`` (one per
+    :data:`JUNCTION_TYPES`) as quotas (the remainders drawn), so that every network mixes the
+    types as the weights say: a draw per junction gives a network of a few junctions none of a
+    type now and then."""
+    exact = np.asarray(weights) * count
     quota = np.floor(exact).astype(np.int64)
     rest = int(count - quota.sum())
     if rest:
@@ -172,6 +231,48 @@ def _add_parking_lane(edge: ET.Element, lanes: int) -> None:
     lane.set("width", f"{PARKING_LANE_WIDTH_M}")
 
 
+class _Road(NamedTuple):
+    """What is drawn per road (both directions of a pair of nodes)."""
+
+    lanes: int
+    speed_mps: float
+    artery: bool = False
+
+
+def _draw_road(spec: NetworkSpec, ends: tuple[str, str], rng: np.random.Generator) -> _Road:
+    """Lanes and speed of the road between ``ends``; a corridor's arterial is drawn once per
+    network (:func:`_artery`), its side streets one-lane or two-lane and slow."""
+    if spec.layout != "corridor":
+        lanes = int(rng.choice(3, p=[0.2, 0.4, 0.4])) + 1
+        return _Road(lanes, float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))]))
+    if not any(end.startswith(_SIDE_NODE_PREFIXES) for end in ends):
+        return _artery(spec)
+    lanes = 1 + int(rng.random() < SIDE_STREET_TWO_LANE_SHARE)
+    pick = int(rng.choice(len(SIDE_STREET_SPEEDS_MPS), p=SIDE_STREET_SPEED_WEIGHTS))
+    return _Road(lanes, SIDE_STREET_SPEEDS_MPS[pick])
+
+
+def _artery(spec: NetworkSpec) -> _Road:
+    """The lanes and speed of corridor ``spec``'s arterial (the same all along it)."""
+    rng = np.random.default_rng([spec.seed, 0x9A4])
+    speed = ARTERY_SPEEDS_MPS[int(rng.choice(len(ARTERY_SPEEDS_MPS), p=ARTERY_SPEED_WEIGHTS))]
+    return _Road(ARTERY_LANES, speed, artery=True)
+
+
+def _set_road(edge: ET.Element, road: _Road, parking: bool) -> None:
+    """Write ``road``'s lanes, speed, priority and parking lane (``parking``) into ``edge``."""
+    edge.set("numLanes", str(road.lanes))
+    edge.set("speed", f"{road.speed_mps:.2f}")
+    # The faster (then wider) road is the major one: its traffic keeps going at priority
+    # junctions and the minor roads get the stop signs (netgenerate gives every edge the
+    # same priority). An arterial is the major road at every junction along it.
+    priority = SPEEDS_MPS.index(road.speed_mps) * 4 + road.lanes + (100 if road.artery else 0)
+    edge.set("priority", str(priority))
+    edge.attrib.pop("type", None)
+    if parking and road.speed_mps <= PARKING_MAX_SPEED_MPS:
+        _add_parking_lane(edge, road.lanes)
+
+
 def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
     """Draw per-road lane counts, speeds and parking lanes and per-junction types in the plain
     XML files (networks with bike lanes get no parking lanes: SUMO would put the bike lane on
@@ -183,7 +284,7 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
     edges_tree = ET.parse(f"{prefix}.edg.xml")
     edges = edges_tree.getroot().findall("edge")
     neighbours: dict[str, set[str]] = defaultdict(set)
-    road_of: dict[frozenset[str], tuple[int, float]] = {}
+    road_of: dict[frozenset[str], _Road] = {}
     parking_of: dict[frozenset[str], bool] = {}
     for edge in edges:
         a, b = edge.get("from", ""), edge.get("to", "")
@@ -191,25 +292,15 @@ def _randomise_plain(spec: NetworkSpec, prefix: Path) -> None:
         neighbours[b].add(a)
         key = frozenset((a, b))
         if key not in road_of:
-            lanes = int(rng.choice(3, p=[0.2, 0.4, 0.4])) + 1
-            speed = float(SPEEDS_MPS[int(rng.choice(len(SPEEDS_MPS), p=SPEED_WEIGHTS))])
-            road_of[key] = (lanes, speed)
+            road_of[key] = _draw_road(spec, (a, b), rng)
             parking_of[key] = bool(parking_rng.random() < parking_share)
-        lanes, speed = road_of[key]
-        edge.set("numLanes", str(lanes))
-        edge.set("speed", f"{speed:.2f}")
-        # The faster (then wider) road is the major one: its traffic keeps going at priority
-        # junctions and the minor roads get the stop signs (netgenerate gives every edge the
-        # same priority).
-        edge.set("priority", str(SPEEDS_MPS.index(speed) * 4 + lanes))
-        edge.attrib.pop("type", None)
-        if parking_of[key] and speed <= PARKING_MAX_SPEED_MPS:
-            _add_parking_lane(edge, lanes)
+        _set_road(edge, road_of[key], parking_of[key])
     _add_bumps(spec, nodes_tree.getroot(), edges, road_of)
     nodes = nodes_tree.getroot().findall("node")
     is_junction = [len(neighbours[n.get("id", "")]) >= 3 for n in nodes]
+    weights = CORRIDOR_JUNCTION_WEIGHTS if spec.layout == "corridor" else JUNCTION_WEIGHTS
     # Drawn in node order, one kind per junction; the other nodes (ends, bends) are priority.
-    kinds = iter(junction_kinds(sum(is_junction), rng))
+    kinds = iter(junction_kinds(sum(is_junction), rng, weights))
     for node, junction in zip(nodes, is_junction, strict=True):
         node.attrib.pop("tl", None)
         node.set("type", next(kinds) if junction else "priority")
@@ -221,17 +312,17 @@ def _add_bumps(
     spec: NetworkSpec,
     nodes: ET.Element,
     edges: list[ET.Element],
-    road_of: dict[frozenset[str], tuple[int, float]],
+    road_of: dict[frozenset[str], _Road],
 ) -> None:
-    """Split a drawn share of the slow roads around a speed bump halfway along (both
-    directions): a short edge ``<id>-bump`` with the bump's speed limit."""
+    """Split a drawn share of the slow roads (no arterial) around a speed bump halfway along
+    (both directions): a short edge ``<id>-bump`` with the bump's speed limit."""
     rng = np.random.default_rng([spec.seed, 0x9A3])
     share = float(rng.uniform(*BUMP_SHARE_RANGE))
     xy = {n.get("id", ""): (float(n.get("x", "0")), float(n.get("y", "0"))) for n in nodes}
     bumped = {
         key
-        for key, (_, speed) in sorted(road_of.items(), key=lambda kv: sorted(kv[0]))
-        if speed <= BUMP_MAX_ROAD_SPEED_MPS and rng.random() < share
+        for key, road in sorted(road_of.items(), key=lambda kv: sorted(kv[0]))
+        if road.speed_mps <= BUMP_MAX_ROAD_SPEED_MPS and not road.artery and rng.random() < share
     }
     for edge in edges:
         a, b = edge.get("from", ""), edge.get("to", "")
@@ -340,6 +431,8 @@ class RoadMap:
             with no turning round).
         bike_reach: the same for ``bike_edges`` and bicycles.
         walk_reach: each of ``walk_edges`` -> the others within :data:`WALK_MAX_M`.
+        vehicle_lane_m: each of ``vehicle_edges`` -> the summed length of its car lanes, in
+            metres (how often vehicle trips start and end on it).
         walk_edges: ids of normal edges with a sidewalk.
         parking_lanes: centre lines (V, 2) of the kerbside parking lanes (no map features: in
             WOMD, parked cars stand between the outer driving lane and the road edge).
@@ -365,6 +458,7 @@ class RoadMap:
     vehicle_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
     bike_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
     walk_reach: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    vehicle_lane_m: dict[str, float] = field(default_factory=dict)
     parking_lanes: tuple[np.ndarray, ...] = ()
     kerb_lanes: tuple[tuple[str, float], ...] = ()
     sidewalks: tuple[np.ndarray, ...] = ()
@@ -449,6 +543,8 @@ class _Edges:
     parking_lanes: list[np.ndarray] = field(default_factory=list)
     parking_width: dict[str, float] = field(default_factory=dict)
     kerb_lanes: list[tuple[str, float]] = field(default_factory=list)
+    vehicle_lane_m: dict[str, float] = field(default_factory=dict)
+    """Each of ``vehicle_edges`` -> the summed length of its lanes that cars may drive on."""
     sidewalks: list[np.ndarray] = field(default_factory=list)
 
     def add_crossing(self, edge: ET.Element) -> None:
@@ -537,8 +633,10 @@ class _Edges:
         """Trip origins and destinations (``trips``) and the kerb lane of a normal edge."""
         edge_id = edge.get("id", "")
         if trips:
-            if any(_allows(lane, "passenger") for lane in lanes):
+            car_lanes = [lane for lane in lanes if _allows(lane, "passenger")]
+            if car_lanes:
                 self.vehicle_edges.append(edge_id)
+                self.vehicle_lane_m[edge_id] = sum(float(ln.get("length", "0")) for ln in car_lanes)
             if any(_allows(lane, "bicycle") for lane in lanes):
                 self.bike_edges.append(edge_id)
             if any(_lane_kind(lane) == "sidewalk" for lane in lanes):
@@ -853,6 +951,7 @@ def read_road_map(net_path: Path) -> RoadMap:
         ),
         bike_reach=_reach(conns.edge_next["bicycle"], edges.edge_length_m, edges.bike_edges),
         walk_reach=_walk_reach(edges.edge_middle_xy, edges.walk_edges),
+        vehicle_lane_m=edges.vehicle_lane_m,
         parking_lanes=tuple(edges.parking_lanes),
         kerb_lanes=tuple(edges.kerb_lanes),
         sidewalks=tuple(edges.sidewalks),

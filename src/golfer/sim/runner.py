@@ -66,6 +66,11 @@ VEHICLES_PER_S_PER_KM = 0.25
 """Vehicle trips per second per km of lane (cars, trucks, buses, bicycles): with fewer parked
 cars (:data:`golfer.sim.parking.OCCUPANCY_RANGE`) more of a scene's vehicles are under way."""
 PEDESTRIANS_PER_S_PER_KM = 0.2
+THROUGH_PER_S = 0.3
+"""Vehicles a second driving a corridor's arterial end to end, each way, on top of the random
+trips (whose 700 m reach none of its ends from the other): most of a real arterial's traffic
+goes straight through, and straight-on traffic passes a junction's green without waiting for a
+gap (docs/data.md)."""
 
 
 class SimulationError(GolferError):
@@ -276,11 +281,13 @@ def road_simulation(
     *,
     vehicle_scale: float = 1.0,
     pedestrian_scale: float = 1.0,
+    through_routes: tuple[tuple[str, ...], ...] = (),
 ) -> Iterator[Simulation]:
     """Write the random demand of network ``net`` (read as ``road``) beside it for
     :data:`WARMUP_S` and ``record_s`` and start SUMO on it, past the warm-up. ``vehicle_scale``
     and ``pedestrian_scale`` scale the trips (1: the simulator's own demand;
-    ``bench/sim_flow.py`` tries others)."""
+    ``bench/sim_flow.py`` tries others); :data:`THROUGH_PER_S` vehicles a second drive each of
+    ``through_routes`` (a corridor's, :func:`golfer.sim.network.arterial_routes`)."""
     from golfer.sim.engine import started
     from golfer.sim.traffic import write_demand
 
@@ -296,6 +303,9 @@ def road_simulation(
         vehicles_per_s=vehicles_per_s * vehicle_scale,
         pedestrians_per_s=pedestrians_per_s * pedestrian_scale,
         kerb_lanes=road.kerb_lanes,
+        vehicle_lane_m=road.vehicle_lane_m,
+        through_routes=through_routes,
+        through_per_s=THROUGH_PER_S * vehicle_scale,
     )
     with started(net, routes, road, seed=net_seed, warmup_s=WARMUP_S) as run:
         yield run
@@ -304,7 +314,7 @@ def road_simulation(
 def _attempt(job: _Job, attempt: int) -> _JobResult | None:
     """Draw, build and simulate network ``attempt`` of ``job`` and write its shard (None: too
     few usable scenarios; raises if SUMO fails)."""
-    from golfer.sim.network import build_network, draw_spec, read_road_map
+    from golfer.sim.network import arterial_routes, build_network, draw_spec, read_road_map
 
     net_seed = network_seed(job.seed, job.split, job.index, attempt)
     spec = draw_spec(net_seed)
@@ -315,7 +325,9 @@ def _attempt(job: _Job, attempt: int) -> _JobResult | None:
         windows = -(-job.num_windows // cars) + SPARE_WINDOWS
         # The demand is written for every window, so the spare ones see the same traffic
         # whether or not they are run.
-        with road_simulation(net, road, net_seed, _record_s(windows, job.stride_steps)) as run:
+        record_s = _record_s(windows, job.stride_steps)
+        routes = arterial_routes(spec)
+        with road_simulation(net, road, net_seed, record_s, through_routes=routes) as run:
             sim = _Simulated(
                 net_seed=net_seed,
                 spec=spec,

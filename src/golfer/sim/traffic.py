@@ -1,9 +1,12 @@
 """Random traffic demand: cars, trucks, buses, cyclists and pedestrians on random trips.
 
 Like SUMO's ``randomTrips.py``, each trip joins two random edges, here ones a short route joins
-(:attr:`golfer.sim.network.RoadMap.vehicle_reach`, ``walk_reach``); SUMO routes it at insertion
-(``<trip>`` for vehicles, ``<person><walk>`` for pedestrians), so a vehicle approaching a junction
-may turn any way its destination asks for: the future at a junction is genuinely uncertain.
+(:attr:`golfer.sim.network.RoadMap.vehicle_reach`, ``walk_reach``), vehicle trips as often from
+and to an edge as it has lane length (``randomTrips.py --length --lanes``: a wide through road
+carries more traffic than a side street, and a bump's few metres of road next to none). SUMO
+routes each trip at insertion (``<trip>`` for vehicles, ``<person><walk>`` for pedestrians), so a
+vehicle approaching a junction may turn any way its destination asks for: the future at a
+junction is genuinely uncertain.
 
 Drivers differ: every kind is a SUMO ``vTypeDistribution`` of :data:`DRIVER_PROFILES` variants
 drawn per network (speed factor, driver imperfection ``sigma``, headway ``tau``, acceleration,
@@ -12,7 +15,7 @@ gap, lane-change assertiveness, impatience), and each vehicle also draws its own
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -38,11 +41,12 @@ class AgentKind:
 
 
 KINDS = (
-    AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.82),
+    AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.85),
     AgentKind("truck", "truck", ObjectType.VEHICLE, 7.5, 2.45, 3.2, 0.07, 'maxSpeed="25"'),
     AgentKind("bus", "bus", ObjectType.VEHICLE, 12.0, 2.55, 3.2, 0.05, 'maxSpeed="20"'),
-    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.06, 'maxSpeed="6"'),
+    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.03, 'maxSpeed="6"'),
 )
+"""With 6% of the trips on bicycles the scenes held twice the real files' cyclists."""
 PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.75, 0.0)
 ALL_KINDS = (*KINDS, PEDESTRIAN)
 KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
@@ -114,6 +118,10 @@ class _Demand:
     pedestrians_per_s: float
     kerb_of: Mapping[str, tuple[str, float]]
     """Normal edge id -> (SUMO id, length) of its kerb lane."""
+    vehicle_lane_m: Mapping[str, float] | None = None
+    """Normal edge id -> the weight of vehicle trips from and to it (None: every edge alike)."""
+    through_routes: tuple[tuple[str, ...], ...] = ()
+    through_per_s: float = 0.0
 
 
 def _origins(reach: Mapping[str, tuple[str, ...]]) -> list[str]:
@@ -146,13 +154,28 @@ def _departures(rate_per_s: float, duration_s: float, rng: np.random.Generator) 
     return np.sort(np.maximum(rng.uniform(-PREFILL_S, duration_s, size=n), 0.0))
 
 
+def _pick(
+    edges: Sequence[str], weight: Mapping[str, float] | None, rng: np.random.Generator
+) -> str:
+    """One of ``edges``, each as likely as its ``weight`` (None, or all zero: alike)."""
+    if weight is not None:
+        cumulative = np.cumsum([weight.get(edge, 0.0) for edge in edges])
+        if cumulative[-1] > 0.0:
+            at = np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right")
+            return edges[min(int(at), len(edges) - 1)]
+    return edges[int(rng.integers(len(edges)))]
+
+
 def _trip(
-    reach: Mapping[str, tuple[str, ...]], starts: list[str], rng: np.random.Generator
+    reach: Mapping[str, tuple[str, ...]],
+    starts: list[str],
+    rng: np.random.Generator,
+    weight: Mapping[str, float] | None = None,
 ) -> tuple[str, str]:
-    """A random (first edge, last edge) of ``reach``, from one of ``starts``."""
-    start = starts[int(rng.integers(len(starts)))]
-    ends = reach[start]
-    return start, ends[int(rng.integers(len(ends)))]
+    """A random (first edge, last edge) of ``reach``, from one of ``starts``, either end as
+    likely as its ``weight``."""
+    start = _pick(starts, weight, rng)
+    return start, _pick(reach[start], weight, rng)
 
 
 def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
@@ -162,15 +185,15 @@ def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[floa
     shares = np.array([k.share for k in KINDS])
     kinds = rng.choice(len(KINDS), size=len(departs), p=shares / shares.sum())
     by_class = {
-        bike: (reach, _origins(reach))
-        for bike, reach in ((False, demand.vehicle_reach), (True, demand.bike_reach))
+        False: (demand.vehicle_reach, _origins(demand.vehicle_reach), demand.vehicle_lane_m),
+        True: (demand.bike_reach, _origins(demand.bike_reach), None),
     }
     for i, (kind_i, depart) in enumerate(zip(kinds, departs)):
         kind = KINDS[int(kind_i)]
-        reach, starts = by_class[kind.vclass == "bicycle"]
+        reach, starts, weight = by_class[kind.vclass == "bicycle"]
         if not starts:
             continue
-        start, end = _trip(reach, starts, rng)
+        start, end = _trip(reach, starts, rng, weight)
         stop = _kerb_stop(kind, demand, end, rng)
         rows.append(
             (
@@ -181,6 +204,35 @@ def _vehicle_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[floa
                 + (f">{stop}</trip>" if stop else "/>"),
             )
         )
+    return rows
+
+
+def _through_trips(demand: _Demand, rng: np.random.Generator) -> list[tuple[float, str]]:
+    """(departure, ``<trip>`` line) of the through traffic: ``through_per_s`` cars, trucks and
+    buses on each of ``through_routes``, from its first edge to its last; those of the
+    :data:`PREFILL_S` before the start depart at 0 from a random place along the route."""
+    rows: list[tuple[float, str]] = []
+    motor = [k for k in KINDS if k.vclass != "bicycle"]
+    shares = np.array([k.share for k in motor])
+    for r, route in enumerate(demand.through_routes):
+        departs = rng.uniform(
+            -PREFILL_S,
+            demand.duration_s,
+            size=int(rng.poisson(demand.through_per_s * (demand.duration_s + PREFILL_S))),
+        )
+        kinds = rng.choice(len(motor), size=len(departs), p=shares / shares.sum())
+        firsts = rng.integers(len(route) - 1, size=len(departs))
+        for i, (drawn, kind_i, first) in enumerate(zip(departs, kinds, firsts, strict=True)):
+            start = route[int(first)] if drawn < 0.0 else route[0]
+            depart = max(float(drawn), 0.0)
+            rows.append(
+                (
+                    depart,
+                    f'    <trip id="a{r}.{i}" type="{motor[int(kind_i)].name}" '
+                    f'depart="{depart:.1f}" from={quoteattr(start)} to={quoteattr(route[-1])} '
+                    'departLane="best" departSpeed="max" departPos="random"/>',
+                )
+            )
     return rows
 
 
@@ -214,6 +266,9 @@ def write_demand(
     vehicles_per_s: float,
     pedestrians_per_s: float,
     kerb_lanes: tuple[tuple[str, float], ...] = (),
+    vehicle_lane_m: Mapping[str, float] | None = None,
+    through_routes: tuple[tuple[str, ...], ...] = (),
+    through_per_s: float = 0.0,
 ) -> int:
     """Write a SUMO route file of random trips departing over ``duration_s``; returns the count.
 
@@ -225,6 +280,10 @@ def write_demand(
 
     A share :data:`KERB_STOP_SHARE` of the car and truck trips make a short stop on the kerb
     lane of their last edge (``kerb_lanes``: SUMO lane id, length), blocking it meanwhile.
+    ``vehicle_lane_m`` weighs the first and last edges of the vehicle trips (None: alike).
+    ``through_per_s`` more vehicles a second drive each of ``through_routes`` (edge ids in
+    driving order, e.g. :func:`golfer.sim.network.arterial_routes`) end to end, longer than
+    any random trip.
     """
     demand = _Demand(
         duration_s=duration_s,
@@ -234,9 +293,14 @@ def write_demand(
         vehicles_per_s=vehicles_per_s,
         pedestrians_per_s=pedestrians_per_s,
         kerb_of={lane.rsplit("_", 1)[0]: (lane, length) for lane, length in kerb_lanes},
+        vehicle_lane_m=vehicle_lane_m,
+        through_routes=through_routes,
+        through_per_s=through_per_s,
     )
     rng = np.random.default_rng([seed, 0x7A1])
     rows = _vehicle_trips(demand, rng) + _pedestrian_walks(demand, rng)
+    # A stream of its own: the random trips stay those of a network without through traffic.
+    rows += _through_trips(demand, np.random.default_rng([seed, 0x7A3]))
     rows.sort(key=lambda r: r[0])
     types = vehicle_types(np.random.default_rng([seed, 0xD7]))
     text = "\n".join(["<routes>", *types, *(r[1] for r in rows), "</routes>", ""])
