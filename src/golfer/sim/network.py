@@ -34,6 +34,7 @@ from golfer.csr import RaggedArray, offsets_from_counts
 from golfer.errors import GolferError
 from golfer.scenario import MapFeatures
 from golfer.sim import _sumo
+from golfer.sim.grid import Grid, write_plain
 from golfer.sim.pieces import cut_map
 from golfer.sim.polyline import offset_left, parse_shape, resample
 
@@ -349,24 +350,32 @@ def _add_bumps(
 
 
 def build_network(spec: NetworkSpec, workdir: Path) -> Path:
-    """Build network ``spec`` in ``workdir`` with SUMO's tools; returns the ``.net.xml`` path."""
+    """Build network ``spec`` in ``workdir`` with SUMO's tools (a grid's plain files written by
+    :mod:`golfer.sim.grid`); returns the ``.net.xml`` path."""
     workdir.mkdir(parents=True, exist_ok=True)
     prefix = workdir / "plain"
     net = workdir / "net.net.xml"
-    _run(
-        [
-            _sumo.binary("netgenerate"),
-            *spec.args,
-            "--default.lanenumber=1",
-            f"--plain-output-prefix={prefix}",
-            f"--output-file={workdir / 'raw.net.xml'}",
-            *_common_args(spec),
-        ],
-        workdir,
-    )
+    grid = Grid.from_args(spec.args)
+    if grid is not None:
+        write_plain(grid, prefix)  # what netgenerate would write, without starting it
+    else:
+        _run(netgenerate_command(spec, prefix), workdir)
     _randomise_plain(spec, prefix)
     _run(netconvert_command(spec, workdir, net), workdir)
     return net
+
+
+def netgenerate_command(spec: NetworkSpec, prefix: Path) -> list[str]:
+    """The ``netgenerate`` command that writes network ``spec``'s plain files at ``prefix``
+    (for the layouts :mod:`golfer.sim.grid` does not write)."""
+    return [
+        _sumo.binary("netgenerate"),
+        *spec.args,
+        "--default.lanenumber=1",
+        f"--plain-output-prefix={prefix}",
+        f"--output-file={prefix.parent / 'raw.net.xml'}",
+        *_common_args(spec),
+    ]
 
 
 def netconvert_command(
