@@ -167,7 +167,10 @@ def _parse() -> argparse.Namespace:
         "--workers", type=int, default=2, help="networks run at once (default: %(default)s)"
     )
     parser.add_argument("--out", default=str(RESULTS), help="result JSON (default: %(default)s)")
-    return parser.parse_args()
+    args = parser.parse_args()
+    if args.workers < 1 or args.networks < 1:
+        parser.error("--workers and --networks must be at least 1")
+    return args
 
 
 def main() -> None:

@@ -85,3 +85,14 @@ def test_quick_run_prints_one_json_line_with_both_scales() -> None:
     assert set(result["by_scale"]) == {"x1", "x0.3"}
     for figures in result["by_scale"].values():
         assert figures["vehicles_first"] > 0 and 0.0 <= figures["still_share"] <= 1.0
+
+
+def test_zero_workers_is_a_one_line_error() -> None:
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "bench" / "sim_flow.py"), "--workers", "0"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "--workers and --networks must be at least 1" in proc.stderr.strip().splitlines()[-1]
