@@ -10,6 +10,7 @@ from golfer.geometry import wrap_angle
 from golfer.scenario import MapFeatures
 from golfer.sim.parking import (
     END_CLEARANCE_M,
+    LOT_DEPTH_M,
     LOT_LANE_CLEARANCE_M,
     LOT_SLOT_WIDTH_M,
     OCCUPANCY_RANGE,
@@ -62,7 +63,7 @@ def test_lot_cars_stand_across_rows_clear_of_the_road() -> None:
     features = _straight_road_map()
     counts = []
     for seed in range(10):
-        cars = park_lots(features, np.random.default_rng(seed))
+        cars = park_lots(features, np.random.default_rng(seed)).cars
         counts.append(cars.num_objects)
         assert np.all(cars.kind == KIND_INDEX["car"])
         assert np.all(np.abs(cars.y) > LOT_LANE_CLEARANCE_M - 0.5)  # off the road (+ jitter)
@@ -72,6 +73,39 @@ def test_lot_cars_stand_across_rows_clear_of_the_road() -> None:
         gaps = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) + np.eye(len(xy)) * 1e9
         assert gaps.min() > LOT_SLOT_WIDTH_M * 0.9 - 0.9  # one car per space (+ jitter)
     assert max(counts) > 0
+
+
+def test_lot_rows_are_outlined_round_their_cars_and_join_the_map_as_road_edges() -> None:
+    features = _straight_road_map()
+    for seed in range(10):
+        lots = park_lots(features, np.random.default_rng(seed))
+        boxes = []
+        for outline in lots.outlines:
+            np.testing.assert_allclose(outline[0], outline[-1])  # closed
+            steps = np.hypot(*np.diff(outline, axis=0).T)
+            assert steps.max() <= 0.5 + 1e-9
+            lo, hi = outline.min(axis=0), outline.max(axis=0)
+            # A row along the road: LOT_DEPTH_M across it, two spaces or more along it.
+            assert abs(hi[1] - lo[1] - LOT_DEPTH_M) < 1e-6
+            assert hi[0] - lo[0] >= 2 * LOT_SLOT_WIDTH_M - 1e-6
+            assert lo[1] > 1.6 or hi[1] < -1.6  # beyond the road edges
+            boxes.append((lo, hi))
+        cars = lots.cars
+        inside = [
+            any(np.all((p >= lo - 0.31) & (p <= hi + 0.31)) for lo, hi in boxes)
+            for p in np.stack([cars.x, cars.y], axis=1)
+        ]
+        # Every car stands in an outlined row but those of one-space rows (not outlined).
+        assert np.mean(inside) > 0.8
+        joined = lots.on_map(features)
+        n = len(lots.outlines)
+        np.testing.assert_array_equal(joined.ids, np.arange(3 + n))
+        assert np.all(joined.kinds[3:] == MapFeatureKind.ROAD_EDGE)
+        np.testing.assert_array_equal(
+            joined.points_xyz.lengths()[3:], [len(o) for o in lots.outlines]
+        )
+        assert joined.left_boundaries.num_rows == 3 + n
+        np.testing.assert_array_equal(joined.points_xyz.values[:, 2], 0.0)
 
 
 def test_standing_pedestrians_stand_on_the_sidewalks() -> None:

@@ -23,6 +23,7 @@ from golfer.sim.windows import (
     STATIC_FIRST_ID,
     TARGET_DRAW_P,
     WindowStats,
+    clip_map,
     crop_map,
     cut_window,
 )
@@ -57,6 +58,67 @@ def test_crop_map_keeps_near_features_and_only_their_ids() -> None:
     np.testing.assert_array_equal(cropped.exit_lane_ids.values, [1])
     np.testing.assert_array_equal(cropped.entry_lane_ids.values, [0])
     assert cropped.points_xyz.values.shape == (4, 3)
+
+
+def _two_lanes_and_a_sign() -> MapFeatures:
+    """Lanes 7 and 9 side by side along x = 0..10 (1 m apart, y = 0 and 3), each the other's
+    neighbour over its whole length with road line 8 between; stop sign 5 at x = 20."""
+    xs = np.arange(11.0)
+    lane = [np.stack([xs, np.full(11, y), np.zeros(11)], axis=1) for y in (0.0, 1.5, 3.0)]
+    m = unconnected_map(
+        ids=[7, 8, 9, 5],
+        kinds=[
+            MapFeatureKind.LANE,
+            MapFeatureKind.ROAD_LINE,
+            MapFeatureKind.LANE,
+            MapFeatureKind.STOP_SIGN,
+        ],
+        types=[2, 6, 2, 0],
+        points=[*lane, np.array([[20.0, 0.0, 0.0]])],
+    )
+    whole = [(0, 10, 8, 6)]
+    return dataclasses.replace(
+        m,
+        left_boundaries=RaggedArray.from_rows([whole, [], [], []], np.int64, (4,)),
+        right_boundaries=RaggedArray.from_rows([[], [], whole, []], np.int64, (4,)),
+        left_neighbors=RaggedArray.from_rows([[(9, 0, 10, 0, 10)], [], [], []], np.int64, (5,)),
+        right_neighbors=RaggedArray.from_rows([[], [], [(7, 0, 10, 0, 10)], []], np.int64, (5,)),
+        neighbor_boundaries=RaggedArray.from_rows([whole, whole], np.int64, (4,)),
+    )
+
+
+def test_clip_map_cuts_polylines_to_the_box_and_moves_their_indices() -> None:
+    m = _two_lanes_and_a_sign()
+    # Points 3..7 lie inside; one more each side reaches the box's edge: 2..8, 7 points.
+    out = clip_map(m, np.array([2.5, -1.0]), np.array([7.5, 4.0]))
+    np.testing.assert_array_equal(out.ids, [7, 8, 9, 5])
+    np.testing.assert_array_equal(out.points_xyz.lengths(), [7, 7, 7, 1])
+    np.testing.assert_array_equal(out.points_xyz[0][:, 0], np.arange(2.0, 9.0))
+    np.testing.assert_array_equal(out.points_xyz[3], [[20.0, 0.0, 0.0]])  # a sign stays whole
+    np.testing.assert_array_equal(out.left_boundaries.values, [[0, 6, 8, 6]])
+    np.testing.assert_array_equal(out.right_boundaries.offsets, [0, 0, 0, 1, 1])
+    np.testing.assert_array_equal(out.left_neighbors.values, [[9, 0, 6, 0, 6]])
+    np.testing.assert_array_equal(out.right_neighbors.values, [[7, 0, 6, 0, 6]])
+    np.testing.assert_array_equal(out.neighbor_boundaries.values, [[0, 6, 8, 6]] * 2)
+
+
+def test_clip_map_drops_rows_outside_and_keeps_a_polyline_never_inside() -> None:
+    m = _two_lanes_and_a_sign()
+    # Lane 7's boundary covers only points 0..2 and its neighbour row 0..2 of both lanes.
+    m = dataclasses.replace(
+        m,
+        left_boundaries=RaggedArray.from_rows([[(0, 2, 8, 6)], [], [], []], np.int64, (4,)),
+        left_neighbors=RaggedArray.from_rows([[(9, 0, 2, 0, 2)], [], [], []], np.int64, (5,)),
+    )
+    # A box over x 6.5..12 and y -1..1 holds lane 7's points 7..10 only (6..10 kept).
+    out = clip_map(m, np.array([6.5, -1.0]), np.array([12.0, 1.0]))
+    np.testing.assert_array_equal(out.points_xyz.lengths(), [5, 11, 11, 1])
+    assert out.left_boundaries.values.shape == (0, 4)
+    assert out.left_neighbors.values.shape == (0, 5)
+    # Lane 9's neighbour row survives (lane 9 is whole), lane 7's side of it moved: 6..10 -> 0..4.
+    np.testing.assert_array_equal(out.right_neighbors.values, [[7, 0, 10, 0, 4]])
+    np.testing.assert_array_equal(out.neighbor_boundaries.offsets, [0, 1])
+    np.testing.assert_array_equal(out.neighbor_boundaries.values, [[0, 10, 8, 6]])
 
 
 def _recording(steps: int) -> Recording:

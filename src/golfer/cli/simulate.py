@@ -30,7 +30,8 @@ m) that a route joins, vehicles as often from and to a road as it has lane lengt
 the minute before the start already on their way; every vehicle kind is a mix of driver
 profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); some
 cars pull over at the kerb near the end of their trip; parked cars line the parking lanes and
-stand in lots beside the roads, people stand on the sidewalks.
+stand in lots beside the roads (each row outlined in the map as a road edge), people stand on
+the sidewalks.
 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run, starting every
 --window-stride steps; from each window --cars-per-window scenarios, each around its own
 self-driving car in another part of the network (no track appears in two of them), with 1-8
@@ -38,7 +39,9 @@ targets to predict (the most interesting first: lane changes, turns, stops), and
 perception would see them: tracks start and end at the edge of sensor range (80 m), drop out
 for a few steps now and then, and carry heavy-tailed measurement noise (vehicles at rest read
 exactly still, standing people jitter as walking ones do; the self-driving car's own track is
-exact). --windows-per-network scenarios come from one network in all.
+exact). A scenario's map holds the features within 90 m of its self-driving car's path, their
+lines cut 100 m beyond the box round that path, as WOMD's maps end. --windows-per-network
+scenarios come from one network in all.
 
 The defaults (10 scenarios per network, 2 cars per window, stride 91 = one window) keep windows
 from overlapping, so no scenario repeats another's agents shifted in time, and a split of N

@@ -15,8 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from golfer.constants import MapFeatureKind
+from golfer.constants import MAP_POINT_SPACING_M, MapFeatureKind, RoadEdgeType
+from golfer.csr import RaggedArray
 from golfer.scenario import MapFeatures
+from golfer.sim.polyline import resample
 from golfer.sim.traffic import KIND_INDEX
 
 SLOT_LENGTH_M = 6.0
@@ -39,6 +41,9 @@ LOT_LANE_CLEARANCE_M = 6.0
 """A lot space keeps this far from every lane centre line (roads, junctions)."""
 LOT_EDGE_CLEARANCE_M = 3.0
 """... and this far from every road edge and crosswalk point."""
+LOT_DEPTH_M = 7.0
+"""Depth across a lot row of the outline drawn round it (a road edge, as WOMD maps draw the
+edges of parking lots): the cars' length and a margin."""
 STANDING_PER_M_RANGE = (1.0 / 90.0, 1.0 / 40.0)
 """Pedestrians standing on the sidewalks per metre of sidewalk, drawn per network."""
 
@@ -148,11 +153,14 @@ def _clear_of(features: MapFeatures, xy: np.ndarray) -> np.ndarray:
     return ok
 
 
-def _lot_slots(features: MapFeatures, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Centres (S, 2) and headings (S,) of the lot spaces beside a drawn share of road edges."""
+def _lot_slots(
+    features: MapFeatures, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres (S, 2), headings (S,) and row numbers (S,) of the lot spaces beside a drawn share
+    of road edges (numbered by road edge and side, in order along it)."""
     share, setback = rng.uniform(*LOT_SHARE_RANGE), rng.uniform(*LOT_SETBACK_M)
-    xy_parts, heading_parts = [], []
-    for shape in _polylines(features, MapFeatureKind.ROAD_EDGE):
+    xy_parts, heading_parts, row_parts = [], [], []
+    for number, shape in enumerate(_polylines(features, MapFeatureKind.ROAD_EDGE)):
         length = _arc(shape)[2][-1] if len(shape) >= 2 else 0.0
         for lo in np.arange(0.0, length - LOT_SLOT_WIDTH_M, LOT_PIECE_M):
             if rng.random() >= share:
@@ -165,30 +173,109 @@ def _lot_slots(features: MapFeatures, rng: np.random.Generator) -> tuple[np.ndar
                 normal = np.stack([-np.sin(along), np.cos(along)], axis=1) * side
                 xy_parts.append(xy + setback * normal)
                 heading_parts.append(along + side * np.pi / 2)
+                row_parts.append(np.full(len(s), 2 * number + (side < 0)))
     if not xy_parts:
-        return np.zeros((0, 2)), np.zeros(0)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
     xy, heading = np.concatenate(xy_parts), np.concatenate(heading_parts)
+    row = np.concatenate(row_parts)
     keep = _clear_of(features, xy)
-    xy, heading = xy[keep], heading[keep]
+    xy, heading, row = xy[keep], heading[keep], row[keep]
     # Rows of neighbouring edges may overlap: a space within one slot of an earlier one goes.
     taken = np.zeros(len(xy), dtype=np.bool_)
     for _, j in cKDTree(xy).query_pairs(LOT_SLOT_WIDTH_M * 0.9) if len(xy) else ():
         taken[j] = True
-    return xy[~taken], heading[~taken]
+    return xy[~taken], heading[~taken], row[~taken]
 
 
-def park_lots(features: MapFeatures, rng: np.random.Generator) -> StaticObjects:
-    """Cars parked across rows of lot spaces just beyond the road edges (never on a road)."""
-    xy, heading = _lot_slots(features, rng)
+def _outline(xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Closed outline (V, 2), points about 0.5 m apart, round the spaces ``xy`` (S, 2) of one
+    row in order along it, cars standing along ``heading`` (S,): :data:`LOT_DEPTH_M` deep,
+    half a space beyond the end ones."""
+    across = np.stack([np.cos(heading), np.sin(heading)], axis=1) * (LOT_DEPTH_M / 2)
+    ends = np.stack([-np.sin(heading[[0, -1]]), np.cos(heading[[0, -1]])], axis=1)
+    # The row's direction at each end, pointing away from the other spaces.
+    way = np.sign(np.sum(ends * (xy[-1] - xy[0]), axis=1, keepdims=True) + 1e-9)
+    ends = ends * way * np.array([[-1.0], [1.0]]) * (LOT_SLOT_WIDTH_M / 2)
+    line = np.concatenate([xy[:1] + ends[:1], xy, xy[-1:] + ends[1:]])
+    off = np.concatenate([across[:1], across, across[-1:]])
+    corners = np.concatenate([line + off, (line - off)[::-1], line[:1] + off[:1]])
+    pts, _ = resample(corners, np.array([0, len(corners)]), MAP_POINT_SPACING_M)
+    return pts
+
+
+@dataclass(frozen=True, eq=False)
+class Lots:
+    """The parked cars of a network's lots and the outlines of the lot rows they stand in.
+
+    Attributes:
+        cars: the parked cars.
+        outlines: closed (V, 2) outlines of the rows (each a road edge in the map), 0.5 m apart.
+    """
+
+    cars: StaticObjects
+    outlines: tuple[np.ndarray, ...]
+
+    def on_map(self, features: MapFeatures) -> MapFeatures:
+        """``features`` (ids ``arange(F)``) with the outlines after them as road edges, ids
+        ``F ..``, with no boundaries or neighbours of their own."""
+        n, f = len(self.outlines), features.num_features
+        if not n:
+            return features
+        xyz = np.concatenate([np.column_stack([o, np.zeros(len(o))]) for o in self.outlines])
+
+        def grown(rows: RaggedArray) -> RaggedArray:
+            return RaggedArray(
+                np.concatenate([rows.offsets, np.full(n, rows.offsets[-1])]), rows.values
+            )
+
+        pts = features.points_xyz
+        return MapFeatures(
+            ids=np.arange(f + n, dtype=np.int64),
+            kinds=np.concatenate([features.kinds, np.full(n, MapFeatureKind.ROAD_EDGE, np.int8)]),
+            types=np.concatenate([features.types, np.full(n, RoadEdgeType.BOUNDARY, np.int8)]),
+            points_xyz=RaggedArray(
+                np.concatenate(
+                    [pts.offsets, pts.offsets[-1] + np.cumsum([len(o) for o in self.outlines])]
+                ),
+                np.concatenate([pts.values, xyz]),
+            ),
+            speed_limit_mph=np.concatenate([features.speed_limit_mph, np.zeros(n, np.float32)]),
+            interpolating=np.concatenate([features.interpolating, np.zeros(n, np.bool_)]),
+            entry_lane_ids=grown(features.entry_lane_ids),
+            exit_lane_ids=grown(features.exit_lane_ids),
+            stop_sign_lane_ids=grown(features.stop_sign_lane_ids),
+            left_boundaries=grown(features.left_boundaries),
+            right_boundaries=grown(features.right_boundaries),
+            left_neighbors=grown(features.left_neighbors),
+            right_neighbors=grown(features.right_neighbors),
+            neighbor_boundaries=features.neighbor_boundaries,
+        )
+
+
+def _rows(xy: np.ndarray, row: np.ndarray) -> list[np.ndarray]:
+    """Indices of the spaces of each lot row of two or more: spaces ``xy`` (S, 2) of one road
+    edge's side (``row`` (S,), grouped, in order along it) with no gap of a space between."""
+    if len(xy) < 2:
+        return []
+    gap = np.hypot(*np.diff(xy, axis=0).T) > 1.5 * LOT_SLOT_WIDTH_M
+    starts = np.flatnonzero(np.concatenate([[True], (np.diff(row) != 0) | gap]))
+    return [part for part in np.split(np.arange(len(row)), starts[1:]) if len(part) >= 2]
+
+
+def park_lots(features: MapFeatures, rng: np.random.Generator) -> Lots:
+    """Cars parked across rows of lot spaces just beyond the road edges (never on a road), and
+    the outline of every row of two spaces or more."""
+    xy, heading, row = _lot_slots(features, rng)
     taken = rng.random(len(xy)) < rng.uniform(*LOT_OCCUPANCY_RANGE)
     n = int(taken.sum())
     flip = np.where(rng.random(n) < 0.5, np.pi, 0.0)  # nose in or out
-    return StaticObjects(
+    cars = StaticObjects(
         x=xy[taken, 0] + rng.uniform(-0.3, 0.3, n),
         y=xy[taken, 1] + rng.uniform(-0.3, 0.3, n),
         heading=(heading[taken] + flip + rng.normal(0.0, 0.05, n)).astype(np.float32),
         kind=np.full(n, KIND_INDEX["car"], dtype=np.int64),
     )
+    return Lots(cars, tuple(_outline(xy[i], heading[i]) for i in _rows(xy, row)))
 
 
 def standing_pedestrians(

@@ -22,7 +22,7 @@ from golfer.scenario import MapFeatures
 PIECE_MEAN_M = {
     MapFeatureKind.LANE: 42.0,
     MapFeatureKind.ROAD_LINE: 110.0,
-    MapFeatureKind.ROAD_EDGE: 17.0,
+    MapFeatureKind.ROAD_EDGE: 24.0,
 }
 """Mean drawn piece length per kind (kinds not named are kept whole; pieces come out shorter,
 as the end of a feature cuts the last one). Piece lengths are drawn

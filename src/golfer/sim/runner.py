@@ -20,7 +20,7 @@ import time
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,7 +34,7 @@ from golfer.sim import _sumo
 if TYPE_CHECKING:
     from golfer.sim.engine import Recording, Simulation
     from golfer.sim.network import NetworkSpec, RoadMap
-    from golfer.sim.parking import StaticObjects
+    from golfer.sim.parking import Lots, StaticObjects
     from golfer.sim.windows import WindowStats
 
 log = logging.getLogger(__name__)
@@ -341,19 +341,22 @@ def _attempt(job: _Job, attempt: int) -> _JobResult | None:
             return _write_shard(job, sim)
 
 
-def _static_objects(road: RoadMap, net_seed: int) -> StaticObjects:
-    """Parked cars (kerbs and lots) and standing pedestrians of a network, drawn once."""
+def _static_objects(road: RoadMap, net_seed: int) -> tuple[StaticObjects, Lots]:
+    """Parked cars (kerbs and lots) and standing pedestrians of a network, drawn once, and its
+    lots (whose outlines join the map)."""
     from golfer.sim.parking import StaticObjects, park_cars, park_lots, standing_pedestrians
 
-    return StaticObjects.concat(
+    lots = park_lots(road.map, np.random.default_rng(_derive("lots", net_seed)))
+    objects = StaticObjects.concat(
         [
             park_cars(road.parking_lanes, np.random.default_rng(_derive("parked", net_seed))),
-            park_lots(road.map, np.random.default_rng(_derive("lots", net_seed))),
+            lots.cars,
             standing_pedestrians(
                 road.sidewalks, np.random.default_rng(_derive("standing", net_seed))
             ),
         ]
     )
+    return objects, lots
 
 
 def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
@@ -374,7 +377,8 @@ def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
         targets_by_type=Counter(),
     )
     rng = np.random.default_rng(_derive("windows", sim.net_seed))
-    parked = _static_objects(sim.road, sim.net_seed)
+    parked, lots = _static_objects(sim.road, sim.net_seed)
+    road = replace(sim.road, map=lots.on_map(sim.road.map))
     # Windows are written as they are cut (a shard's scenarios never sit in memory together);
     # a short shard is aborted, so the file only ever appears complete.
     rec = sim.recording(sim.windows - SPARE_WINDOWS)
@@ -390,7 +394,7 @@ def _write_shard(job: _Job, sim: _Simulated) -> _JobResult | None:
                     break
                 cut = cut_window(
                     rec,
-                    sim.road,
+                    road,
                     k * job.stride_steps,
                     rng,
                     scenario_id=scenario_id(job.seed, job.split, job.index, result.num_scenarios),

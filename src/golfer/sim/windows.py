@@ -19,6 +19,7 @@ from golfer.constants import (
     NUM_STEPS,
     STEP_S,
     Difficulty,
+    MapFeatureKind,
     ObjectType,
 )
 from golfer.csr import RaggedArray
@@ -35,6 +36,12 @@ SCENE_RADIUS_M = 90.0
 perception range, :data:`golfer.sim.perception.SENSOR_RANGE_M`, is shorter)."""
 MAP_RADIUS_M = 90.0
 """Map features with no point this close to the SDC's path are left out, as in WOMD."""
+MAP_MARGIN_M = 100.0
+"""Lanes, road lines and road edges end this far beyond the box around the SDC's path (along
+either axis), as the real files' maps do: the points of ``../shared/womd``'s scenes lie within
+100-106 m of the SDC's path box along x (a few to 119 m along y); kept whole, the simulated
+ones reached 250-300 m out."""
+_CLIPPED_KINDS = (MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE)
 MAX_TRACKS = 256
 STATIC_FIRST_ID = 100_000
 """Track id of the first static object (parked cars, standing people), above the index of any
@@ -334,6 +341,9 @@ def _map_and_signals(
     d, sdc = w.d, w.sdc
     sdc_path = np.stack([d.x[sdc, ::10], d.y[sdc, ::10]], axis=1)
     features, kept = crop_map(road.map, sdc_path, MAP_RADIUS_M)
+    features = clip_map(
+        features, sdc_path.min(axis=0) - MAP_MARGIN_M, sdc_path.max(axis=0) + MAP_MARGIN_M
+    )
     links = np.flatnonzero(kept[road.link_lane_id])
     n_links = len(links)
     signals = TrafficSignals(
@@ -485,3 +495,90 @@ def crop_map(
         neighbor_boundaries=nb_b,
     )
     return cropped, kept
+
+
+def _kept_spans(features: MapFeatures, lo_xy: np.ndarray, hi_xy: np.ndarray) -> np.ndarray:
+    """(F, 2) int64 first and last point index (within each feature) that :func:`clip_map`
+    keeps: a polyline's points from one before its first inside the box to one after its last
+    (so it reaches the box's edge); every point of other kinds, or of a polyline never inside."""
+    pts = features.points_xyz
+    counts = pts.lengths()
+    inside = np.all((pts.values[:, :2] >= lo_xy) & (pts.values[:, :2] <= hi_xy), axis=1)
+    local = np.arange(len(pts.values)) - np.repeat(pts.offsets[:-1], counts)
+    owner = pts.row_index()
+    first = np.full(features.num_features, np.iinfo(np.int64).max)
+    last = np.full(features.num_features, -1)
+    np.minimum.at(first, owner[inside], local[inside])
+    np.maximum.at(last, owner[inside], local[inside])
+    clipped = np.isin(features.kinds, _CLIPPED_KINDS) & (last >= 0)
+    spans = np.stack([np.zeros_like(counts), counts - 1], axis=1)
+    spans[clipped, 0] = np.maximum(first[clipped] - 1, 0)
+    spans[clipped, 1] = np.minimum(last[clipped] + 1, counts[clipped] - 1)
+    return spans
+
+
+def _shifted(
+    rows: RaggedArray, spans: np.ndarray, columns: tuple[int, int], of: np.ndarray
+) -> tuple[RaggedArray, np.ndarray]:
+    """``rows``' point-index ``columns`` moved into the spans of the features ``of`` (V,)
+    (clipped to them), and the (V,) bool mask of values whose range overlaps its span."""
+    values = rows.values.copy()
+    start, end = spans[of, 0], spans[of, 1]
+    a, b = values[:, columns[0]], values[:, columns[1]]
+    overlaps = (b >= start) & (a <= end)
+    values[:, columns[0]] = np.clip(a, start, end) - start
+    values[:, columns[1]] = np.clip(b, start, end) - start
+    return rows.with_values(values), overlaps
+
+
+def _clipped_boundaries(rows: RaggedArray, spans: np.ndarray) -> RaggedArray:
+    """Boundary rows (values (M, 4)) moved into their lanes' ``spans``, those outside dropped."""
+    moved, ok = _shifted(rows, spans, (0, 1), rows.row_index())
+    return moved.keep(np.ones(rows.num_rows, dtype=np.bool_), ok)
+
+
+def _clipped_neighbours(
+    rows: RaggedArray, spans: np.ndarray, ids: np.ndarray
+) -> tuple[RaggedArray, np.ndarray]:
+    """Neighbour rows (values (M, 5)) moved into the spans of both lanes, and the (M,) bool
+    mask of those kept (both ranges overlap their spans)."""
+    moved, ok_self = _shifted(rows, spans, (1, 2), rows.row_index())
+    moved, ok_other = _shifted(moved, spans, (3, 4), _rows_of(ids, rows.values[:, 0]))
+    ok = ok_self & ok_other
+    return moved.keep(np.ones(rows.num_rows, dtype=np.bool_), ok), ok
+
+
+def _rows_of(ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """Row of each of ``wanted`` (V,) in ``ids`` (F,), which holds every one of them."""
+    order = np.argsort(ids, kind="stable")
+    return order[np.searchsorted(ids[order], wanted)]
+
+
+def clip_map(features: MapFeatures, lo_xy: np.ndarray, hi_xy: np.ndarray) -> MapFeatures:
+    """``features`` with every lane, road line and road edge cut to its part in the box
+    ``lo_xy`` .. ``hi_xy`` (2,) (:func:`_kept_spans`); boundary and neighbour rows have their
+    point indices moved with the cut, and a row whose range lies wholly outside is dropped
+    (with its neighbour boundaries). Ids and every feature stay."""
+    spans = _kept_spans(features, lo_xy, hi_xy)
+    pts = features.points_xyz
+    local = np.arange(len(pts.values)) - np.repeat(pts.offsets[:-1], pts.lengths())
+    owner = pts.row_index()
+    every = np.ones(features.num_features, dtype=np.bool_)
+    keep_pts = (local >= spans[owner, 0]) & (local <= spans[owner, 1])
+    left_n, left_ok = _clipped_neighbours(features.left_neighbors, spans, features.ids)
+    right_n, right_ok = _clipped_neighbours(features.right_neighbors, spans, features.ids)
+    # One row of boundary segments per neighbour value, indexing the lane's own points.
+    nb = features.neighbor_boundaries
+    lanes = np.concatenate(
+        [features.left_neighbors.row_index(), features.right_neighbors.row_index()]
+    )
+    nb_moved, nb_ok = _shifted(nb, spans, (0, 1), lanes[nb.row_index()])
+    return replace(
+        features,
+        points_xyz=pts.keep(every, keep_pts),
+        left_boundaries=_clipped_boundaries(features.left_boundaries, spans),
+        right_boundaries=_clipped_boundaries(features.right_boundaries, spans),
+        left_neighbors=left_n,
+        right_neighbors=right_n,
+        neighbor_boundaries=nb_moved.keep(np.concatenate([left_ok, right_ok]), nb_ok),
+    )
