@@ -7,24 +7,16 @@ accepted scenario that is invalid or gives non-finite features, and on a case th
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
+from golfer_testing.modules import load_script
 
 
 def _fuzz_module() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("golfer_bench_fuzz", REPO / "bench" / "fuzz.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench/fuzz.py", "golfer_bench_fuzz")
 
 
 def test_every_mutation_is_a_typed_error_or_a_valid_scenario(

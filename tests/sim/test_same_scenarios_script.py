@@ -1,28 +1,22 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
+from golfer_testing.modules import load_script
 
 from golfer.io import TFRecordWriter, scenario_to_bytes
 from golfer.scenario import Scenario
 from golfer.sim import SimulationSummary
 from golfer.sim.windows import STATIC_FIRST_ID
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "same_scenarios.py"
-
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("same_scenarios", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/same_scenarios.py", "same_scenarios")
 
 
 def _old_ids(s: Scenario) -> Scenario:
