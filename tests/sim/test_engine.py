@@ -52,7 +52,7 @@ def test_left_turn_links_read_arrows() -> None:
     expected = [
         SignalState.ARROW_STOP,
         SignalState.ARROW_GO,  # protected
-        SignalState.GO,  # permissive: the round green light
+        SignalState.ARROW_CAUTION,  # permissive: the flashing yellow arrow
         SignalState.ARROW_CAUTION,
         SignalState.FLASHING_STOP,
         SignalState.GO,  # straight on

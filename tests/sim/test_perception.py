@@ -13,7 +13,9 @@ from golfer.sim.perception import (
     POSITION_NOISE_M,
     POSITION_NOISE_RHO,
     SENSOR_RANGE_M,
-    SIGNAL_RANGE_M,
+    SIGNAL_CLEAR_RANGE_M,
+    SIGNAL_HIDDEN_SHARE,
+    SIGNAL_LIST_RANGE_M,
     SLOW_HEADING_FADE_MPS,
     SLOW_HEADING_NOISE_RAD,
     STILL_NOISE_SHARE,
@@ -118,10 +120,19 @@ def test_slow_vehicles_have_noisier_headings() -> None:
     assert abs(noisy["heading"][200:].std() / base - 1.0) < 0.05
 
 
-def test_far_signals_read_unknown() -> None:
-    states = np.full((3, 2), SignalState.GO, np.int8)
-    stops = np.array([[0.0, 0.0], [SIGNAL_RANGE_M + 10.0, 0.0]])
-    sdc = np.array([[0.0, 0.0], [20.0, 0.0], [40.0, 0.0]])
-    seen = observed_signals(states, stops, sdc)
-    assert seen[:, 0].tolist() == [SignalState.GO] * 3
-    assert seen[:, 1].tolist() == [SignalState.UNKNOWN, SignalState.GO, SignalState.GO]
+def test_signals_are_listed_near_the_car_and_hidden_per_lane() -> None:
+    # Lane 0 passes beside the car; lanes 1.. stay between the clear and the list range, then
+    # drop out of the list when the car drives away from them.
+    n = 4000
+    states = np.full((3, n + 1), SignalState.GO, np.int8)
+    stops = np.zeros((n + 1, 2))
+    stops[1:, 0] = -(SIGNAL_CLEAR_RANGE_M + 10.0)
+    sdc = np.array([[0.0, 0.0], [0.0, 0.0], [SIGNAL_LIST_RANGE_M, 0.0]])
+    seen, listed = observed_signals(states, stops, sdc, np.random.default_rng(0))
+    assert listed[:, 0].tolist() == [True, True, True]
+    assert listed[:2, 1:].all() and not listed[2, 1:].any()
+    assert (seen[:, 0] == SignalState.GO).all()
+    hidden = seen[0, 1:] == SignalState.UNKNOWN
+    # One draw per lane: a hidden lane reads UNKNOWN at every step, the others their state.
+    assert (seen[:, 1:] == seen[0, 1:]).all()
+    assert abs(hidden.mean() - SIGNAL_HIDDEN_SHARE) < 0.03

@@ -23,6 +23,7 @@ from golfer.sim.windows import (
     STATIC_FIRST_ID,
     TARGET_DRAW_P,
     WindowStats,
+    _listed,
     clip_map,
     crop_map,
     cut_window,
@@ -280,3 +281,16 @@ def test_scenes_of_one_window_share_no_track() -> None:
     assert {first.sdc_track_id, second.sdc_track_id} == {0, 2}
     # With both places taken, no car sees nothing taken.
     assert cut(np.concatenate([first.tracks.ids, second.tracks.ids])) is None
+
+
+def test_listed_signals_come_first_in_link_order_and_pad_to_the_longest_step() -> None:
+    listed = np.array([[False, True, True], [True, False, False], [False, False, False]])
+    states = np.array([[1, 2, 3], [4, 5, 6], [7, 8, 9]], np.int8)
+    stops = np.arange(9, dtype=np.float64).reshape(3, 3)
+    out = _listed(np.array([10, 11, 12], np.int64), stops, states, listed)
+    assert out.valid.tolist() == [[True, True], [True, False], [False, False]]
+    assert out.lane_ids.tolist() == [[11, 12], [10, 0], [0, 0]]
+    assert out.states.tolist() == [[2, 3], [4, 0], [0, 0]]
+    assert out.stop_points_xyz[0].tolist() == [[3.0, 4.0, 5.0], [6.0, 7.0, 8.0]]
+    assert out.stop_points_xyz[1].tolist() == [[0.0, 1.0, 2.0], [0.0, 0.0, 0.0]]
+    assert not out.stop_points_xyz[2].any()

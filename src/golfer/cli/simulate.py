@@ -39,8 +39,10 @@ targets to predict (the most interesting first: lane changes, turns, stops), and
 perception would see them: tracks start and end at the edge of sensor range (80 m), drop out
 for a few steps now and then, and carry heavy-tailed measurement noise (vehicles at rest read
 exactly still, standing people jitter as walking ones do; the self-driving car's own track is
-exact). A scenario's map holds the features within 90 m of its self-driving car's path, their
-lines cut 100 m beyond the box round that path, as WOMD's maps end. --windows-per-network
+exact); a step lists the traffic lights within 80 m, some of those not passed close by read
+unknown (occluded), and a permissive left turn shows the flashing yellow arrow (arrow caution).
+A scenario's map holds the features within 90 m of its self-driving car's path, their lines
+cut 100 m beyond the box round that path, as WOMD's maps end. --windows-per-network
 scenarios come from one network in all.
 
 The defaults (10 scenarios per network, 2 cars per window, stride 91 = one window) keep windows

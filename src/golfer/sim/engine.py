@@ -52,13 +52,16 @@ _SIGNAL_LUT = _state_table(
     }
 )
 # Left and U-turn links show arrows: red, yellow and protected green ("G") arrows; a permissive
-# green ("g", yield to oncoming traffic) is the round green light.
+# green ("g", yield to oncoming traffic) is the flashing yellow arrow, which WOMD reports as an
+# arrow caution (in the real files of ../shared/womd arrow cautions are 5.3% of the lane
+# states, round cautions none).
 _ARROW_LUT = _state_table(
     {
         "r": SignalState.ARROW_STOP,
         "y": SignalState.ARROW_CAUTION,
         "Y": SignalState.ARROW_CAUTION,
         "u": SignalState.ARROW_CAUTION,
+        "g": SignalState.ARROW_CAUTION,
         "G": SignalState.ARROW_GO,
     },
     base=_SIGNAL_LUT,

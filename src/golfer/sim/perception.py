@@ -58,8 +58,14 @@ STILL_VELOCITY_NOISE_SHARE = {
 reported exactly still (most real vehicle samples have zero acceleration), while pedestrians
 standing jitter as much as walking ones (under 2% of their real samples at rest have zero
 acceleration)."""
-SIGNAL_RANGE_M = 60.0
-"""Signals whose stop point is farther than this from the self-driving car read UNKNOWN."""
+SIGNAL_LIST_RANGE_M = 80.0
+"""A step lists the signal lanes whose stop point lies within this of the self-driving car (in
+the real files 97.7% of the listed lanes lie within 60 m of it, none beyond 80 m)."""
+SIGNAL_CLEAR_RANGE_M = 20.0
+SIGNAL_HIDDEN_SHARE = 0.5
+"""Chance that a signal lane whose stop point never comes within :data:`SIGNAL_CLEAR_RANGE_M` of
+the car reads UNKNOWN through the whole window: WOMD lists lights near the car, and reports
+some of them unknown (occluded), lanes right beside the car hardly ever."""
 
 
 def _per_type(table: dict[ObjectType, float], object_types: np.ndarray) -> np.ndarray:
@@ -157,13 +163,21 @@ def add_noise(
     }
 
 
-def observed_signals(states: np.ndarray, stop_xy: np.ndarray, sdc_xy: np.ndarray) -> np.ndarray:
-    """(T, L) int8 signal states as seen from the car: UNKNOWN beyond :data:`SIGNAL_RANGE_M`.
+def observed_signals(
+    states: np.ndarray, stop_xy: np.ndarray, sdc_xy: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The signals as seen from the car: (T, L) int8 states and (T, L) bool listed.
+
+    A step lists the lanes within :data:`SIGNAL_LIST_RANGE_M`; a lane hidden (one draw per
+    lane, :data:`SIGNAL_HIDDEN_SHARE`) reads UNKNOWN at every step.
 
     Args:
         states: (T, L) int8 SignalState of every link.
         stop_xy: (L, 2) stop point of every link.
         sdc_xy: (T, 2) position of the self-driving car.
     """
-    far = np.hypot(*(stop_xy[None, :, :] - sdc_xy[:, None, :]).transpose(2, 0, 1)) > SIGNAL_RANGE_M
-    return np.where(far, np.int8(SignalState.UNKNOWN), states).astype(np.int8)
+    distance_m = np.hypot(*(stop_xy[None, :, :] - sdc_xy[:, None, :]).transpose(2, 0, 1))
+    far = distance_m.min(axis=0, initial=np.inf) > SIGNAL_CLEAR_RANGE_M
+    hidden = far & (rng.random(len(stop_xy)) < SIGNAL_HIDDEN_SHARE)
+    seen = np.where(hidden[None, :], np.int8(SignalState.UNKNOWN), states).astype(np.int8)
+    return seen, distance_m <= SIGNAL_LIST_RANGE_M

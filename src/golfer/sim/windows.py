@@ -39,8 +39,8 @@ MAP_RADIUS_M = 90.0
 MAP_MARGIN_M = 100.0
 """Lanes, road lines and road edges end this far beyond the box around the SDC's path (along
 either axis), as the real files' maps do: the points of ``../shared/womd``'s scenes lie within
-100-106 m of the SDC's path box along x (a few to 119 m along y); kept whole, the simulated
-ones reached 250-300 m out."""
+106.6 m of the SDC's path box along x and 119.0 m along y (``scripts/map_extent.py``); kept
+whole, the simulated ones reached 386 m out."""
 _CLIPPED_KINDS = (MapFeatureKind.LANE, MapFeatureKind.ROAD_LINE, MapFeatureKind.ROAD_EDGE)
 MAX_TRACKS = 256
 STATIC_FIRST_ID = 100_000
@@ -334,8 +334,28 @@ def _measured_tracks(w: _Window, steps: int, rng: np.random.Generator) -> Tracks
     )
 
 
+def _listed(
+    lane_ids: np.ndarray, stop_xyz: np.ndarray, states: np.ndarray, listed: np.ndarray
+) -> TrafficSignals:
+    """The (T, L) ``listed`` lane states of every step first, in link order, padded to the most
+    a step lists (as a WOMD file reads back).
+
+    Args:
+        lane_ids: (L,) int64 lane of each link; stop_xyz: (L, 3) its stop point.
+        states: (T, L) int8 SignalState; listed: (T, L) bool.
+    """
+    order = np.argsort(~listed, axis=1, kind="stable")[:, : int(listed.sum(axis=1).max(initial=0))]
+    valid = np.take_along_axis(listed, order, axis=1)
+    return TrafficSignals(
+        lane_ids=np.where(valid, lane_ids[order], 0),
+        states=np.where(valid, np.take_along_axis(states, order, axis=1), 0).astype(np.int8),
+        stop_points_xyz=np.where(valid[:, :, None], stop_xyz[order], 0.0),
+        valid=valid,
+    )
+
+
 def _map_and_signals(
-    rec: Recording, road: RoadMap, w: _Window, start: int, steps: int
+    rec: Recording, road: RoadMap, w: _Window, start: int, steps: int, rng: np.random.Generator
 ) -> tuple[MapFeatures, TrafficSignals]:
     """The map near the SDC's path and the signals of its lanes as seen from the SDC."""
     d, sdc = w.d, w.sdc
@@ -345,17 +365,13 @@ def _map_and_signals(
         features, sdc_path.min(axis=0) - MAP_MARGIN_M, sdc_path.max(axis=0) + MAP_MARGIN_M
     )
     links = np.flatnonzero(kept[road.link_lane_id])
-    n_links = len(links)
-    signals = TrafficSignals(
-        lane_ids=np.broadcast_to(road.link_lane_id[links], (steps, n_links)).copy(),
-        states=observed_signals(
-            rec.signals[start : start + steps, links],
-            road.link_stop_xyz[links, :2],
-            np.stack([d.x[sdc, :steps], d.y[sdc, :steps]], axis=1),
-        ),
-        stop_points_xyz=np.broadcast_to(road.link_stop_xyz[links], (steps, n_links, 3)).copy(),
-        valid=np.ones((steps, n_links), dtype=np.bool_),
+    states, listed = observed_signals(
+        rec.signals[start : start + steps, links],
+        road.link_stop_xyz[links, :2],
+        np.stack([d.x[sdc, :steps], d.y[sdc, :steps]], axis=1),
+        rng,
     )
+    signals = _listed(road.link_lane_id[links], road.link_stop_xyz[links], states, listed)
     return features, signals
 
 
@@ -392,7 +408,7 @@ def cut_window(
     position[w.keep] = np.arange(len(w.keep))
     tracks = _measured_tracks(w, steps, rng)
     hard = chosen.turn[targets] | chosen.lane_change[targets]
-    features, signals = _map_and_signals(rec, road, w, start, steps)
+    features, signals = _map_and_signals(rec, road, w, start, steps, rng)
     scenario = Scenario(
         scenario_id=scenario_id,
         timestamps_seconds=np.arange(steps, dtype=np.float64) * STEP_S,
@@ -497,15 +513,20 @@ def crop_map(
     return cropped, kept
 
 
-def _kept_spans(features: MapFeatures, lo_xy: np.ndarray, hi_xy: np.ndarray) -> np.ndarray:
+def _kept_spans(
+    features: MapFeatures,
+    owner: np.ndarray,
+    local: np.ndarray,
+    lo_xy: np.ndarray,
+    hi_xy: np.ndarray,
+) -> np.ndarray:
     """(F, 2) int64 first and last point index (within each feature) that :func:`clip_map`
     keeps: a polyline's points from one before its first inside the box to one after its last
-    (so it reaches the box's edge); every point of other kinds, or of a polyline never inside."""
+    (so it reaches the box's edge); every point of other kinds, or of a polyline never inside.
+    ``owner``, ``local``: (N,) feature and index within it of every point."""
     pts = features.points_xyz
     counts = pts.lengths()
     inside = np.all((pts.values[:, :2] >= lo_xy) & (pts.values[:, :2] <= hi_xy), axis=1)
-    local = np.arange(len(pts.values)) - np.repeat(pts.offsets[:-1], counts)
-    owner = pts.row_index()
     first = np.full(features.num_features, np.iinfo(np.int64).max)
     last = np.full(features.num_features, -1)
     np.minimum.at(first, owner[inside], local[inside])
@@ -559,10 +580,10 @@ def clip_map(features: MapFeatures, lo_xy: np.ndarray, hi_xy: np.ndarray) -> Map
     ``lo_xy`` .. ``hi_xy`` (2,) (:func:`_kept_spans`); boundary and neighbour rows have their
     point indices moved with the cut, and a row whose range lies wholly outside is dropped
     (with its neighbour boundaries). Ids and every feature stay."""
-    spans = _kept_spans(features, lo_xy, hi_xy)
     pts = features.points_xyz
     local = np.arange(len(pts.values)) - np.repeat(pts.offsets[:-1], pts.lengths())
     owner = pts.row_index()
+    spans = _kept_spans(features, owner, local, lo_xy, hi_xy)
     every = np.ones(features.num_features, dtype=np.bool_)
     keep_pts = (local >= spans[owner, 0]) & (local <= spans[owner, 1])
     left_n, left_ok = _clipped_neighbours(features.left_neighbors, spans, features.ids)
