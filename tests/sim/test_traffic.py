@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from golfer.sim.traffic import PREFILL_S, write_demand
+from golfer.sim.traffic import BIKE_TOP_SPEED_MPS, DRIVER_PROFILES, PREFILL_S, write_demand
 
 
 def _demand(
@@ -116,3 +116,13 @@ def test_kerb_stops_lie_on_the_last_edge_of_their_trip(tmp_path: Path) -> None:
         assert stop.get("lane") == {"b": "b_1", "c": "c_0"}[trip.get("to", "")]
         assert 15.0 <= float(stop.get("endPos", "nan")) <= 65.0
     assert {t.get("to") for t in stopping} == {"b"}
+
+
+def test_every_rider_profile_has_its_own_top_speed_and_no_other_kind_one(tmp_path: Path) -> None:
+    root = _demand(tmp_path)
+    bikes = root.findall("vTypeDistribution[@id='bike']/vType")
+    tops = [float(v.get("maxSpeed", "nan")) for v in bikes]
+    assert len(tops) == DRIVER_PROFILES == len(set(tops))
+    assert all(BIKE_TOP_SPEED_MPS[0] <= top <= BIKE_TOP_SPEED_MPS[1] for top in tops)
+    cars = root.findall("vTypeDistribution[@id='car']/vType")
+    assert cars and all(v.get("maxSpeed") is None for v in cars)

@@ -28,7 +28,8 @@ WOMD-length pieces) and simulated once (SUMO steps of 0.2 s, the states halfway 
 with cars, trucks, buses, cyclists and pedestrians on random trips of up to 700 m (walks: 300
 m) that a route joins, vehicles as often from and to a road as it has lane length, the trips of
 the minute before the start already on their way; every vehicle kind is a mix of driver
-profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience); some
+profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience; riders
+their own top speed); some
 cars pull over at the kerb near the end of their trip; parked cars line the parking lanes and
 stand in lots beside the roads (each row outlined in the map as a road edge), people stand on
 the sidewalks.

@@ -2,9 +2,9 @@
 conversion to WOMD map features.
 
 A network is drawn from a seed (a grid, spider or random town, or a corridor: an arterial with
-side streets; 1-3 lanes per direction; several
-speed limits; traffic-light, priority, priority-stop and all-way-stop junctions; sidewalks,
-crossings and sometimes bike lanes), built by SUMO, then read back from its ``.net.xml`` into a
+side streets; 1-3 lanes per direction; several speed limits; traffic-light, priority,
+priority-stop and all-way-stop junctions; sidewalks, crossings and sometimes bike lanes),
+built by SUMO, then read back from its ``.net.xml`` into a
 :class:`RoadMap`: the static :class:`~golfer.scenario.MapFeatures` of every scenario cut from it
 plus the tables the simulation needs to fill tracks and dynamic signal states.
 """

@@ -36,7 +36,7 @@ heavy-tailed (their acceleration has a kurtosis of 100-300)."""
 HEADING_NOISE_RAD = {
     ObjectType.VEHICLE: 0.002,
     ObjectType.PEDESTRIAN: 0.02,
-    ObjectType.CYCLIST: 0.02,
+    ObjectType.CYCLIST: 0.01,
 }
 """White heading noise of a moving object."""
 SLOW_HEADING_NOISE_RAD = {ObjectType.VEHICLE: 0.007}

@@ -44,9 +44,12 @@ KINDS = (
     AgentKind("car", "passenger", ObjectType.VEHICLE, 4.6, 1.85, 1.5, 0.85),
     AgentKind("truck", "truck", ObjectType.VEHICLE, 7.5, 2.45, 3.2, 0.07, 'maxSpeed="25"'),
     AgentKind("bus", "bus", ObjectType.VEHICLE, 12.0, 2.55, 3.2, 0.05, 'maxSpeed="20"'),
-    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.03, 'maxSpeed="6"'),
+    AgentKind("bike", "bicycle", ObjectType.CYCLIST, 1.75, 0.65, 1.7, 0.03),
 )
 """With 6% of the trips on bicycles the scenes held twice the real files' cyclists."""
+BIKE_TOP_SPEED_MPS = (3.0, 6.0)
+"""Range of the riders' top speeds (one per driver profile); all riding at 6 m/s, the simulated
+cyclists' moving median was 5.25 m/s, the real files' 2.25 m/s (p90 5.25)."""
 PEDESTRIAN = AgentKind("ped", "pedestrian", ObjectType.PEDESTRIAN, 0.6, 0.6, 1.75, 0.0)
 ALL_KINDS = (*KINDS, PEDESTRIAN)
 KIND_INDEX = {kind.name: i for i, kind in enumerate(ALL_KINDS)}
@@ -75,8 +78,10 @@ def _driver_profile(kind: AgentKind, rng: np.random.Generator) -> str:
     simulated vehicles that move are slower than the real files' ones (docs/data.md), and
     dawdling drivers and long gaps lower what a junction lets through."""
     mean_speed = rng.uniform(1.0, 1.3) if kind.vclass != "bicycle" else rng.uniform(0.7, 1.2)
+    # A rider's own top speed: the road's limit times the speed factor mostly lies past it.
+    top = f'maxSpeed="{rng.uniform(*BIKE_TOP_SPEED_MPS):.2f}" ' if kind.vclass == "bicycle" else ""
     return (
-        f'speedFactor="normc({mean_speed:.3f},0.08,0.5,1.6)" '
+        top + f'speedFactor="normc({mean_speed:.3f},0.08,0.5,1.6)" '
         f'sigma="{rng.uniform(0.1, 0.5):.2f}" tau="{rng.uniform(0.6, 1.2):.2f}" '
         f'accel="{rng.uniform(0.7, 1.3) * (2.6 if kind.vclass == "passenger" else 1.3):.2f}" '
         f'decel="{rng.uniform(3.5, 5.0):.2f}" minGap="{rng.uniform(1.5, 3.0):.2f}" '
