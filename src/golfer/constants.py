@@ -134,6 +134,9 @@ class SignalState(IntEnum):
 
 
 NUM_SIGNAL_STATES = len(SignalState)
+MAX_SIGNALS_PER_STEP = 16
+"""Most signal lanes a WOMD scenario lists at one step: the tf.Example layout's slots (the real
+``Scenario`` files of ../shared list up to 16, 14% of their steps exactly 16)."""
 
 MAP_POINT_SPACING_M = 0.5
 """Typical spacing of WOMD map polyline points."""

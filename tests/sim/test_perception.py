@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.constants import ObjectType, SignalState
+from golfer.constants import MAX_SIGNALS_PER_STEP, ObjectType, SignalState
 from golfer.sim.perception import (
     DROPOUT_START_FAR,
     FULL_NOISE_SPEED_MPS,
@@ -130,9 +130,20 @@ def test_signals_are_listed_near_the_car_and_hidden_per_lane() -> None:
     sdc = np.array([[0.0, 0.0], [0.0, 0.0], [SIGNAL_LIST_RANGE_M, 0.0]])
     seen, listed = observed_signals(states, stops, sdc, np.random.default_rng(0))
     assert listed[:, 0].tolist() == [True, True, True]
-    assert listed[:2, 1:].all() and not listed[2, 1:].any()
+    # Lane 0 and the 15 first of the equally far others fill a step's slots.
+    assert listed[:2, 1:MAX_SIGNALS_PER_STEP].all() and not listed[:, MAX_SIGNALS_PER_STEP:].any()
+    assert not listed[2, 1:].any()
     assert (seen[:, 0] == SignalState.GO).all()
     hidden = seen[0, 1:] == SignalState.UNKNOWN
     # One draw per lane: a hidden lane reads UNKNOWN at every step, the others their state.
     assert (seen[:, 1:] == seen[0, 1:]).all()
     assert abs(hidden.mean() - SIGNAL_HIDDEN_SHARE) < 0.03
+
+
+def test_a_step_lists_the_nearest_signals_when_more_are_in_range() -> None:
+    # Lane k's stop point lies k + 1 m east of the car, listed in reverse order.
+    far_first = np.arange(MAX_SIGNALS_PER_STEP + 4, 0, -1, dtype=np.float64)
+    stops = np.stack([far_first, np.zeros_like(far_first)], axis=1)
+    states = np.full((1, len(stops)), SignalState.STOP, np.int8)
+    _, listed = observed_signals(states, stops, np.zeros((1, 2)), np.random.default_rng(0))
+    assert listed[0].tolist() == [False] * 4 + [True] * MAX_SIGNALS_PER_STEP

@@ -20,31 +20,30 @@ golfer command (and by WOMD's own tools) exactly like the real dataset.
 Each network is drawn from the seed (most are a corridor: a three-lane-each-way arterial through
 5-8 junctions with side streets, lights at some and stop signs on the side streets at the
 others; the rest a grid, spider or random town with 1-3 lanes per direction, several speed
-limits, the faster road the major one, traffic lights with arrows for left turns and U-turns,
-in most towns one phase per road (protected turns), else opposite roads together, stop signs on
-the minor roads of most other junctions, all-way stops; speed bumps on slow roads; sidewalks,
+limits, the faster road the major one, traffic lights with arrows for left turns and U-turns, in
+most towns one phase per road (protected turns), else opposite roads together, stop signs on the
+minor roads of most other junctions, all-way stops; speed bumps on slow roads; sidewalks,
 crossings, sometimes bike lanes or kerbside parking lanes; lanes and road lines cut into
 WOMD-length pieces) and simulated once (SUMO steps of 0.2 s, the states halfway interpolated)
-with cars, trucks, buses, cyclists and pedestrians on random trips of up to 700 m (walks: 300
-m) that a route joins, vehicles as often from and to a road as it has lane length, the trips of
-the minute before the start already on their way; every vehicle kind is a mix of driver
-profiles (speed factor, imperfection, headway, lane-change assertiveness, impatience; riders
-their own top speed); some
-cars pull over at the kerb near the end of their trip; parked cars line the parking lanes and
-stand in lots beside the roads (each row outlined in the map as a road edge), people stand on
-the sidewalks.
+with cars, trucks, buses, cyclists and pedestrians on random trips of up to 700 m (walks: 300 m)
+that a route joins, vehicles as often from and to a road as it has lane length, the trips of the
+minute before the start already on their way; every vehicle kind is a mix of driver profiles
+(speed factor, imperfection, headway, lane-change assertiveness, impatience; riders their own
+top speed); some cars pull over at the kerb near the end of their trip; parked cars line the
+parking lanes and stand in lots beside the roads (each row outlined in the map as a road edge),
+people stand on the sidewalks.
 9.1 s windows (91 steps at 10 Hz, current step 10) are cut from that run, starting every
 --window-stride steps; from each window --cars-per-window scenarios, each around its own
 self-driving car in another part of the network (no track appears in two of them), with 1-8
 targets to predict (the most interesting first: lane changes, turns, stops), and seen as its
-perception would see them: tracks start and end at the edge of sensor range (80 m), drop out
-for a few steps now and then, and carry heavy-tailed measurement noise (vehicles at rest read
+perception would see them: tracks start and end at the edge of sensor range (80 m), drop out for
+a few steps now and then, and carry heavy-tailed measurement noise (vehicles at rest read
 exactly still, standing people jitter as walking ones do; the self-driving car's own track is
-exact); a step lists the traffic lights within 80 m, some of those not passed close by read
-unknown (occluded), and a permissive left turn shows the flashing yellow arrow (arrow caution).
-A scenario's map holds the features within 90 m of its self-driving car's path, their lines
-cut 100 m beyond the box round that path, as WOMD's maps end. --windows-per-network
-scenarios come from one network in all.
+exact); a step lists the traffic lights within 80 m (the 16 nearest at most, as WOMD), some of
+those not passed close by read unknown (occluded), and a permissive left turn shows the flashing
+yellow arrow (arrow caution). A scenario's map holds the features within 90 m of its
+self-driving car's path, their lines cut 100 m beyond the box round that path, as WOMD's maps
+end. --windows-per-network scenarios come from one network in all.
 
 The defaults (10 scenarios per network, 2 cars per window, stride 91 = one window) keep windows
 from overlapping, so no scenario repeats another's agents shifted in time, and a split of N

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from golfer.constants import ObjectType, SignalState
+from golfer.constants import MAX_SIGNALS_PER_STEP, ObjectType, SignalState
 from golfer.geometry import wrap_angle
 
 SENSOR_RANGE_M = {ObjectType.VEHICLE: 80.0, ObjectType.PEDESTRIAN: 75.0, ObjectType.CYCLIST: 75.0}
@@ -180,4 +180,5 @@ def observed_signals(
     far = distance_m.min(axis=0, initial=np.inf) > SIGNAL_CLEAR_RANGE_M
     hidden = far & (rng.random(len(stop_xy)) < SIGNAL_HIDDEN_SHARE)
     seen = np.where(hidden[None, :], np.int8(SignalState.UNKNOWN), states).astype(np.int8)
-    return seen, distance_m <= SIGNAL_LIST_RANGE_M
+    rank = np.argsort(np.argsort(distance_m, axis=1, kind="stable"), axis=1, kind="stable")
+    return seen, (distance_m <= SIGNAL_LIST_RANGE_M) & (rank < MAX_SIGNALS_PER_STEP)
