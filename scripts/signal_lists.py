@@ -14,14 +14,12 @@ Prints one JSON object.
 
 from __future__ import annotations
 
-import argparse
 import itertools
-import json
 
 import numpy as np
+from summary_cli import run
 
 from golfer.constants import SignalState
-from golfer.errors import GolferError
 from golfer.io import read_scenarios
 from golfer.scenario import Scenario
 
@@ -91,17 +89,7 @@ def measure(paths: list[str], limit: int) -> dict[str, object]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("data", nargs="+", help="WOMD-format files, directories or globs")
-    parser.add_argument("--limit", type=int, default=1000, help="scenarios read at most")
-    args = parser.parse_args()
-    if args.limit < 1:
-        parser.error("--limit must be at least 1")
-    try:
-        summary = measure(args.data, args.limit)
-    except GolferError as exc:  # a file that matches nothing or will not parse, named
-        parser.exit(1, f"signal_lists: {exc}\n")
-    print(json.dumps(summary))
+    run(__doc__ or "", "signal_lists", measure)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,11 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 
 def load_script(relative_path: str, name: str) -> ModuleType:
     """The file at ``relative_path`` from the repository root, imported as module ``name``
-    (registered in ``sys.modules``: dataclasses look their module up there)."""
+    (registered in ``sys.modules``: dataclasses look their module up there), with its folder
+    on ``sys.path`` as when Python runs it (the scripts import their siblings)."""
+    folder = str((REPO_ROOT / relative_path).parent)
+    if folder not in sys.path:
+        sys.path.append(folder)
     spec = importlib.util.spec_from_file_location(name, REPO_ROOT / relative_path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)

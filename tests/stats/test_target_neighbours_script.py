@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+import pytest
 from golfer_testing.modules import load_script
 
 from golfer.constants import ObjectType
@@ -73,3 +75,15 @@ def test_measure_summarises_a_file(one_scenario_path: Path, tmp_path: Path) -> N
     assert fast["sdc_m"] == [30.0] * 5 and fast["nn_m"] == [round(float(np.hypot(27, 4)), 2)] * 5
     assert out["all_tracks_by_type"]["vehicle"]["count"] == 4
     json.dumps(out, allow_nan=False)  # printable as strict JSON
+
+
+def test_a_missing_file_is_a_one_line_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "none.tfrecord"
+    monkeypatch.setattr(sys, "argv", ["target_neighbours.py", str(missing)])
+    with pytest.raises(SystemExit) as exit_info:
+        _script().main()
+    assert exit_info.value.code == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("target_neighbours: ") and str(missing) in err and "\n" not in err
